@@ -1,0 +1,33 @@
+# Settings for building sphereocc's own tests, benchmarks and examples; never
+# seen by consumers.
+option(SPHEREOCC_NATIVE "Compile tests, benchmarks and examples for this CPU (-march=native)" ON)
+option(SPHEREOCC_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(SPHEREOCC_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(SPHEREOCC_PYTHON /usr/bin/python3 CACHE FILEPATH
+    "Python interpreter with numpy and torch, the oracle of the tests")
+
+# sphereocc_dev: what every target of this repository compiles with.
+add_library(sphereocc_dev INTERFACE)
+target_link_libraries(sphereocc_dev INTERFACE sphereocc::sphereocc)
+target_compile_options(sphereocc_dev INTERFACE -Wall -Wextra -Wpedantic -Werror=return-type)
+if(SPHEREOCC_NATIVE)
+  target_compile_options(sphereocc_dev INTERFACE -march=native)
+endif()
+if(SPHEREOCC_SANITIZE)
+  target_compile_options(sphereocc_dev INTERFACE
+    -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  target_link_options(sphereocc_dev INTERFACE -fsanitize=address,undefined)
+endif()
+
+# Adds every subdirectory of DIR that has a CMakeLists.txt, so that each area
+# (geometry, grid, sampling, ...) owns its own list of targets.
+function(sphereocc_add_areas dir)
+  file(GLOB children LIST_DIRECTORIES true "${dir}/*")
+  foreach(child IN LISTS children)
+    if(IS_DIRECTORY "${child}" AND EXISTS "${child}/CMakeLists.txt")
+      add_subdirectory("${child}")
+    endif()
+  endforeach()
+endfunction()

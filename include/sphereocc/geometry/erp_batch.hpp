@@ -1,0 +1,93 @@
+// Projection of whole point sets, structure of arrays: spans of x, y, z in,
+// spans of u, v and validity out. Conventions are those of geometry/erp.hpp.
+//
+// The work runs in full xsimd batches of the widest instruction set the
+// translation unit is compiled for; the tail is padded into one more batch,
+// so every element goes through the same instructions and the result does not
+// depend on where an element sits in the span. Without SIMD
+// (SPHEREOCC_HAS_SIMD == 0) it is a scalar loop over the same template.
+#pragma once
+
+#include <algorithm>
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <stdexcept>
+
+#include "sphereocc/detail/simd.hpp"
+#include "sphereocc/geometry/erp.hpp"
+
+namespace sphereocc {
+
+namespace detail {
+inline void check_same_size(std::size_t n, std::initializer_list<std::size_t> sizes, const char* what) {
+  for (auto s : sizes)
+    if (s != n) throw std::invalid_argument(std::string(what) + ": spans differ in length");
+}
+
+// Calls project(x, y, z) on batches (or scalars) and stores u, v, valid.
+template <std::floating_point S, class Project>
+void project_points(std::span<const S> x, std::span<const S> y, std::span<const S> z,
+                    std::span<S> u, std::span<S> v, std::span<std::uint8_t> valid,
+                    Project project, const char* what) {
+  const std::size_t n = x.size();
+  check_same_size(n, {y.size(), z.size(), u.size(), v.size(), valid.size()}, what);
+#if SPHEREOCC_HAS_SIMD
+  using B = xsimd::batch<S>;
+  constexpr std::size_t w = B::size;
+  auto run = [&](const S* px, const S* py, const S* pz, S* pu, S* pv, std::uint8_t* pvalid) {
+    const auto p = project(B::load_unaligned(px), B::load_unaligned(py), B::load_unaligned(pz));
+    p.u.store_unaligned(pu);
+    p.v.store_unaligned(pv);
+    alignas(64) bool lanes[w];
+    p.valid.store_aligned(lanes);
+    for (std::size_t l = 0; l < w; ++l) pvalid[l] = lanes[l];
+  };
+  std::size_t i = 0;
+  for (; i + w <= n; i += w) run(&x[i], &y[i], &z[i], &u[i], &v[i], &valid[i]);
+  if (i < n) {
+    const std::size_t rest = n - i;
+    S bx[w] = {}, by[w] = {}, bz[w] = {}, bu[w], bv[w];
+    std::uint8_t bvalid[w];
+    std::copy_n(&x[i], rest, bx);
+    std::copy_n(&y[i], rest, by);
+    std::copy_n(&z[i], rest, bz);
+    run(bx, by, bz, bu, bv, bvalid);
+    std::copy_n(bu, rest, &u[i]);
+    std::copy_n(bv, rest, &v[i]);
+    std::copy_n(bvalid, rest, &valid[i]);
+  }
+#else
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto p = project(x[i], y[i], z[i]);
+    u[i] = p.u;
+    v[i] = p.v;
+    valid[i] = p.valid;
+  }
+#endif
+}
+}  // namespace detail
+
+// For every i: (u[i], v[i], valid[i]) = xyz_to_erp(camera, x[i], y[i], z[i]),
+// valid as 0 or 1. Empty spans do nothing.
+// Throws std::invalid_argument when the spans differ in length.
+template <std::floating_point S>
+void xyz_to_erp(const erp_camera& camera, std::span<const S> x, std::span<const S> y,
+                std::span<const S> z, std::span<S> u, std::span<S> v, std::span<std::uint8_t> valid) {
+  detail::project_points(x, y, z, u, v, valid,
+                         [&](auto px, auto py, auto pz) { return xyz_to_erp(camera, px, py, pz); },
+                         "xyz_to_erp");
+}
+
+// The same as xyz_to_erp over spans, giving normalised coordinates s = (u / W, v / H).
+template <std::floating_point S>
+void xyz_to_erp_normalized(const erp_camera& camera, std::span<const S> x, std::span<const S> y,
+                           std::span<const S> z, std::span<S> sx, std::span<S> sy,
+                           std::span<std::uint8_t> valid) {
+  detail::project_points(
+      x, y, z, sx, sy, valid,
+      [&](auto px, auto py, auto pz) { return xyz_to_erp_normalized(camera, px, py, pz); },
+      "xyz_to_erp_normalized");
+}
+
+}  // namespace sphereocc

@@ -1,0 +1,4 @@
+// Everything sphereocc offers, one umbrella header per area.
+#pragma once
+
+#include "sphereocc/geometry.hpp"
