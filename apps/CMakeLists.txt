@@ -1,0 +1,1 @@
+sphereocc_add_areas(${CMAKE_CURRENT_SOURCE_DIR})
