@@ -11,7 +11,10 @@ set(SPHEREOCC_PYTHON /usr/bin/python3 CACHE FILEPATH
 # sphereocc_dev: what every target of this repository compiles with.
 add_library(sphereocc_dev INTERFACE)
 target_link_libraries(sphereocc_dev INTERFACE sphereocc::sphereocc)
-target_compile_options(sphereocc_dev INTERFACE -Wall -Wextra -Wpedantic -Werror=return-type)
+# GCC 12 reports its own AVX-512 intrinsics (_mm512_undefined_*) as maybe
+# uninitialised when xsimd inlines them; the warning says nothing about us.
+target_compile_options(sphereocc_dev INTERFACE -Wall -Wextra -Wpedantic -Werror=return-type
+                                               -Wno-maybe-uninitialized)
 if(SPHEREOCC_NATIVE)
   target_compile_options(sphereocc_dev INTERFACE -march=native)
 endif()

@@ -13,10 +13,12 @@
 // - tiny (1e-40) and huge (1e38) coordinates keep full accuracy in θ and φ:
 //   the maths runs on the coordinates scaled by their largest magnitude, so
 //   nothing underflows or overflows; only r itself can overflow to +Inf when
-//   |p| exceeds the largest finite value.
+//   |p| exceeds the largest finite value, and a subnormal r has only the
+//   precision a subnormal has.
 #pragma once
 
 #include <cmath>
+#include <cstdint>
 #include <numbers>
 
 #include "sphereocc/detail/simd.hpp"
@@ -36,9 +38,18 @@ struct spherical {
 // the adversarial set; see docs/geometry.md.
 inline constexpr double max_xyz_to_spherical_angle_error_eps = 4.0;
 
+// Worst relative error of xyz_to_spherical's range, in units of ε, where the
+// exact range is finite.
+inline constexpr double max_spherical_range_error_eps = 4.0;
+
 // Worst error of spherical_to_xyz(xyz_to_spherical(p)) against p, relative to
 // |p|, in units of ε.
 inline constexpr double max_spherical_roundtrip_error_eps = 8.0;
+
+// Worst difference between an xsimd lane and the scalar path for the same
+// input: angles in units of ε (radians / ε, azimuth compared on the circle),
+// ranges relative, in units of ε.
+inline constexpr double max_simd_vs_scalar_error_eps = 4.0;
 
 namespace detail {
 // (x, y, z) divided by m = max(|x|, |y|, |z|), so that no square of them
@@ -92,14 +103,16 @@ constexpr spherical<T> xyz_to_spherical(T x, T y, T z) {
   const T zero(0);
   const T nan(std::numeric_limits<S>::quiet_NaN());
 
+  // θ from the unscaled coordinates: atan2 is exact in ratio at any
+  // magnitude, and scaling could flush a horizontal part that is tiny next
+  // to z. atan2(±0, ±0) is NaN in xsimd and ±0/±π in libm; θ = 0 there.
+  T theta = select(x == zero && y == zero, zero, atan2(y, x));
+  theta = select(theta >= pi, -pi, theta);
+  // φ and r from the coordinates scaled by their largest magnitude, so that
+  // no square underflows or overflows; φ = 0 at the origin.
   const auto s = detail::scale_by_max(x, y, z);
   const T rho2 = s.x * s.x + s.y * s.y;
-  const T rho = sqrt(rho2);
-  // atan2 of (±0, ±0) is NaN in xsimd and ±0/±π in libm; both cases are
-  // defined here instead: θ = 0 on the z axis, φ = 0 at the origin.
-  T theta = select(rho2 > zero, atan2(s.y, s.x), zero);
-  theta = select(theta >= pi, -pi, theta);
-  const T phi = select(s.m > zero, atan2(s.z, rho), zero);
+  const T phi = select(s.m > zero, atan2(s.z, sqrt(rho2)), zero);
   const T r = s.m * sqrt(rho2 + s.z * s.z);
 
   const auto finite = detail::all_finite(x, y, z);
