@@ -1,0 +1,1 @@
+sphereocc_add_test(npy_test npy_test.cpp)
