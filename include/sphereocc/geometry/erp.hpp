@@ -81,12 +81,13 @@ inline constexpr double max_xyz_to_erp_error_px = std::is_same_v<S, float> ? 2e-
 template <class S>
 inline constexpr double max_erp_roundtrip_error_px = std::is_same_v<S, float> ? 2e-3 : 4e-12;
 
-namespace detail {
+// A camera's constants converted to T once. The functions below that take a
+// camera build one per call; hot loops build one and pass it instead.
 template <real_like T>
-struct erp_constants {
-  T pi, u_per_rad, rad_per_u, v_per_rad, rad_per_v, phi_max, width, height;
+struct erp_projector {
+  T pi, u_per_rad, rad_per_u, v_per_rad, rad_per_v, phi_max, width, inv_width, height;
 
-  explicit erp_constants(const erp_camera& c)
+  explicit erp_projector(const erp_camera& c)
       : pi(std::numbers::pi_v<scalar_t<T>>),
         u_per_rad(static_cast<scalar_t<T>>(static_cast<double>(c.width) / (2 * std::numbers::pi))),
         rad_per_u(static_cast<scalar_t<T>>(2 * std::numbers::pi / static_cast<double>(c.width))),
@@ -94,8 +95,20 @@ struct erp_constants {
         rad_per_v(static_cast<scalar_t<T>>(c.vertical_fov() / static_cast<double>(c.height))),
         phi_max(static_cast<scalar_t<T>>(c.phi_max)),
         width(static_cast<scalar_t<T>>(c.width)),
+        inv_width(static_cast<scalar_t<T>>(1.0 / static_cast<double>(c.width))),
         height(static_cast<scalar_t<T>>(c.height)) {}
 };
+
+namespace detail {
+// u modulo W into [0, W). floor(u / W) may be off by one where u / W rounds
+// across an integer; the two selects repair that, so the result is in range.
+template <real_like T>
+T wrap_u(const erp_projector<T>& k, T u) {
+  using std::floor;
+  u = u - k.width * floor(u * k.inv_width);
+  u = select(u < T(0), u + k.width, u);
+  return select(u >= k.width, T(0), u);
+}
 }  // namespace detail
 
 // Returns: the pixel (u, v) of direction (θ, φ); θ of any value is taken
@@ -103,14 +116,14 @@ struct erp_constants {
 // outside the camera's field of view). NaN/±Inf in → NaN out.
 // Inverse: erp_to_spherical, within max_erp_roundtrip_error_px.
 template <real_like T>
+erp_pixel<T> spherical_to_erp(const erp_projector<T>& k, T azimuth, T elevation) {
+  // Rounding can land on u = W just below θ = π; that is θ = -π: u = 0.
+  return {detail::wrap_u(k, (azimuth + k.pi) * k.u_per_rad), (k.phi_max - elevation) * k.v_per_rad};
+}
+
+template <real_like T>
 erp_pixel<T> spherical_to_erp(const erp_camera& camera, T azimuth, T elevation) {
-  using std::floor;
-  const detail::erp_constants<T> k(camera);
-  T u = (azimuth + k.pi) * k.u_per_rad;
-  u = u - k.width * floor(u / k.width);
-  // Rounding can still land on W just below θ = π, which is θ = -π: u = 0.
-  u = select(u >= k.width, T(0), u);
-  return {u, (k.phi_max - elevation) * k.v_per_rad};
+  return spherical_to_erp(erp_projector<T>(camera), azimuth, elevation);
 }
 
 // Returns: the direction (θ, φ) of pixel coordinates (u, v); u is taken modulo
@@ -118,12 +131,13 @@ erp_pixel<T> spherical_to_erp(const erp_camera& camera, T azimuth, T elevation) 
 // the camera's range for v outside [0, H]). NaN/±Inf in → NaN out.
 // Inverse: spherical_to_erp, within max_erp_roundtrip_error_px.
 template <real_like T>
+spherical<T> erp_to_spherical(const erp_projector<T>& k, T u, T v) {
+  return {detail::wrap_u(k, u) * k.rad_per_u - k.pi, k.phi_max - v * k.rad_per_v, T(1)};
+}
+
+template <real_like T>
 spherical<T> erp_to_spherical(const erp_camera& camera, T u, T v) {
-  using std::floor;
-  const detail::erp_constants<T> k(camera);
-  u = u - k.width * floor(u / k.width);
-  u = select(u >= k.width, T(0), u);
-  return {u * k.rad_per_u - k.pi, k.phi_max - v * k.rad_per_v, T(1)};
+  return erp_to_spherical(erp_projector<T>(camera), u, v);
 }
 
 // Returns: the unit ray (cos φ cos θ, cos φ sin θ, sin φ) through (u, v).
@@ -137,23 +151,27 @@ xyz<T> erp_to_ray(const erp_camera& camera, T u, T v) {
 // the origin, and 0 ≤ v < H.
 // Inverse: erp_to_ray gives the direction back (the range is lost).
 template <real_like T>
-auto xyz_to_erp(const erp_camera& camera, T x, T y, T z) {
+auto xyz_to_erp(const erp_projector<T>& k, T x, T y, T z) {
   const auto s = xyz_to_spherical(x, y, z);
-  const auto p = spherical_to_erp(camera, s.azimuth, s.elevation);
-  const T height(static_cast<scalar_t<T>>(camera.height));
-  auto valid = s.range > T(0) && p.v >= T(0) && p.v < height;
+  const auto p = spherical_to_erp(k, s.azimuth, s.elevation);
+  auto valid = s.range > T(0) && p.v >= T(0) && p.v < k.height;
   return erp_projection<T, decltype(valid)>{p.u, p.v, valid};
 }
 
-// Returns: the normalised coordinates s = (u / W, v / H) of point (x, y, z)
-// and its validity as xyz_to_erp; s depends on the camera's elevation range
-// only, not on its size.
+template <real_like T>
+auto xyz_to_erp(const erp_camera& camera, T x, T y, T z) {
+  return xyz_to_erp(erp_projector<T>(camera), x, y, z);
+}
+
+// The camera of normalised coordinates s = (u / W, v / H): the same camera one
+// pixel wide and high, so s depends on the elevation range only.
+constexpr erp_camera normalized(const erp_camera& camera) { return {1, 1, camera.phi_min, camera.phi_max}; }
+
+// Returns: the normalised coordinates s of point (x, y, z) and its validity as
+// xyz_to_erp; s_x ∈ [0, 1) always for finite input.
 template <real_like T>
 auto xyz_to_erp_normalized(const erp_camera& camera, T x, T y, T z) {
-  auto p = xyz_to_erp(camera, x, y, z);
-  p.u = p.u / T(static_cast<scalar_t<T>>(camera.width));
-  p.v = p.v / T(static_cast<scalar_t<T>>(camera.height));
-  return p;
+  return xyz_to_erp(normalized(camera), x, y, z);
 }
 
 }  // namespace sphereocc

@@ -25,23 +25,28 @@ inline void check_same_size(std::size_t n, std::initializer_list<std::size_t> si
     if (s != n) throw std::invalid_argument(std::string(what) + ": spans differ in length");
 }
 
-// Calls project(x, y, z) on batches (or scalars) and stores u, v, valid.
-template <std::floating_point S, class Project>
-void project_points(std::span<const S> x, std::span<const S> y, std::span<const S> z,
-                    std::span<S> u, std::span<S> v, std::span<std::uint8_t> valid,
-                    Project project, const char* what) {
+// Projects every point with `camera`, in batches (or scalars), storing u, v, valid.
+template <std::floating_point S>
+void project_points(const erp_camera& camera, std::span<const S> x, std::span<const S> y,
+                    std::span<const S> z, std::span<S> u, std::span<S> v, std::span<std::uint8_t> valid,
+                    const char* what) {
   const std::size_t n = x.size();
   check_same_size(n, {y.size(), z.size(), u.size(), v.size(), valid.size()}, what);
 #if SPHEREOCC_HAS_SIMD
   using B = xsimd::batch<S>;
   constexpr std::size_t w = B::size;
+  const erp_projector<B> k(camera);
   auto run = [&](const S* px, const S* py, const S* pz, S* pu, S* pv, std::uint8_t* pvalid) {
-    const auto p = project(B::load_unaligned(px), B::load_unaligned(py), B::load_unaligned(pz));
+    const auto p = xyz_to_erp(k, B::load_unaligned(px), B::load_unaligned(py), B::load_unaligned(pz));
     p.u.store_unaligned(pu);
     p.v.store_unaligned(pv);
-    alignas(64) bool lanes[w];
-    p.valid.store_aligned(lanes);
-    for (std::size_t l = 0; l < w; ++l) pvalid[l] = lanes[l];
+    // Masks to 0/1 integers, then narrowed by a fixed-length loop the compiler
+    // vectorises: batch_bool's own store to bool goes lane by lane and cost a
+    // third of the projection's time.
+    using I = xsimd::as_integer_t<S>;
+    alignas(64) I lanes[w];
+    xsimd::to_int(xsimd::select(p.valid, B(1), B(0))).store_aligned(lanes);
+    for (std::size_t l = 0; l < w; ++l) pvalid[l] = static_cast<std::uint8_t>(lanes[l]);
   };
   std::size_t i = 0;
   for (; i + w <= n; i += w) run(&x[i], &y[i], &z[i], &u[i], &v[i], &valid[i]);
@@ -58,8 +63,9 @@ void project_points(std::span<const S> x, std::span<const S> y, std::span<const 
     std::copy_n(bvalid, rest, &valid[i]);
   }
 #else
+  const erp_projector<S> k(camera);
   for (std::size_t i = 0; i < n; ++i) {
-    const auto p = project(x[i], y[i], z[i]);
+    const auto p = xyz_to_erp(k, x[i], y[i], z[i]);
     u[i] = p.u;
     v[i] = p.v;
     valid[i] = p.valid;
@@ -74,9 +80,7 @@ void project_points(std::span<const S> x, std::span<const S> y, std::span<const 
 template <std::floating_point S>
 void xyz_to_erp(const erp_camera& camera, std::span<const S> x, std::span<const S> y,
                 std::span<const S> z, std::span<S> u, std::span<S> v, std::span<std::uint8_t> valid) {
-  detail::project_points(x, y, z, u, v, valid,
-                         [&](auto px, auto py, auto pz) { return xyz_to_erp(camera, px, py, pz); },
-                         "xyz_to_erp");
+  detail::project_points(camera, x, y, z, u, v, valid, "xyz_to_erp");
 }
 
 // The same as xyz_to_erp over spans, giving normalised coordinates s = (u / W, v / H).
@@ -84,10 +88,7 @@ template <std::floating_point S>
 void xyz_to_erp_normalized(const erp_camera& camera, std::span<const S> x, std::span<const S> y,
                            std::span<const S> z, std::span<S> sx, std::span<S> sy,
                            std::span<std::uint8_t> valid) {
-  detail::project_points(
-      x, y, z, sx, sy, valid,
-      [&](auto px, auto py, auto pz) { return xyz_to_erp_normalized(camera, px, py, pz); },
-      "xyz_to_erp_normalized");
+  detail::project_points(normalized(camera), x, y, z, sx, sy, valid, "xyz_to_erp_normalized");
 }
 
 }  // namespace sphereocc

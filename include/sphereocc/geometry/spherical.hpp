@@ -11,8 +11,8 @@
 // - at the origin (all ±0) θ = 0, φ = 0, r = 0;
 // - θ that rounds to +π is returned as −π, so θ < π always;
 // - tiny (1e-40) and huge (1e38) coordinates keep full accuracy in θ and φ:
-//   the maths runs on the coordinates scaled by their largest magnitude, so
-//   nothing underflows or overflows; only r itself can overflow to +Inf when
+//   such points are scaled by an exact power of two first, so no square
+//   underflows or overflows; only r itself can overflow to +Inf when
 //   |p| exceeds the largest finite value, and a subnormal r has only the
 //   precision a subnormal has.
 #pragma once
@@ -21,6 +21,7 @@
 #include <cstdint>
 #include <numbers>
 
+#include "sphereocc/detail/atan2.hpp"
 #include "sphereocc/detail/simd.hpp"
 
 namespace sphereocc {
@@ -52,22 +53,25 @@ inline constexpr double max_spherical_roundtrip_error_eps = 8.0;
 inline constexpr double max_simd_vs_scalar_error_eps = 4.0;
 
 namespace detail {
-// (x, y, z) divided by m = max(|x|, |y|, |z|), so that no square of them
-// underflows or overflows, and m itself; all four are 0 at the origin.
+// The power of two that brings magnitude m into [2^-60, 2^60] (float) or
+// [2^-500, 2^500] (double), where squares neither underflow nor overflow; 1
+// inside it, so ordinary input is not touched. Scaling by a power of two is
+// exact, which keeps every lane's result independent of its neighbours' and
+// equal to the unscaled computation wherever that one is safe.
 template <real_like T>
-struct scaled_xyz {
-  T x, y, z, m;
+struct exact_scale {
+  T to, from;  // multiply by `to` before, by `from` after
 };
 
 template <real_like T>
-constexpr scaled_xyz<T> scale_by_max(T x, T y, T z) {
-  using std::abs;
-  using std::max;
-  const T m = max(max(abs(x), abs(y)), abs(z));
-  const auto nonzero = m > T(0);
-  const T one(1);
-  const T d = select(nonzero, m, one);
-  return {x / d, y / d, z / d, m};
+exact_scale<T> exact_scale_for(T m) {
+  using S = scalar_t<T>;
+  constexpr int window = std::is_same_v<S, float> ? 60 : 500;
+  constexpr int shift = std::is_same_v<S, float> ? 100 : 600;
+  const T one(1), up(std::ldexp(S(1), shift)), down(std::ldexp(S(1), -shift));
+  const auto tiny = m < T(std::ldexp(S(1), -window));
+  const auto huge = m > T(std::ldexp(S(1), window));
+  return {select(tiny, up, select(huge, down, one)), select(tiny, down, select(huge, up, one))};
 }
 
 template <real_like T>
@@ -79,41 +83,44 @@ constexpr auto all_finite(T x, T y, T z) {
 // Returns: ρ = sqrt(x² + y²) without underflow or overflow of the squares
 // (only ρ itself can overflow to +Inf); NaN if x or y is NaN or ±Inf.
 template <real_like T>
-constexpr T horizontal_range(T x, T y) {
+T horizontal_range(T x, T y) {
   using std::abs;
   using std::max;
   using std::sqrt;
-  const T m = max(abs(x), abs(y));
-  const T one(1);
-  const T d = select(m > T(0), m, one);
-  const T xs = x / d, ys = y / d;
+  const auto k = detail::exact_scale_for(max(abs(x), abs(y)));
+  const T xs = x * k.to, ys = y * k.to;
   const T nan(std::numeric_limits<scalar_t<T>>::quiet_NaN());
-  return select(is_finite(x) && is_finite(y), m * sqrt(xs * xs + ys * ys), nan);
+  return select(is_finite(x) && is_finite(y), sqrt(xs * xs + ys * ys) * k.from, nan);
 }
 
 // Returns: (θ, φ, r) of the point (x, y, z), with the degenerate cases of the
 // header comment.
 // Inverse: spherical_to_xyz, within max_spherical_roundtrip_error_eps.
 template <real_like T>
-constexpr spherical<T> xyz_to_spherical(T x, T y, T z) {
-  using std::atan2;
+spherical<T> xyz_to_spherical(T x, T y, T z) {
+  using std::abs;
+  using std::max;
   using std::sqrt;
   using S = scalar_t<T>;
   const T pi(std::numbers::pi_v<S>);
   const T zero(0);
   const T nan(std::numeric_limits<S>::quiet_NaN());
 
-  // θ from the unscaled coordinates: atan2 is exact in ratio at any
-  // magnitude, and scaling could flush a horizontal part that is tiny next
-  // to z. atan2(±0, ±0) is NaN in xsimd and ±0/±π in libm; θ = 0 there.
-  T theta = select(x == zero && y == zero, zero, atan2(y, x));
+  // θ from (x, y) scaled by their own magnitude: z must not decide it, or a
+  // horizontal part tiny next to z would be lost. θ = 0 on the z axis, where
+  // atan2(±0, ±0) is NaN in xsimd and ±0/±π in libm.
+  const T horizontal = max(abs(x), abs(y));
+  const auto kh = detail::exact_scale_for(horizontal);
+  T theta = select(horizontal > zero, detail::atan2(y * kh.to, x * kh.to), zero);
   theta = select(theta >= pi, -pi, theta);
-  // φ and r from the coordinates scaled by their largest magnitude, so that
-  // no square underflows or overflows; φ = 0 at the origin.
-  const auto s = detail::scale_by_max(x, y, z);
-  const T rho2 = s.x * s.x + s.y * s.y;
-  const T phi = select(s.m > zero, atan2(s.z, sqrt(rho2)), zero);
-  const T r = s.m * sqrt(rho2 + s.z * s.z);
+
+  // φ and r from (x, y, z) scaled by the largest magnitude; φ = 0 at the origin.
+  const T m = max(horizontal, abs(z));
+  const auto k = detail::exact_scale_for(m);
+  const T xs = x * k.to, ys = y * k.to, zs = z * k.to;
+  const T rho2 = xs * xs + ys * ys;
+  const T phi = select(m > zero, detail::atan2(zs, sqrt(rho2)), zero);
+  const T r = sqrt(rho2 + zs * zs) * k.from;
 
   const auto finite = detail::all_finite(x, y, z);
   return {select(finite, theta, nan), select(finite, phi, nan), select(finite, r, nan)};

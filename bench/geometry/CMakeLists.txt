@@ -1,0 +1,1 @@
+sphereocc_add_benchmark(erp erp_bench.cpp)
