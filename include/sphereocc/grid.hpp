@@ -1,0 +1,7 @@
+// Voxel grids: index maths, voxelisation, sparse ↔ dense, per-voxel volumes.
+#pragma once
+
+#include "sphereocc/grid/sparse.hpp"
+#include "sphereocc/grid/voxel_grid.hpp"
+#include "sphereocc/grid/voxelize.hpp"
+#include "sphereocc/grid/volumes.hpp"

@@ -1,0 +1,4 @@
+sphereocc_add_test(voxel_grid_test voxel_grid_test.cpp)
+sphereocc_add_test(voxelize_test voxelize_test.cpp)
+sphereocc_add_test(sparse_test sparse_test.cpp)
+sphereocc_add_test(volumes_test volumes_test.cpp)
