@@ -1,0 +1,73 @@
+// Point clouds as raw float32 .bin files (KITTI, nuScenes LiDAR sweeps).
+//
+// Format: no header; consecutive records of `floats_per_point` little-endian
+// float32 values: 4 for KITTI (x, y, z, reflectance), 5 for nuScenes
+// (x, y, z, intensity, ring index). Coordinates in the sensor frame, metres.
+// Values are not checked: NaN and Inf are returned as stored (the geometry
+// functions define what they do with them).
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstring>
+#include <filesystem>
+#include <span>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "sphereocc/io/detail/file.hpp"
+#include "sphereocc/io/error.hpp"
+
+namespace sphereocc::io {
+
+inline constexpr std::size_t kitti_floats_per_point = 4;
+inline constexpr std::size_t nuscenes_floats_per_point = 5;
+
+// Points as records of floats_per_point floats, point-major.
+// Invariant: values.size() is a multiple of floats_per_point (≥ 1).
+struct point_cloud {
+  std::vector<float> values;
+  std::size_t floats_per_point = kitti_floats_per_point;
+
+  // Returns: the number of points.
+  std::size_t size() const noexcept { return floats_per_point == 0 ? 0 : values.size() / floats_per_point; }
+  // Returns: the floats of point i. Precondition: i < size().
+  std::span<const float> point(std::size_t i) const noexcept {
+    return std::span(values).subspan(i * floats_per_point, floats_per_point);
+  }
+};
+
+// Reads a float32 point cloud .bin; an empty file is a cloud of 0 points.
+// Returns: the points with the given record size.
+// Throws: std::invalid_argument when floats_per_point is 0; io_error naming
+// the file when it cannot be read or its size is not a multiple of the
+// record size (4 · floats_per_point bytes).
+inline point_cloud read_point_cloud_bin(const std::filesystem::path& path, std::size_t floats_per_point) {
+  if (floats_per_point == 0) throw std::invalid_argument("read_point_cloud_bin: floats_per_point is 0");
+  const detail::mapped_file file(path);
+  const auto bytes = file.bytes();
+  const std::size_t record = floats_per_point * sizeof(float);
+  if (bytes.size() % record != 0) {
+    throw io_error(path.string(), "size " + std::to_string(bytes.size()) + " bytes is not a multiple of the " +
+                                      std::to_string(record) + "-byte record of " + std::to_string(floats_per_point) +
+                                      " float32 values");
+  }
+  point_cloud cloud{std::vector<float>(bytes.size() / sizeof(float)), floats_per_point};
+  if (!bytes.empty()) std::memcpy(cloud.values.data(), bytes.data(), bytes.size());
+  return cloud;
+}
+
+// Writes `cloud` as a float32 .bin (through a temporary file, renamed).
+// Throws: io_error naming the file when cloud breaks its invariant or the
+// file cannot be written.
+inline void write_point_cloud_bin(const std::filesystem::path& path, const point_cloud& cloud) {
+  if (cloud.floats_per_point == 0 || cloud.values.size() % cloud.floats_per_point != 0) {
+    throw io_error(path.string(), std::to_string(cloud.values.size()) + " values are not whole points of " +
+                                      std::to_string(cloud.floats_per_point) + " floats");
+  }
+  const std::array<std::span<const std::byte>, 1> pieces{std::as_bytes(std::span(cloud.values))};
+  detail::write_file(path, pieces);
+}
+
+}  // namespace sphereocc::io
