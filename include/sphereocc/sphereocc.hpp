@@ -2,3 +2,4 @@
 #pragma once
 
 #include "sphereocc/geometry.hpp"
+#include "sphereocc/sim.hpp"

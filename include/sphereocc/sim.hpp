@@ -1,0 +1,4 @@
+// Synthetic sensors and scenes.
+#pragma once
+
+#include "sphereocc/sim/lidar.hpp"
