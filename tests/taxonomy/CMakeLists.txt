@@ -1,0 +1,3 @@
+sphereocc_add_test(semantic_hierarchy_test semantic_hierarchy_test.cpp)
+sphereocc_add_test(bev_classes_test bev_classes_test.cpp)
+sphereocc_add_test(scene_taxonomy_test scene_taxonomy_test.cpp)
