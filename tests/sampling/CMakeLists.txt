@@ -1,0 +1,1 @@
+sphereocc_add_test(grid_sample_test grid_sample_test.cpp)
