@@ -5,7 +5,8 @@ maps, odd and degenerate sizes; grid coordinates s in [-0.5, 1.5] mixed with
 exact pixel centres, pixel edges and +-1) and emits, per case i:
   i.input [N, C, H, W], i.grid [N, Ho, Wo, 2]
   i.out.<mode>.<padding>.<align>   torch grid_sample, same dtype
-  i.mag.<padding>.<align>          grid_sample(|input|) in float64: the sum of
+  i.mag.<padding>.<align>          grid_sample(|input|) in float64 at the pixel
+                                   coordinates computed in dtype: the sum of
                                    |weight * value| that bounds rounding
   i.wrap.<mode>.<vertical>.<align> the 360-degree wrap reference: bilinear is
                                    torch grid_sample (float64) on the map tiled
@@ -104,6 +105,14 @@ def wrap_reference(inp, grid, mode, vertical, align, dtype):
                              align_corners=align).numpy()
 
 
+def exact_grid(inp, grid, align, dtype):
+    """The float64 grid whose pixel coordinates are those computed in dtype."""
+    h, w = inp.shape[2:]
+    gx = normalised(pixel(grid[..., 0], w, align, dtype).astype(np.float64), w, align)
+    gy = normalised(pixel(grid[..., 1], h, align, dtype).astype(np.float64), h, align)
+    return torch.from_numpy(np.stack([gx, gy], axis=-1))
+
+
 def emit_case(name, inp, grid, dtype, wrap):
     emit(f"{name}.input", inp)
     emit(f"{name}.grid", grid)
@@ -115,8 +124,8 @@ def emit_case(name, inp, grid, dtype, wrap):
                     out = F.grid_sample(t_inp, t_grid, mode=mode, padding_mode=padding, align_corners=bool(align))
                     emit(f"{name}.out.{mode}.{padding}.{align}", out.numpy())
                     if mode == "bilinear":
-                        mag = F.grid_sample(t_inp.double().abs(), t_grid.double(), mode=mode, padding_mode=padding,
-                                            align_corners=bool(align))
+                        mag = F.grid_sample(t_inp.double().abs(), exact_grid(inp, grid, bool(align), dtype),
+                                            mode=mode, padding_mode=padding, align_corners=bool(align))
                         emit(f"{name}.mag.{padding}.{align}", mag.numpy())
     if wrap:
         for mode in MODES:
