@@ -1,1 +1,2 @@
 sphereocc_add_test(grid_sample_test grid_sample_test.cpp)
+sphereocc_add_test(deformable_attention_test deformable_attention_test.cpp)

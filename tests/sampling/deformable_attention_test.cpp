@@ -1,0 +1,200 @@
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "sampling/support.hpp"
+#include "sphereocc/sampling/deformable_attention.hpp"
+
+using namespace sphereocc;
+using namespace sphereocc::test;
+
+namespace {
+
+constexpr int oracle_seed = 11;
+
+template <class T>
+const oracle_result& msda_oracle() {
+  return cached_oracle("tools/sampling_msda.py", "--seed " + std::to_string(oracle_seed) + " --dtype " + dtype_flag<T>());
+}
+
+template <class T>
+struct msda_case {
+  deformable_attention_shape shape;
+  std::vector<attention_level> levels;
+  std::vector<T> value, loc, attn;
+};
+
+template <class T>
+msda_case<T> load_case(const oracle_result& r, const std::string& name) {
+  msda_case<T> c;
+  const auto& v = array_of(r, name + ".value").shape;
+  const auto& loc = array_of(r, name + ".loc").shape;
+  c.shape = {v[0], loc[1], v[2], v[3], loc[4], v[1]};
+  const auto shapes = oracle_values<std::int64_t>(r, name + ".shapes");
+  const auto start = oracle_values<std::int64_t>(r, name + ".start");
+  for (std::size_t l = 0; l < start.size(); ++l) c.levels.push_back({shapes[2 * l], shapes[2 * l + 1], start[l]});
+  c.value = oracle_values<T>(r, name + ".value");
+  c.loc = oracle_values<T>(r, name + ".loc");
+  c.attn = oracle_values<T>(r, name + ".attn");
+  return c;
+}
+
+template <class T>
+std::vector<T> run(const msda_case<T>& c, sampling_padding padding, thread_pool& pool = default_pool()) {
+  const auto& s = c.shape;
+  std::vector<T> out(static_cast<std::size_t>(s.batch * s.queries * s.heads * s.head_dim), T(-12345));
+  multi_scale_deformable_attention<T>(c.value, c.levels, c.loc, c.attn, out, s, padding, pool);
+  return out;
+}
+
+std::int64_t case_count(const oracle_result& r) { return oracle_values<std::int64_t>(r, "cases")[0]; }
+
+}  // namespace
+
+TEMPLATE_TEST_CASE("deformable attention matches mmcv's PyTorch algorithm", "[msda]", float, double) {
+  using T = TestType;
+  INFO("oracle seed " << oracle_seed << ", dtype " << dtype_flag<T>());
+  const auto& r = msda_oracle<T>();
+  double worst = 0;
+  for (std::int64_t i = 0; i < case_count(r); ++i) {
+    const std::string name = std::to_string(i);
+    const auto c = load_case<T>(r, name);
+    INFO("case " << name << ": heads " << c.shape.heads << ", dim " << c.shape.head_dim << ", points "
+                 << c.shape.points << ", levels " << c.levels.size());
+    const auto ours = run(c, sampling_padding::zeros());
+    const auto ref = oracle_values<double>(r, name + ".out");
+    const auto cmp = compare_to_reference(ours, ref, oracle_values<double>(r, name + ".mag"));
+    INFO("worst element " << cmp.worst << ": ours " << ours[cmp.worst] << ", mmcv " << ref[cmp.worst]);
+    CHECK(cmp.compared == ref.size());
+    CHECK(cmp.max_error <= sampler_rtol<T>);
+    worst = std::max(worst, cmp.max_error);
+  }
+  WARN("deformable attention vs mmcv algorithm, " << dtype_flag<T>() << ": max |err| / magnitude = " << worst);
+}
+
+TEMPLATE_TEST_CASE("deformable attention wrap_x matches the tiled-map reference", "[msda][wrap]", float, double) {
+  using T = TestType;
+  INFO("oracle seed " << oracle_seed << ", dtype " << dtype_flag<T>());
+  const auto& r = msda_oracle<T>();
+  double worst = 0;
+  for (std::int64_t i = 0; i < case_count(r); ++i) {
+    const std::string name = std::to_string(i);
+    const auto c = load_case<T>(r, name);
+    INFO("case " << name);
+    const auto ours = run(c, sampling_padding::wrap_x());
+    const auto ref = oracle_values<double>(r, name + ".wrap");
+    // As in grid_sample_test: the float64 reference's own pixel coordinate is
+    // up to 4 ulp(5 W) off, times the difference of two taps.
+    auto mag = oracle_values<double>(r, name + ".wrapmag");
+    double max_abs = 0, widest = 0;
+    for (const T v : c.value) max_abs = std::max(max_abs, std::abs(static_cast<double>(v)));
+    for (const auto& l : c.levels) widest = std::max(widest, static_cast<double>(l.width));
+    const double shift = 4 * std::numeric_limits<double>::epsilon() * 5.0 * widest;
+    for (auto& m : mag) m += 2 * max_abs * shift / sampler_rtol<T>;
+    const auto cmp = compare_to_reference(ours, ref, mag);
+    INFO("worst element " << cmp.worst << ": ours " << ours[cmp.worst] << ", reference " << ref[cmp.worst]);
+    CHECK(cmp.max_error <= sampler_rtol<T>);
+    worst = std::max(worst, cmp.max_error);
+  }
+  WARN("deformable attention wrap_x vs tiled reference, " << dtype_flag<T>() << ": max error = " << worst);
+}
+
+TEMPLATE_TEST_CASE("deformable attention is bit-identical at 1 and 2 threads", "[msda][threads]", float, double) {
+  using T = TestType;
+  const auto& r = msda_oracle<T>();
+  thread_pool one(1), two(2);
+  for (const char* name : {"0", "3"}) {
+    const auto c = load_case<T>(r, name);
+    for (const auto padding : {sampling_padding::zeros(), sampling_padding::wrap_x()}) {
+      const auto a = run(c, padding, one), b = run(c, padding, two);
+      CHECK(std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0);
+    }
+  }
+}
+
+TEMPLATE_TEST_CASE("deformable attention: non-finite locations and weights", "[msda][edge]", float, double) {
+  using T = TestType;
+  constexpr T nan = std::numeric_limits<T>::quiet_NaN(), inf = std::numeric_limits<T>::infinity();
+  // One 2 × 4 map, one head of width 3 (the runtime-width path) and of width
+  // 8 (a register tile), value = 10 · row + column + 1 + 100 · channel.
+  for (const std::int64_t dim : {3, 8}) {
+    INFO("head_dim " << dim);
+    const std::vector<attention_level> levels = {{2, 4, 0}};
+    std::vector<T> value(static_cast<std::size_t>(8 * dim));
+    for (std::int64_t y = 0; y < 2; ++y)
+      for (std::int64_t x = 0; x < 4; ++x)
+        for (std::int64_t c = 0; c < dim; ++c)
+          value[static_cast<std::size_t>((y * 4 + x) * dim + c)] = T(10 * y + x + 1 + 100 * c);
+    const deformable_attention_shape shape{1, 1, 1, dim, 2, 8};
+    const auto attend = [&](std::vector<T> loc, std::vector<T> attn, sampling_padding padding) {
+      std::vector<T> out(static_cast<std::size_t>(dim));
+      multi_scale_deformable_attention<T>(value, levels, loc, attn, out, shape, padding);
+      return out;
+    };
+    // The centre of pixel (row 1, column 2) is s = ((2 + 0.5) / 4, (1 + 0.5) / 2).
+    const T cx = T(0.625), cy = T(0.75);
+    for (const T bad : {nan, inf, -inf, T(3e38), T(-3e38), T(0x1p31)})
+      for (const auto padding : {sampling_padding::zeros(), sampling_padding::wrap_x()}) {
+        INFO("bad coordinate " << bad << ", wrap " << (padding.x == edge_rule::wrap));
+        // Point 0 at a pixel centre with weight 1, point 1 at the bad
+        // coordinate: it contributes nothing (wrap: huge finite x reduces
+        // exactly, so only y is made bad there).
+        const auto out = attend({cx, cy, cx, bad}, {T(1), T(0.5)}, padding);
+        for (std::int64_t c = 0; c < dim; ++c) CHECK(out[static_cast<std::size_t>(c)] == T(13 + 100 * c));
+        if (padding.x == edge_rule::zeros) {
+          const auto out_x = attend({cx, cy, bad, cy}, {T(1), T(0.5)}, padding);
+          for (std::int64_t c = 0; c < dim; ++c) CHECK(out_x[static_cast<std::size_t>(c)] == T(13 + 100 * c));
+        }
+      }
+    // A NaN weight on a sample outside the map is never multiplied (the CUDA
+    // kernel's rule); on a sample inside it makes the output NaN.
+    const auto outside = attend({cx, cy, T(1.5), cy}, {T(1), nan}, sampling_padding::zeros());
+    CHECK(outside[0] == T(13));
+    const auto inside = attend({cx, cy, cx, cy}, {T(1), nan}, sampling_padding::zeros());
+    CHECK(std::isnan(inside[0]));
+    // Wrap: s_x = 1 + 0.625 is the same pixel centre one period to the right.
+    const auto wrapped = attend({cx + 1, cy, cx - 1, cy}, {T(1), T(1)}, sampling_padding::wrap_x());
+    CHECK(wrapped[0] == T(26));
+  }
+}
+
+TEST_CASE("deformable attention rejects inconsistent shapes and levels", "[msda][errors]") {
+  const deformable_attention_shape shape{1, 2, 1, 4, 1, 6};
+  std::vector<float> value(24, 1.0f), loc(2 * 2, 0.5f), attn(2, 1.0f), out(8, -1.0f);
+  const std::vector<attention_level> levels = {{2, 3, 0}};
+  CHECK_NOTHROW(multi_scale_deformable_attention<float>(value, levels, loc, attn, out, shape));
+  std::fill(out.begin(), out.end(), -1.0f);
+  using levels_t = std::vector<attention_level>;
+  CHECK_THROWS_AS(multi_scale_deformable_attention<float>(value, levels_t{{2, 3, 1}}, loc, attn, out, shape),
+                  std::invalid_argument);
+  CHECK_THROWS_AS(multi_scale_deformable_attention<float>(value, levels_t{{2, 3, -1}}, loc, attn, out, shape),
+                  std::invalid_argument);
+  CHECK_THROWS_AS(multi_scale_deformable_attention<float>(value, levels_t{{-2, -3, 0}}, loc, attn, out, shape),
+                  std::invalid_argument);
+  CHECK_THROWS_AS(multi_scale_deformable_attention<float>(
+                      value, levels_t{{2, 3, std::numeric_limits<std::int64_t>::max()}}, loc, attn, out, shape),
+                  std::invalid_argument);
+  CHECK_THROWS_AS(multi_scale_deformable_attention<float>(std::span(value).first(23), levels, loc, attn, out, shape),
+                  std::invalid_argument);
+  CHECK_THROWS_AS(multi_scale_deformable_attention<float>(value, levels, std::span(loc).first(3), attn, out, shape),
+                  std::invalid_argument);
+  CHECK_THROWS_AS(multi_scale_deformable_attention<float>(value, levels, loc, std::span(attn).first(1), out, shape),
+                  std::invalid_argument);
+  CHECK_THROWS_AS(multi_scale_deformable_attention<float>(value, levels, loc, attn, std::span(out).first(7), shape),
+                  std::invalid_argument);
+  CHECK_THROWS_AS(multi_scale_deformable_attention<float>(value, levels, loc, attn, out, shape,
+                                                          {edge_rule::wrap, edge_rule::wrap}),
+                  std::invalid_argument);
+  CHECK(out == std::vector<float>(8, -1.0f));
+  // No levels, or an empty level: the queries attend to nothing.
+  std::vector<float> none;
+  multi_scale_deformable_attention<float>(value, levels_t{}, none, none, out, shape);
+  CHECK(out == std::vector<float>(8, 0.0f));
+  std::fill(out.begin(), out.end(), -1.0f);
+  multi_scale_deformable_attention<float>(value, levels_t{{0, 3, 6}}, loc, attn, out, shape);
+  CHECK(out == std::vector<float>(8, 0.0f));
+}
