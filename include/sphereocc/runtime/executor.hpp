@@ -1,0 +1,294 @@
+// Runs a planned graph: one arena for the intermediates (allocated once, at
+// construction), one scratch buffer per thread, fresh output tensors per run.
+// A run allocates nothing else (no page faults on the hot path after the
+// first run touched the arena).
+//
+// Peak memory of a run = arena + outputs + threads × scratch, plus the
+// weights the graph's constants view (reported by memory_report()).
+// Results are bit-identical for the same inputs at any thread count: every
+// kernel splits work by the problem, not by the threads.
+#pragma once
+
+#include <algorithm>
+#include <chrono>
+#include <cstring>
+#include <span>
+#include <cstdio>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "sphereocc/detail/parallel.hpp"
+#include "sphereocc/runtime/graph.hpp"
+#include "sphereocc/runtime/kernels/conv.hpp"
+#include "sphereocc/runtime/kernels/elementwise.hpp"
+#include "sphereocc/runtime/kernels/layout.hpp"
+#include "sphereocc/runtime/kernels/norm.hpp"
+#include "sphereocc/runtime/kernels/pool.hpp"
+#include "sphereocc/runtime/planner.hpp"
+
+namespace sphereocc::rt {
+
+struct node_profile {
+  double seconds = 0;
+  std::int64_t flops = 0;
+  std::int64_t bytes = 0;  // read and written
+  std::int64_t runs = 0;
+};
+
+struct memory_report {
+  std::int64_t arena = 0, outputs = 0, scratch = 0, constants = 0, unplanned = 0;
+};
+
+class executor {
+ public:
+  // Plans g and allocates the arena and scratch. The graph must outlive the executor.
+  explicit executor(const graph& g, thread_pool& pool = default_pool())
+      : graph_(g), pool_(pool), plan_(make_plan(g)), profile_(g.nodes().size()) {
+    arena_ = allocate_storage(static_cast<std::size_t>(plan_.arena_bytes));
+    const std::size_t floats = pool.size() * static_cast<std::size_t>(plan_.scratch_floats_per_thread);
+    scratch_storage_ = allocate_storage(floats * sizeof(float));
+    scratch_ = {reinterpret_cast<float*>(scratch_storage_.get()), floats};
+  }
+
+  const rt::plan& plan() const { return plan_; }
+
+  memory_report memory() const {
+    memory_report m{plan_.arena_bytes, plan_.output_bytes,
+                    static_cast<std::int64_t>(scratch_.size_bytes()), 0, plan_.unplanned_bytes};
+    for (const auto& n : graph_.nodes())
+      if (n.kind == op_kind::constant) m.constants += static_cast<std::int64_t>(n.value.bytes());
+    return m;
+  }
+
+  // Runs the graph on `inputs` (by graph input name).
+  // Returns: the graph outputs by name, owned by the caller.
+  // Throws graph_error for a missing, unknown or mis-shaped input.
+  std::map<std::string, tensor> run(const std::map<std::string, tensor>& inputs) {
+    const auto& nodes = graph_.nodes();
+    std::vector<tensor> values(nodes.size());
+    for (const auto& [name, t] : inputs) {
+      bool known = false;
+      for (auto i : graph_.inputs()) known = known || nodes[i].name == name;
+      if (!known) throw graph_error("run: '" + name + "' is not an input of the graph");
+    }
+    for (std::size_t i = 0; i < nodes.size(); ++i) {
+      const auto& n = nodes[i];
+      switch (plan_.where[i]) {
+        case storage::input: {
+          if (plan_.root[i] != i) break;
+          const auto it = inputs.find(n.name);
+          if (it == inputs.end()) throw graph_error("run: input '" + n.name + "' is missing");
+          if (it->second.type() != n.type || !(it->second.shape() == n.shape))
+            throw graph_error("run: input '" + n.name + "' is " + dtype_name(it->second.type()) +
+                              it->second.shape().str() + ", the graph needs " + dtype_name(n.type) + n.shape.str());
+          values[i] = it->second;
+          break;
+        }
+        case storage::constant:
+          if (plan_.root[i] == i) values[i] = n.value;
+          break;
+        case storage::arena:
+          if (plan_.root[i] == i) values[i] = tensor::view(n.type, n.shape, arena_.get() + plan_.offset[i], n.name);
+          break;
+        case storage::output:
+          if (plan_.root[i] == i) values[i] = tensor::empty(n.type, n.shape, n.name);
+          break;
+      }
+      if (plan_.root[i] != i) values[i] = values[plan_.root[i]].reshaped(n.shape);
+      if (n.kind == op_kind::input || n.kind == op_kind::constant || n.kind == op_kind::reshape) continue;
+      const auto start = std::chrono::steady_clock::now();
+      execute(n, values, values[i]);
+      auto& prof = profile_[i];
+      prof.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      prof.runs += 1;
+      prof.flops = flops(n);
+      prof.bytes = static_cast<std::int64_t>(values[i].bytes());
+      for (auto in : n.inputs)
+        if (in != no_node) prof.bytes += static_cast<std::int64_t>(values[in].bytes());
+    }
+    std::map<std::string, tensor> out;
+    for (auto o : graph_.outputs()) {
+      tensor t = values[o];
+      if (plan_.where[o] != storage::output || plan_.root[o] != o) {
+        tensor copy = tensor::empty(t.type(), t.shape(), nodes[o].name);
+        std::memcpy(copy.raw(), t.raw(), t.bytes());
+        t = std::move(copy);
+      }
+      t.set_name(nodes[o].name);
+      out.emplace(nodes[o].name, std::move(t));
+    }
+    return out;
+  }
+
+  const std::vector<node_profile>& profile() const { return profile_; }
+  void reset_profile() { profile_.assign(profile_.size(), {}); }
+
+  // Returns: the per-node profile as a text table (mean time per run, GFLOP/s,
+  // GB/s), slowest first, with totals.
+  std::string profile_table() const {
+    const auto& nodes = graph_.nodes();
+    std::vector<std::size_t> order;
+    double total = 0;
+    for (std::size_t i = 0; i < nodes.size(); ++i)
+      if (profile_[i].runs) {
+        order.push_back(i);
+        total += profile_[i].seconds / static_cast<double>(profile_[i].runs);
+      }
+    std::sort(order.begin(), order.end(), [&](auto a, auto b) {
+      return profile_[a].seconds / static_cast<double>(profile_[a].runs) >
+             profile_[b].seconds / static_cast<double>(profile_[b].runs);
+    });
+    std::string table;
+    char line[256];
+    std::snprintf(line, sizeof line, "%-40s %-18s %-22s %10s %6s %9s %8s\n", "node", "op", "shape", "ms", "%",
+                  "GFLOP/s", "GB/s");
+    table += line;
+    for (auto i : order) {
+      const auto& p = profile_[i];
+      const double t = p.seconds / static_cast<double>(p.runs);
+      std::snprintf(line, sizeof line, "%-40.40s %-18.18s %-22.22s %10.3f %6.1f %9.1f %8.1f\n", nodes[i].name.c_str(),
+                    display_op(nodes[i]).c_str(), nodes[i].shape.str().c_str(), t * 1e3, 100 * t / total,
+                    static_cast<double>(p.flops) / t * 1e-9, static_cast<double>(p.bytes) / t * 1e-9);
+      table += line;
+    }
+    std::snprintf(line, sizeof line, "%-82s %10.3f\n", "total", total * 1e3);
+    return table + line;
+  }
+
+ private:
+  std::int64_t flops(const node& n) const {
+    const auto& in = [&](std::size_t k) -> const rt::shape& { return graph_.at(n.inputs[k]).shape; };
+    switch (n.kind) {
+      case op_kind::conv2d:
+      case op_kind::conv3d:
+        return 2 * (n.shape.numel() / n.shape.back()) * in(1).numel();
+      case op_kind::conv_transpose3d:
+        return 2 * in(0).numel() / in(0).back() * in(1).numel();
+      case op_kind::linear:
+        return 2 * (n.shape.numel() / n.shape.back()) * in(1).numel();
+      case op_kind::custom:
+        return std::get<custom_op>(n.attrs).flops;
+      default:
+        return n.shape.numel();
+    }
+  }
+
+  static const float* optional(const std::vector<tensor>& v, node_id id) {
+    return id == no_node ? nullptr : v[id].data<float>();
+  }
+
+  void execute(const node& n, const std::vector<tensor>& v, tensor& out) {
+    const auto& x = v[n.inputs.empty() ? 0 : n.inputs[0]];
+    switch (n.kind) {
+      case op_kind::conv2d:
+      case op_kind::conv3d: {
+        const float* w = v[n.inputs[1]].data<float>();
+        if (n.kind == op_kind::conv2d)
+          kernels::conv<2>(conv_problem_of<2>(graph_, n), x.data<float>(), w, optional(v, n.inputs[2]),
+                           out.data<float>(), pool_, scratch_);
+        else
+          kernels::conv<3>(conv_problem_of<3>(graph_, n), x.data<float>(), w, optional(v, n.inputs[2]),
+                           out.data<float>(), pool_, scratch_);
+        break;
+      }
+      case op_kind::conv_transpose3d: {
+        const auto& s = x.shape();
+        kernels::conv_transpose3d_k2s2(s[0], {s[1], s[2], s[3]}, s[4], out.shape().back(), x.data<float>(),
+                                       v[n.inputs[1]].data<float>(), optional(v, n.inputs[2]), out.data<float>(),
+                                       pool_, scratch_);
+        break;
+      }
+      case op_kind::linear: {
+        const auto& w = v[n.inputs[1]].shape();
+        kernels::linear(x.numel() / w[0], w[0], w[1], x.data<float>(), v[n.inputs[1]].data<float>(),
+                        optional(v, n.inputs[2]), out.data<float>(), pool_);
+        break;
+      }
+      case op_kind::layer_norm: {
+        const auto c = x.shape().back();
+        kernels::layer_norm(x.numel() / c, c, x.data<float>(), optional(v, n.inputs[1]), optional(v, n.inputs[2]),
+                            std::get<norm_attrs>(n.attrs).eps, out.data<float>(), pool_);
+        break;
+      }
+      case op_kind::group_norm: {
+        const auto& s = x.shape();
+        const auto& a = std::get<norm_attrs>(n.attrs);
+        kernels::group_norm(s[0], x.numel() / (s[0] * s.back()), s.back(), a.groups, x.data<float>(),
+                            optional(v, n.inputs[1]), optional(v, n.inputs[2]), a.eps, out.data<float>(), pool_);
+        break;
+      }
+      case op_kind::unary:
+        kernels::unary(std::get<kernels::unary_op>(n.attrs), x.numel(), x.data<float>(), out.data<float>(), pool_);
+        break;
+      case op_kind::binary: {
+        const auto& b = v[n.inputs[1]];
+        kernels::binary(std::get<kernels::binary_op>(n.attrs), x.shape(), x.data<float>(), b.shape(),
+                        b.data<float>(), out.data<float>(), pool_);
+        break;
+      }
+      case op_kind::softmax: {
+        const auto c = x.shape().back();
+        kernels::softmax(x.numel() / c, c, x.data<float>(), out.data<float>(), pool_);
+        break;
+      }
+      case op_kind::max_pool2d: {
+        const auto& s = x.shape();
+        const auto& a = std::get<pool_attrs>(n.attrs);
+        kernels::max_pool2d(s[0], s[1], s[2], s[3], a.kernel, a.stride, a.padding, x.data<float>(), out.data<float>(),
+                            pool_);
+        break;
+      }
+      case op_kind::upsample_nearest: {
+        const auto& s = x.shape();
+        const auto& f = std::get<resample_attrs>(n.attrs).factor;
+        if (f.size() == 1)
+          kernels::upsample_nearest<1>(s[0], {s[1]}, {f[0]}, s.back(), x.data<float>(), out.data<float>(), pool_);
+        else if (f.size() == 2)
+          kernels::upsample_nearest<2>(s[0], {s[1], s[2]}, {f[0], f[1]}, s.back(), x.data<float>(), out.data<float>(),
+                                       pool_);
+        else
+          kernels::upsample_nearest<3>(s[0], {s[1], s[2], s[3]}, {f[0], f[1], f[2]}, s.back(), x.data<float>(),
+                                       out.data<float>(), pool_);
+        break;
+      }
+      case op_kind::concat: {
+        const auto& b = v[n.inputs[1]];
+        const auto ca = x.shape().back(), cb = b.shape().back();
+        kernels::concat_last(x.numel() / ca, ca, x.data<float>(), cb, b.data<float>(), out.data<float>(), pool_);
+        break;
+      }
+      case op_kind::permute:
+        kernels::permute(x.shape(), std::get<permute_attrs>(n.attrs).perm, dtype_size(x.type()), x.raw(), out.raw(),
+                         pool_);
+        break;
+      case op_kind::gather_rows:
+        kernels::gather_rows(x.shape()[0], x.shape()[1], x.data<float>(), v[n.inputs[1]].values<std::int64_t>(),
+                             out.data<float>(), pool_);
+        break;
+      case op_kind::scatter_rows:
+        kernels::scatter_rows(out.shape()[0], x.shape()[1], x.data<float>(), v[n.inputs[1]].values<std::int64_t>(),
+                              out.data<float>(), pool_);
+        break;
+      case op_kind::custom: {
+        std::vector<const tensor*> ins;
+        for (auto i : n.inputs) ins.push_back(&v[i]);
+        std::get<custom_op>(n.attrs).run(ins, out, pool_, scratch_);
+        break;
+      }
+      case op_kind::input:
+      case op_kind::constant:
+      case op_kind::reshape:
+        break;
+    }
+  }
+
+  const graph& graph_;
+  thread_pool& pool_;
+  rt::plan plan_;
+  std::shared_ptr<std::byte> arena_, scratch_storage_;
+  std::span<float> scratch_;
+  std::vector<node_profile> profile_;
+};
+
+}  // namespace sphereocc::rt

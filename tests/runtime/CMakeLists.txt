@@ -1,0 +1,2 @@
+sphereocc_add_test(ops_test ops_test.cpp)
+sphereocc_add_test(graph_test graph_test.cpp)
