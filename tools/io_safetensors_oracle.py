@@ -24,7 +24,6 @@ import os
 import struct
 
 import numpy as np
-import torch
 
 from oracle_io import emit, end
 
@@ -50,9 +49,9 @@ def draw_data(rng, dtype, shape):
         if n >= 3:
             a[:3] = [np.nan, np.inf, -0.0]
         return a.tobytes()
-    if dtype == "BF16":
-        t = torch.from_numpy(rng.standard_normal(size=n).astype(np.float32)).to(torch.bfloat16)
-        return t.view(torch.int16).numpy().astype("<i2").tobytes()
+    if dtype == "BF16":  # float32 rounded to its top 16 bits, to nearest even
+        bits = rng.standard_normal(size=n).astype("<f4").view("<u4").astype(np.uint64)
+        return ((bits + 0x7FFF + ((bits >> 16) & 1)) >> 16).astype("<u2").tobytes()
     if dtype == "C64":
         return rng.standard_normal(size=2 * n).astype("<f4").tobytes()
     return rng.integers(0, 256, size=n * BITS[dtype] // 8, dtype=np.uint8).tobytes()  # fp8/fp4/fp6: any bits

@@ -103,28 +103,26 @@ TEST_CASE("read_safetensors reads an independent writer's files; write_safetenso
   CHECK(reference.copied_bytes() == 0);
   CHECK(reference.name() == (dir / "reference.safetensors").string());
 
-  SECTION("misaligned data is copied, aligned") {
-    const auto unaligned = io::read_safetensors(dir / "unaligned.safetensors");
-    check_same(unaligned, expected);
-    CHECK(unaligned.copied_bytes() > 0);
-  }
-  SECTION("entries in any order, whitespace, unknown fields") {
-    check_same(io::read_safetensors(dir / "unsorted.safetensors"), expected);
-  }
-  SECTION("the writer reproduces the reference bytes, and round trips") {
-    const std::vector<io::tensor_view> tensors(reference.tensors().rbegin(), reference.tensors().rend());
-    CHECK(io::serialize_safetensors(tensors, reference.metadata()) == file_bytes(dir / "reference.safetensors"));
-    io::write_safetensors(dir / "ours.safetensors", tensors, reference.metadata());
-    CHECK(file_bytes(dir / "ours.safetensors") == file_bytes(dir / "reference.safetensors"));
-    check_same(io::read_safetensors(dir / "ours.safetensors"), expected);
-  }
-  SECTION("rewriting the mapped file keeps the views of the old one") {
-    auto mapped = io::read_safetensors(dir / "unsorted.safetensors");
-    const auto before = bytes_of(mapped.at("layer.0.weight").data);
-    io::write_safetensors(dir / "unsorted.safetensors", mapped.tensors(), mapped.metadata());
-    CHECK(bytes_of(mapped.at("layer.0.weight").data) == before);
-    check_same(io::read_safetensors(dir / "unsorted.safetensors"), expected);
-  }
+  // Misaligned data is copied, aligned.
+  const auto unaligned = io::read_safetensors(dir / "unaligned.safetensors");
+  check_same(unaligned, expected);
+  CHECK(unaligned.copied_bytes() > 0);
+  // Entries in any order, whitespace, unknown fields.
+  check_same(io::read_safetensors(dir / "unsorted.safetensors"), expected);
+
+  // The writer reproduces the reference bytes, and round trips.
+  const std::vector<io::tensor_view> tensors(reference.tensors().rbegin(), reference.tensors().rend());
+  CHECK(io::serialize_safetensors(tensors, reference.metadata()) == file_bytes(dir / "reference.safetensors"));
+  io::write_safetensors(dir / "ours.safetensors", tensors, reference.metadata());
+  CHECK(file_bytes(dir / "ours.safetensors") == file_bytes(dir / "reference.safetensors"));
+  check_same(io::read_safetensors(dir / "ours.safetensors"), expected);
+
+  // Rewriting the mapped file keeps the views of the old one.
+  const auto mapped = io::read_safetensors(dir / "unsorted.safetensors");
+  const auto before = bytes_of(mapped.at("layer.0.weight").data);
+  io::write_safetensors(dir / "unsorted.safetensors", mapped.tensors(), mapped.metadata());
+  CHECK(bytes_of(mapped.at("layer.0.weight").data) == before);
+  check_same(io::read_safetensors(dir / "unsorted.safetensors"), expected);
 }
 
 // The byte strings of upstream's own tests (safetensors/src/tensor.rs), with

@@ -284,10 +284,12 @@ class safetensors_file {
 
  private:
   friend safetensors_file parse_safetensors(std::span<const std::byte>, const std::string&);
+  friend safetensors_file parse_safetensors(std::vector<std::byte>&&, const std::string&);
   friend safetensors_file read_safetensors(const std::filesystem::path&);
 
   std::string name_;
   std::optional<detail::mapped_file> file_;
+  std::vector<std::byte> owned_;  // the buffer given to parse_safetensors by value
   std::vector<std::vector<std::byte>> copies_;
   std::size_t copied_bytes_ = 0;
   std::vector<tensor_view> tensors_;
@@ -296,8 +298,9 @@ class safetensors_file {
 };
 
 // Parses a whole safetensors file held in memory; `name` names it in errors.
-// Returns: views into `bytes` (which must outlive the result), except for
-// misaligned tensors, which are copied.
+// Returns: views into `bytes` (which must outlive the result; the overload
+// below takes a vector over instead), except for misaligned tensors, which
+// are copied.
 // Throws: io_error "<name>: <problem>", checks in upstream's order: fewer
 // than 8 bytes (header too small); N over max_safetensors_header_bytes
 // (header too large); 8 + N past the end (invalid header length); a header
@@ -375,6 +378,16 @@ inline safetensors_file parse_safetensors(std::span<const std::byte> bytes, cons
   return file;
 }
 
+// Parses a safetensors file held in a buffer the result takes over, so that
+// a temporary buffer cannot leave the views dangling.
+// Returns, Throws: as parse_safetensors above.
+inline safetensors_file parse_safetensors(std::vector<std::byte>&& bytes, const std::string& name) {
+  std::vector<std::byte> owned = std::move(bytes);
+  safetensors_file file = parse_safetensors(std::span<const std::byte>(owned), name);
+  file.owned_ = std::move(owned);  // the views stay valid: a move keeps the vector's buffer
+  return file;
+}
+
 // Maps a safetensors file and parses it.
 // Returns: the file, its views into the mapping (zero-copy when aligned).
 // Throws: io_error as parse_safetensors, with the path as the name; also when
@@ -424,6 +437,8 @@ inline safetensors_layout layout_safetensors(std::span<const tensor_view> tensor
   if (!metadata.empty()) {
     json += "\"__metadata__\":{";
     for (const auto& [key, value] : metadata) {
+      // Escaping only lengthens a string: fail before escaping one that cannot fit.
+      if (json.size() + key.size() + value.size() > max_safetensors_header_bytes) fail("header too large");
       require_utf8(key, "a metadata key");
       require_utf8(value, "a metadata value");
       if (json.back() != '{') json += ',';
