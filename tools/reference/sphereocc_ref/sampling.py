@@ -11,7 +11,10 @@ the map periodic horizontally (column -1 is column W - 1; the 360 degree ERP
 image) and keeps zeros vertically: the map is circularly padded by one column
 on each side and each x coordinate is reduced modulo W into [-0.5, W - 0.5)
 before sampling the padded map, so both bilinear taps land inside it.
-NaN or +-Inf locations read 0 (grid_sample's zeros padding drops them).
+A NaN or +-Inf location makes its query's output NaN (grid_sample multiplies
+its NaN tap weights by the zero taps; the C++ samplers return 0 there
+instead); other queries are unaffected. Huge finite x locations wrap under
+wrap_x (to whatever float precision leaves of them) and read 0 under zeros.
 """
 import torch
 import torch.nn.functional as F
