@@ -57,7 +57,7 @@ struct conv_problem {
   // has at least 256 rows so that Eigen's packing of the weights is amortised.
   std::int64_t tile() const {
     const std::int64_t row = taps() * (c_in / groups);
-    return std::clamp<std::int64_t>((std::int64_t{1} << 20) / std::max<std::int64_t>(row, 1), 256, 8192);
+    return std::clamp<std::int64_t>((std::int64_t{1} << 22) / std::max<std::int64_t>(row, 1), 256, 8192);
   }
   // Floats of scratch one thread needs.
   std::int64_t scratch_per_thread() const { return pointwise() ? 0 : tile() * taps() * (c_in / groups); }

@@ -1,0 +1,1 @@
+sphereocc_add_benchmark(ops ops_bench.cpp)

@@ -1,0 +1,120 @@
+// The runtime's heavy ops at SphereOcc's shapes (SPEC §4), each a one-op
+// graph run by the executor, channels-last, on 1 and 2 threads; plus the
+// machine's FMA peak for reference. GFLOP/s in the `GFLOPS` counter.
+#include <benchmark/benchmark.h>
+
+#include <random>
+
+#include <xsimd/xsimd.hpp>
+
+#include "sphereocc/runtime.hpp"
+
+namespace {
+
+using namespace sphereocc;
+using namespace sphereocc::rt;
+
+tensor random_tensor(const shape& s, std::uint32_t seed) {
+  tensor t = tensor::empty(dtype::f32, s);
+  std::mt19937 rng(seed);
+  std::normal_distribution<float> d(0.0f, 1.0f);
+  for (auto& v : t.values<float>()) v = d(rng);
+  return t;
+}
+
+struct one_op {
+  graph g;
+  tensor x;
+};
+
+void run(benchmark::State& state, one_op& op) {
+  thread_pool pool(static_cast<std::size_t>(state.range(0)));
+  executor e(op.g, pool);
+  std::map<std::string, tensor> in{{"x", op.x}};
+  e.run(in);  // first touch of the arena
+  e.reset_profile();
+  for (auto _ : state) benchmark::DoNotOptimize(e.run(in));
+  std::int64_t flops = 0;
+  for (const auto& p : e.profile()) flops += p.flops;
+  state.counters["GFLOPS"] = benchmark::Counter(static_cast<double>(flops) * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["threads"] = static_cast<double>(state.range(0));
+}
+
+void BM_conv3d(benchmark::State& state, std::int64_t c_in, std::int64_t c_out, std::int64_t d0, std::int64_t d1,
+               std::int64_t d2) {
+  one_op op;
+  op.x = random_tensor({1, d0, d1, d2, c_in}, 1);
+  const node_id x = op.g.input("x", dtype::f32, op.x.shape());
+  const node_id w = op.g.constant(random_tensor({3, 3, 3, c_in, c_out}, 2));
+  op.g.output(op.g.conv(x, w, no_node, {{}, {1, 1, 1}, {}, 1}, "conv3d"), "y");
+  run(state, op);
+}
+
+void BM_conv_transpose3d(benchmark::State& state, std::int64_t c, std::int64_t d0, std::int64_t d1, std::int64_t d2) {
+  one_op op;
+  op.x = random_tensor({1, d0, d1, d2, c}, 1);
+  const node_id x = op.g.input("x", dtype::f32, op.x.shape());
+  op.g.output(op.g.conv_transpose3d(x, op.g.constant(random_tensor({c, 2, 2, 2, c}, 2)), no_node, "deconv"), "y");
+  run(state, op);
+}
+
+void BM_conv2d(benchmark::State& state, std::int64_t c, std::int64_t h, std::int64_t w) {
+  one_op op;
+  op.x = random_tensor({1, h, w, c}, 1);
+  const node_id x = op.g.input("x", dtype::f32, op.x.shape());
+  op.g.output(op.g.conv(x, op.g.constant(random_tensor({3, 3, c, c}, 2)), op.g.constant(random_tensor({c}, 3)),
+                        {{1, 1}, {1, 1}, {1, 1}, 1}, "conv2d"),
+              "y");
+  run(state, op);
+}
+
+void BM_linear(benchmark::State& state, std::int64_t rows, std::int64_t k, std::int64_t n) {
+  one_op op;
+  op.x = random_tensor({rows, k}, 1);
+  const node_id x = op.g.input("x", dtype::f32, op.x.shape());
+  op.g.output(op.g.linear(x, op.g.constant(random_tensor({k, n}, 2)), op.g.constant(random_tensor({n}, 3)), "fc"), "y");
+  run(state, op);
+}
+
+void BM_layer_norm(benchmark::State& state, std::int64_t rows, std::int64_t c) {
+  one_op op;
+  op.x = random_tensor({rows, c}, 1);
+  const node_id x = op.g.input("x", dtype::f32, op.x.shape());
+  op.g.output(op.g.layer_norm(x, op.g.constant(random_tensor({c}, 2)), op.g.constant(random_tensor({c}, 3)), 1e-5f, "ln"),
+              "y");
+  run(state, op);
+}
+
+// Independent FMA chains on every lane: the machine's peak, per thread count.
+void BM_fma_peak(benchmark::State& state) {
+  using B = xsimd::batch<float>;
+  thread_pool pool(static_cast<std::size_t>(state.range(0)));
+  constexpr int chains = 12, steps = 1 << 16;
+  for (auto _ : state) {
+    pool.parallel_for(pool.size(), [&](std::size_t, std::size_t) {
+      B acc[chains];
+      for (int c = 0; c < chains; ++c) acc[c] = B(1.0f + static_cast<float>(c) * 1e-3f);
+      const B a(0.999999f), b(1e-7f);
+      for (int s = 0; s < steps; ++s)
+        for (int c = 0; c < chains; ++c) acc[c] = xsimd::fma(acc[c], a, b);
+      float sum = 0;
+      for (int c = 0; c < chains; ++c) sum += xsimd::hadd(acc[c]);
+      benchmark::DoNotOptimize(sum);
+    });
+  }
+  const double flops = 2.0 * B::size * chains * steps * static_cast<double>(pool.size());
+  state.counters["GFLOPS"] = benchmark::Counter(flops * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
+}
+
+}  // namespace
+
+BENCHMARK(BM_fma_peak)->Arg(1)->Arg(2)->UseRealTime();
+BENCHMARK_CAPTURE(BM_conv3d, enc_l0_64ch_100x100x8, 64, 64, 100, 100, 8)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_conv3d, enc_l1_128ch_50x50x4, 128, 128, 50, 50, 4)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_conv3d, enc_l2_256ch_25x25x2, 256, 256, 25, 25, 2)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_conv3d, dec_64to32_200x200x16, 64, 32, 200, 200, 16)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_conv_transpose3d, dec_64ch_100x100x8, 64, 100, 100, 8)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_conv2d, fpn_512ch_64x312, 512, 64, 312)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_linear, lift_80000x64, 80000, 64, 64)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_layer_norm, lift_80000x64, 80000, 64)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK_MAIN();
