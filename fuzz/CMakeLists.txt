@@ -25,4 +25,9 @@ function(sphereocc_add_fuzz_target name)
   endif()
 endfunction()
 
+find_package(ZLIB REQUIRED)
+
 sphereocc_add_fuzz_target(safetensors)
+sphereocc_add_fuzz_target(npy)
+sphereocc_add_fuzz_target(npz ZLIB::ZLIB)
+sphereocc_add_fuzz_target(image ZLIB::ZLIB)

@@ -386,14 +386,16 @@ inline std::vector<std::byte> npy_header_bytes(dtype type, std::span<const std::
   // under the 65535 bytes of its uint16 length.
   const std::size_t unpadded = npy_magic.size() + 2 + 2 + dict.size() + 1;
   const std::size_t header_length = dict.size() + 1 + (array_align - unpadded % array_align);
-  std::vector<std::byte> out;
-  append_text(out, npy_magic);
-  out.push_back(std::byte(1));
-  out.push_back(std::byte(0));
-  append_le(out, static_cast<std::uint16_t>(header_length));
-  append_text(out, dict);
-  append_text(out, std::string(header_length - dict.size() - 1, ' ') + "\n");
-  return out;
+  std::string text(npy_magic);
+  text += '\1';
+  text += '\0';
+  text += static_cast<char>(header_length & 0xff);
+  text += static_cast<char>(header_length >> 8);
+  text += dict;
+  text.append(header_length - dict.size() - 1, ' ');
+  text += '\n';
+  const auto bytes = std::as_bytes(std::span(text));
+  return {bytes.begin(), bytes.end()};
 }
 
 // Returns: the index of the first b1 byte that is neither 0 nor 1, if any.
