@@ -51,8 +51,8 @@ def write(path, tensors, metadata=None):
     for name in sorted(tensors):
         if not name or name == "__metadata__":
             raise WeightsError(f"{path}: invalid tensor name '{name}'")
-        array = np.ascontiguousarray(torch.as_tensor(tensors[name]).detach().cpu().to(torch.float32).numpy(),
-                                     dtype="<f4")
+        array = torch.as_tensor(tensors[name]).detach().cpu().to(torch.float32).contiguous().numpy()
+        array = array.astype("<f4", copy=False)  # keeps 0-d shapes (np.ascontiguousarray would not)
         blob = array.tobytes()
         header[name] = {"dtype": "F32", "shape": list(array.shape), "data_offsets": [offset, offset + len(blob)]}
         blobs.append(blob)

@@ -1,0 +1,78 @@
+"""Seeded initialisation: bit-reproducible, seed-dependent, activations O(1), labels not degenerate."""
+import unittest
+
+import numpy as np
+import torch
+
+import support
+from sphereocc_ref import config as cfg
+from sphereocc_ref import images, init
+from sphereocc_ref.model import SphereOcc
+
+
+def build(seed):
+    m = SphereOcc(cfg.tiny())
+    init.initialise(m, seed)
+    return m.eval()
+
+
+def forward(model, seed):
+    out = {}
+    x = images.normalise(images.synthetic_image(256, 64, seed))
+    with torch.no_grad():
+        model(x, lambda name, t: out.__setitem__(name, t.clone()))
+    return out
+
+
+class Initialisation(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.a, cls.b = build(support.SEED), build(support.SEED)
+
+    def test_same_seed_same_weights_bit_for_bit(self):
+        sa, sb = self.a.state_dict(), self.b.state_dict()
+        self.assertEqual(list(sa), list(sb))
+        for k in sa:
+            self.assertTrue(torch.equal(sa[k], sb[k]), k)
+
+    def test_weights_do_not_depend_on_the_thread_count(self):
+        torch.set_num_threads(2)
+        try:
+            c = build(support.SEED).state_dict()
+        finally:
+            torch.set_num_threads(1)
+        for k, v in self.a.state_dict().items():
+            self.assertTrue(torch.equal(v, c[k]), k)
+
+    def test_same_seed_same_forward_bit_for_bit(self):
+        fa, fb = forward(self.a, support.SEED), forward(self.b, support.SEED)
+        for k in fa:
+            self.assertTrue(torch.equal(fa[k], fb[k]), k)
+
+    def test_other_seed_other_weights(self):
+        other = build(support.SEED + 1).state_dict()
+        same = [k for k, v in self.a.state_dict().items() if torch.equal(v, other[k])]
+        self.assertEqual(same, [])
+
+    def test_running_var_positive(self):
+        for k, v in self.a.state_dict().items():
+            if k.endswith("running_var"):
+                self.assertGreater(v.min().item(), 0, k)
+
+    def test_activations_order_one_and_labels_varied(self):
+        out = forward(self.a, support.SEED)
+        for name, t in out.items():
+            if t.dtype == torch.float32 and not name.startswith("reference_points"):
+                self.assertTrue(torch.isfinite(t).all(), name)
+                std = t.std().item()
+                self.assertTrue(0.05 < std < 20 and t.abs().max().item() < 100, f"{name}: std {std}")
+        counts = np.bincount(out["labels"].numpy().ravel(), minlength=10)
+        self.assertGreaterEqual((counts > 0).sum(), 6, counts)
+        self.assertLess(counts.max() / counts.sum(), 0.6, counts)
+        # argmax margins: the top two logits are rarely within float32 noise of each other
+        top2 = out["logits.3"].topk(2, dim=0).values
+        self.assertLess(((top2[0] - top2[1]) < 1e-4).float().mean().item(), 1e-3)
+
+
+if __name__ == "__main__":
+    support.main()
