@@ -6,7 +6,7 @@ include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 
 include(cmake/sphereoccDependencies.cmake)
-foreach(dependency Eigen3 xsimd Threads)
+foreach(dependency Eigen3 xsimd Threads ZLIB)
   if(NOT ${dependency}_FOUND)
     message(FATAL_ERROR "sphereocc needs ${dependency}: run scripts/setup")
   endif()
@@ -20,7 +20,7 @@ target_include_directories(sphereocc INTERFACE
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_features(sphereocc INTERFACE cxx_std_20)
-target_link_libraries(sphereocc INTERFACE Eigen3::Eigen xsimd Threads::Threads)
+target_link_libraries(sphereocc INTERFACE Eigen3::Eigen xsimd Threads::Threads ZLIB::ZLIB)
 
 install(TARGETS sphereocc EXPORT sphereoccTargets)
 install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

@@ -9,6 +9,7 @@ include(CMakeFindDependencyMacro)
 find_dependency(Eigen3 3.4 NO_MODULE)
 find_dependency(xsimd 8.1)
 find_dependency(Threads)
+find_dependency(ZLIB)  # io: .npz members and PNG
 
 if(TARGET xsimd AND NOT TARGET xtl)
   get_target_property(_sphereocc_xsimd_links xsimd INTERFACE_LINK_LIBRARIES)
