@@ -13,9 +13,11 @@
 #include <span>
 #include <string>
 #include <string_view>
+#include <variant>
 #include <vector>
 
 #include "sphereocc/io/error.hpp"
+#include "support/python_oracle.hpp"
 
 namespace sphereocc::test {
 
@@ -76,6 +78,36 @@ void require_io_error(Call&& call, const std::string& file, const std::string& f
     return;
   }
   FAIL("no io_error thrown; expected one containing \"" << fragment << "\"");
+}
+
+// A hostile input, a fragment of the error it must raise, and the limits
+// (the parser's own type; monostate for parsers without) to parse it with.
+template <class Limits = std::monostate>
+struct bad_input {
+  bad_input(const char* what, std::string_view bytes, const char* fragment, Limits limits = {})
+      : what(what), bytes(to_bytes(bytes)), fragment(fragment), limits(limits) {}
+  bad_input(const char* what, std::vector<std::byte> bytes, const char* fragment, Limits limits = {})
+      : what(what), bytes(std::move(bytes)), fragment(fragment), limits(limits) {}
+
+  const char* what;
+  std::vector<std::byte> bytes;
+  const char* fragment;
+  Limits limits;
+};
+
+// Checks that parse(case) throws io_error naming `file` with each case's fragment.
+template <class Limits, class Parse>
+void require_rejected(const std::vector<bad_input<Limits>>& cases, const std::string& file, Parse&& parse) {
+  for (const auto& c : cases) {
+    INFO("case: " << c.what);
+    require_io_error([&] { (void)parse(c); }, file, c.fragment);
+  }
+}
+
+// Runs the oracle `script` (under tools/) with --seed and --dir, writing its
+// files into `dir`. The caller INFOs the seed so that failures print it.
+inline oracle_result run_oracle_into(const std::string& script, int seed, const scratch_dir& dir) {
+  return run_python_oracle("tools/" + script, "--seed " + std::to_string(seed) + " --dir " + dir.path().string());
 }
 
 }  // namespace sphereocc::test

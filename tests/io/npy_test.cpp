@@ -47,8 +47,7 @@ TEST_CASE("read_npy reads what numpy writes, write_npy writes what numpy writes"
   const int seed = 7;
   INFO("oracle seed " << seed);
   sphereocc::test::scratch_dir dir;
-  const auto oracle = sphereocc::test::run_python_oracle(
-      "tools/io_npy_oracle.py", "--seed " + std::to_string(seed) + " --dir " + dir.path().string());
+  const auto oracle = sphereocc::test::run_oracle_into("io_npy_oracle.py", seed, dir);
   const auto count = oracle.at("count").as<std::int64_t>()[0];
   REQUIRE(count > 40);
   for (std::int64_t k = 0; k < count; ++k) {
@@ -125,11 +124,6 @@ TEST_CASE("parse_npy accepts the edge cases numpy accepts") {
 
 TEST_CASE("parse_npy rejects hostile files with a clear error") {
   const std::string f4_12 = std::string(12 * 4, '\0');
-  struct bad_case {
-    const char* what;
-    std::vector<std::byte> bytes;
-    const char* fragment;
-  };
   std::vector<std::byte> too_long_header = npy_file(dict_of("<f4", "(3, 4)"), f4_12, 2);
   const std::uint32_t huge_length = 70000;
   std::memcpy(too_long_header.data() + 8, &huge_length, 4);
@@ -140,8 +134,8 @@ TEST_CASE("parse_npy rejects hostile files with a clear error") {
   for (int i = 0; i < 33; ++i) dims33 += "1,";
   dims33 += ")";
 
-  const std::vector<bad_case> cases{
-      {"empty file", {}, "bad magic"},
+  const std::vector<sphereocc::test::bad_input<>> cases{
+      {"empty file", "", "bad magic"},
       {"bad magic", to_bytes("\x93NUMPX\1\0\0\0"), "bad magic"},
       {"a .png", to_bytes("\x89PNG\r\n\x1a\n"), "bad magic"},
       {"truncated version", to_bytes("\x93NUMPY\1"), "truncated before the .npy version"},
@@ -185,10 +179,7 @@ TEST_CASE("parse_npy rejects hostile files with a clear error") {
       {"non-ASCII key", npy_file("{'d\xc3\xa9scr': '<f4', 'fortran_order': False, 'shape': (3, 4), }", f4_12, 3),
        "unexpected key"},
   };
-  for (const auto& c : cases) {
-    INFO("case: " << c.what);
-    require_io_error([&] { (void)io::parse_npy(c.bytes, "bad.npy"); }, "bad.npy", c.fragment);
-  }
+  sphereocc::test::require_rejected(cases, "bad.npy", [](const auto& c) { return io::parse_npy(c.bytes, "bad.npy"); });
 }
 
 TEST_CASE("read_npy names the file it cannot read") {

@@ -119,8 +119,7 @@ TEST_CASE("read_npz reads numpy's stored, deflated and zip64 archives") {
   const int seed = 7;
   INFO("oracle seed " << seed);
   sphereocc::test::scratch_dir dir;
-  const auto oracle = sphereocc::test::run_python_oracle(
-      "tools/io_npz_oracle.py", "--seed " + std::to_string(seed) + " --dir " + dir.path().string());
+  const auto oracle = sphereocc::test::run_oracle_into("io_npz_oracle.py", seed, dir);
   for (const char* file : {"stored.npz", "deflated.npz", "zip64.npz"}) {
     INFO("archive " << file);
     const auto arrays = io::read_npz(dir / file);
@@ -148,20 +147,14 @@ TEST_CASE("parse_npz rejects hostile archives with a clear error") {
   const std::size_t c = npy.size();               // stored: compressed size = npy size
   const std::size_t directory = 35 + c, end = directory + 51;
   const auto stored = build_zip({{"a.npy", npy, false}});
-  struct bad_case {
-    const char* what;
-    std::vector<std::byte> bytes;
-    const char* fragment;
-    io::npz_limits limits = {};
-  };
-  std::vector<bad_case> cases;
+  std::vector<sphereocc::test::bad_input<io::npz_limits>> cases;
   const auto mutated = [&](const char* what, const char* fragment, auto&& change) {
     auto bytes = stored;
     change(bytes);
     cases.push_back({what, std::move(bytes), fragment});
   };
 
-  cases.push_back({"empty file", {}, "too short for an end of central directory"});
+  cases.push_back({"empty file", "", "too short for an end of central directory"});
   cases.push_back({"not a zip", std::vector<std::byte>(100, std::byte{'x'}), "no end of central directory record"});
   cases.push_back({"a bare .npy", npy, "no end of central directory record"});
   cases.push_back({"truncated archive", {stored.begin(), stored.end() - 10}, "no end of central directory record"});
@@ -250,10 +243,8 @@ TEST_CASE("parse_npz rejects hostile archives with a clear error") {
   cases.push_back({"truncated .npy member", build_zip({{"a.npy", {npy.begin(), npy.end() - 1}, true}}),
                    "member 'a.npy': data is 23 bytes, shorter"});
 
-  for (const auto& bad : cases) {
-    INFO("case: " << bad.what);
-    require_io_error([&] { (void)io::parse_npz(bad.bytes, "bad.npz", bad.limits); }, "bad.npz", bad.fragment);
-  }
+  sphereocc::test::require_rejected(cases, "bad.npz",
+                                    [](const auto& c) { return io::parse_npz(c.bytes, "bad.npz", c.limits); });
 }
 
 TEST_CASE("read_npz names the file it cannot read") {

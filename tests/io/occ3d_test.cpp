@@ -14,8 +14,7 @@ TEST_CASE("read_occ3d_labels reads a numpy-written labels.npz and rejects broken
   const int seed = 13;
   INFO("oracle seed " << seed);
   sphereocc::test::scratch_dir dir;
-  const auto oracle = sphereocc::test::run_python_oracle(
-      "tools/io_npz_oracle.py", "--seed " + std::to_string(seed) + " --dir " + dir.path().string());
+  const auto oracle = sphereocc::test::run_oracle_into("io_npz_oracle.py", seed, dir);
 
   const auto labels = io::read_occ3d_labels(dir / "labels.npz");
   CHECK(labels.semantics.size() == 200u * 200u * 16u);

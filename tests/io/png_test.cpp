@@ -76,8 +76,7 @@ TEST_CASE("read_png reads what Pillow writes; write_png writes what Pillow reads
   const int seed = 1;
   INFO("oracle seed " << seed);
   sphereocc::test::scratch_dir dir;
-  const auto oracle = sphereocc::test::run_python_oracle(
-      "tools/io_image_oracle.py", "--seed " + std::to_string(seed) + " --dir " + dir.path().string());
+  const auto oracle = sphereocc::test::run_oracle_into("io_image_oracle.py", seed, dir);
   const auto count = oracle.at("counts").as<std::int64_t>()[0];
   REQUIRE(count >= 28);
   std::vector<io::image> images;
@@ -118,13 +117,7 @@ TEST_CASE("parse_png rejects hostile and unsupported files with a clear error") 
   std::string huge_length = good;
   huge_length[33] = '\x80';  // IDAT's length field: 2^31 + ...
 
-  struct bad_case {
-    const char* what;
-    std::string bytes;
-    const char* fragment;
-    io::image_limits limits = {};
-  };
-  const std::vector<bad_case> cases{
+  const std::vector<sphereocc::test::bad_input<io::image_limits>> cases{
       {"empty file", "", "bad signature: not a PNG file"},
       {"truncated signature", signature.substr(0, 5), "bad signature"},
       {"a JPEG", "\xff\xd8\xff\xe0", "bad signature"},
@@ -173,10 +166,8 @@ TEST_CASE("parse_png rejects hostile and unsupported files with a clear error") 
        "image data: malformed deflate stream (zlib: incorrect data check)"},
       {"bad filter type", png_of(ihdr(4, 3) + chunk("IDAT", zlib_compress(raw_rows(3, 5))) + iend), "bad filter type 5 in row 0"},
   };
-  for (const auto& c : cases) {
-    INFO("case: " << c.what);
-    require_io_error([&] { (void)io::parse_png(to_bytes(c.bytes), "bad.png", c.limits); }, "bad.png", c.fragment);
-  }
+  sphereocc::test::require_rejected(cases, "bad.png",
+                                    [](const auto& c) { return io::parse_png(c.bytes, "bad.png", c.limits); });
 }
 
 TEST_CASE("every PNG filter type decodes as the specification says") {

@@ -16,8 +16,7 @@ TEST_CASE("read_ppm reads what Pillow writes; write_ppm writes what Pillow reads
   const int seed = 2;
   INFO("oracle seed " << seed);
   sphereocc::test::scratch_dir dir;
-  const auto oracle = sphereocc::test::run_python_oracle(
-      "tools/io_image_oracle.py", "--seed " + std::to_string(seed) + " --dir " + dir.path().string());
+  const auto oracle = sphereocc::test::run_oracle_into("io_image_oracle.py", seed, dir);
   const auto count = oracle.at("counts").as<std::int64_t>()[1];
   REQUIRE(count == 3);
   std::vector<io::image> images;
@@ -50,13 +49,7 @@ TEST_CASE("parse_ppm accepts comments and any whitespace in the header") {
 }
 
 TEST_CASE("parse_ppm rejects hostile and unsupported files with a clear error") {
-  struct bad_case {
-    const char* what;
-    std::string bytes;
-    const char* fragment;
-    io::image_limits limits = {};
-  };
-  const std::vector<bad_case> cases{
+  const std::vector<sphereocc::test::bad_input<io::image_limits>> cases{
       {"empty file", "", "not a binary PPM or PGM file"},
       {"ASCII PPM", "P3\n1 1\n255\n1 2 3\n", "not a binary PPM or PGM file"},
       {"PAM", "P7\nWIDTH 1\n", "not a binary PPM or PGM file"},
@@ -74,10 +67,8 @@ TEST_CASE("parse_ppm rejects hostile and unsupported files with a clear error") 
       {"data too long", "P6\n2 1\n255\nabcdefg", "pixel data is 7 bytes, longer than the 6 bytes declared"},
       {"two images", "P5\n1 1\n255\naP5\n1 1\n255\nb", "longer than the 1 bytes declared"},
   };
-  for (const auto& c : cases) {
-    INFO("case: " << c.what);
-    require_io_error([&] { (void)io::parse_ppm(to_bytes(c.bytes), "bad.ppm", c.limits); }, "bad.ppm", c.fragment);
-  }
+  sphereocc::test::require_rejected(cases, "bad.ppm",
+                                    [](const auto& c) { return io::parse_ppm(c.bytes, "bad.ppm", c.limits); });
 }
 
 TEST_CASE("write_ppm refuses images PPM cannot hold") {

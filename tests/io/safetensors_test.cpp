@@ -93,8 +93,7 @@ TEST_CASE("read_safetensors reads an independent writer's files; write_safetenso
   const int seed = 3;
   INFO("oracle seed " << seed);
   sphereocc::test::scratch_dir dir;
-  const auto oracle = sphereocc::test::run_python_oracle(
-      "tools/io_safetensors_oracle.py", "--seed " + std::to_string(seed) + " --dir " + dir.path().string());
+  const auto oracle = sphereocc::test::run_oracle_into("io_safetensors_oracle.py", seed, dir);
   const auto expected = expected_from(oracle);
   REQUIRE(expected.tensors.size() == 24);
 
