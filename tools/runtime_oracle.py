@@ -29,6 +29,7 @@ OPS = {
     10: "max_pool2d: n c h w k stride padding",
     11: "upsample_nearest: n c factor s0 s1 [s2]",
     12: "composite: n c d0 d1 d2 hidden",
+    13: "avg_pool3d: n c d0 d1 d2 k0 k1 k2 s0 s1 s2",
 }
 
 
@@ -68,6 +69,8 @@ def cases(full):
         (11, [1, 5, 2, 6, 7]),
         (11, [1, 3, 2, 3, 4, 2]),
         (12, [1, 16, 4, 5, 3, 24]),
+        (13, [1, 3, 10, 10, 4, 5, 5, 2, 5, 5, 2]),
+        (13, [2, 4, 7, 6, 5, 3, 2, 2, 2, 1, 3]),
     ]
     if full:
         c += [
@@ -155,6 +158,10 @@ def run_case(code, p, g):
         y = F.conv_transpose3d(y, w2, None, stride=2)
         y = F.linear(y.permute(0, 2, 3, 4, 1), w3, b3).permute(0, 4, 1, 2, 3)
         return [x, w1, gamma, beta, w2, w3, b3], y
+    if code == 13:
+        n, c, d0, d1, d2, k0, k1, k2, s0, s1, s2 = p
+        x = randn(g, n, c, d0, d1, d2)
+        return [x], F.avg_pool3d(x, (k0, k1, k2), (s0, s1, s2))
     raise ValueError(code)
 
 

@@ -125,6 +125,9 @@ built build_case(const test::oracle_result& r, int k) {
       g.output(g.linear(y, g.constant(linear_weight_from_torch(in(5))), g.constant(in(6)), "linear"), "out");
       break;
     }
+    case 13:
+      g.output(g.avg_pool(feed(channels_last(in(0))), {{p[6], p[7], p[8]}, {p[9], p[10], p[11]}}, "avgpool"), "out");
+      break;
     default:
       FAIL("unknown op code " << p[0]);
   }

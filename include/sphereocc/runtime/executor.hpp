@@ -239,6 +239,19 @@ class executor {
                             pool_);
         break;
       }
+      case op_kind::avg_pool: {
+        const auto& s = x.shape();
+        const auto& a = std::get<avg_pool_attrs>(n.attrs);
+        if (a.kernel.size() == 1)
+          kernels::avg_pool<1>(s[0], {s[1]}, {a.kernel[0]}, {a.stride[0]}, s.back(), x.data<float>(), out.data<float>(), pool_);
+        else if (a.kernel.size() == 2)
+          kernels::avg_pool<2>(s[0], {s[1], s[2]}, {a.kernel[0], a.kernel[1]}, {a.stride[0], a.stride[1]}, s.back(),
+                               x.data<float>(), out.data<float>(), pool_);
+        else
+          kernels::avg_pool<3>(s[0], {s[1], s[2], s[3]}, {a.kernel[0], a.kernel[1], a.kernel[2]},
+                               {a.stride[0], a.stride[1], a.stride[2]}, s.back(), x.data<float>(), out.data<float>(), pool_);
+        break;
+      }
       case op_kind::upsample_nearest: {
         const auto& s = x.shape();
         const auto& f = std::get<resample_attrs>(n.attrs).factor;

@@ -38,7 +38,7 @@ inline constexpr node_id no_node = std::numeric_limits<node_id>::max();
 
 enum class op_kind : std::uint8_t {
   input, constant, conv2d, conv3d, conv_transpose3d, linear, layer_norm, group_norm, unary, binary, softmax,
-  max_pool2d, upsample_nearest, concat, reshape, permute, gather_rows, scatter_rows, custom
+  max_pool2d, avg_pool, upsample_nearest, concat, reshape, permute, gather_rows, scatter_rows, custom
 };
 
 const char* op_name(op_kind k);
@@ -53,6 +53,9 @@ struct norm_attrs {
 };
 struct pool_attrs {
   std::int64_t kernel = 3, stride = 2, padding = 1;
+};
+struct avg_pool_attrs {
+  std::vector<std::int64_t> kernel, stride;  // per spatial axis
 };
 struct resample_attrs {
   std::vector<std::int64_t> factor;  // per spatial axis
@@ -74,7 +77,7 @@ struct custom_op {
   std::int64_t scratch_floats_per_thread = 0;
 };
 
-using op_attrs = std::variant<std::monostate, conv_attrs, norm_attrs, pool_attrs, resample_attrs, permute_attrs,
+using op_attrs = std::variant<std::monostate, conv_attrs, norm_attrs, pool_attrs, avg_pool_attrs, resample_attrs, permute_attrs,
                               scatter_attrs, kernels::unary_op, kernels::binary_op, custom_op>;
 
 struct node {
@@ -227,6 +230,23 @@ class graph {
     return append({op_kind::max_pool2d, std::move(name), {x}, dtype::f32, rt::shape{sx[0], ho, wo, sx[3]}, a, {}});
   }
 
+  // Average pooling of x [N][S..][C] (1 to 3 spatial axes), no padding; an
+  // empty stride means stride = kernel (non-overlapping windows).
+  node_id avg_pool(node_id x, avg_pool_attrs a, std::string name) {
+    const auto& sx = f32(x, name, "avg_pool", "input");
+    if (sx.rank() < 3 || sx.rank() > 5 || a.kernel.size() != sx.rank() - 2)
+      fail(name, "avg_pool", "needs one kernel extent per spatial axis of " + sx.str());
+    if (a.stride.empty()) a.stride = a.kernel;
+    if (a.stride.size() != a.kernel.size()) fail(name, "avg_pool", "needs one stride per spatial axis");
+    std::vector<std::int64_t> out(sx.dims().begin(), sx.dims().end());
+    for (std::size_t d = 0; d < a.kernel.size(); ++d) {
+      if (a.kernel[d] < 1 || a.stride[d] < 1 || a.kernel[d] > sx[1 + d])
+        fail(name, "avg_pool", "kernel and stride must be >= 1 and the kernel fit " + sx.str());
+      out[1 + d] = (sx[1 + d] - a.kernel[d]) / a.stride[d] + 1;
+    }
+    return append({op_kind::avg_pool, std::move(name), {x}, dtype::f32, rt::shape(out), std::move(a), {}});
+  }
+
   // Nearest upsampling of x [N][S..][C] by an integer factor per spatial axis.
   node_id upsample_nearest(node_id x, resample_attrs a, std::string name) {
     const auto& sx = f32(x, name, "upsample_nearest", "input");
@@ -352,6 +372,7 @@ inline const char* op_name(op_kind k) {
     case op_kind::binary: return "binary";
     case op_kind::softmax: return "softmax";
     case op_kind::max_pool2d: return "max_pool2d";
+    case op_kind::avg_pool: return "avg_pool";
     case op_kind::upsample_nearest: return "upsample_nearest";
     case op_kind::concat: return "concat";
     case op_kind::reshape: return "reshape";

@@ -5,6 +5,7 @@
 #include <array>
 #include <cstdint>
 #include <limits>
+#include <vector>
 
 #include "sphereocc/detail/parallel.hpp"
 
@@ -34,6 +35,47 @@ inline void max_pool2d(std::int64_t n, std::int64_t h, std::int64_t w, std::int6
           }
         }
       }
+    }
+  });
+}
+
+// Average pooling without padding, kernel k_d, stride s_d per spatial axis
+// (PyTorch's AvgPool with padding 0): output (S_d − k_d) / s_d + 1 per axis,
+// every window full, sums in double. Precondition: k_d ≤ S_d.
+template <std::size_t R>
+void avg_pool(std::int64_t n, std::array<std::int64_t, R> in, std::array<std::int64_t, R> kernel,
+              std::array<std::int64_t, R> stride, std::int64_t c, const float* x, float* y, thread_pool& pool) {
+  std::array<std::int64_t, R> out{};
+  std::int64_t cells = 1, window = 1, volume = 1;
+  for (std::size_t d = 0; d < R; ++d) {
+    out[d] = (in[d] - kernel[d]) / stride[d] + 1;
+    cells *= out[d];
+    window *= kernel[d];
+    volume *= in[d];
+  }
+  pool.parallel_for(static_cast<std::size_t>(n * cells), [&](std::size_t q0, std::size_t q1) {
+    std::vector<double> acc(static_cast<std::size_t>(c));
+    for (auto q = static_cast<std::int64_t>(q0); q < static_cast<std::int64_t>(q1); ++q) {
+      std::array<std::int64_t, R> origin{};
+      std::int64_t rest = q % cells;
+      for (std::size_t d = R; d-- > 0;) {
+        origin[d] = (rest % out[d]) * stride[d];
+        rest /= out[d];
+      }
+      std::fill(acc.begin(), acc.end(), 0.0);
+      for (std::int64_t k = 0; k < window; ++k) {
+        std::int64_t krest = k, index = 0;
+        std::array<std::int64_t, R> tap{};
+        for (std::size_t d = R; d-- > 0;) {
+          tap[d] = krest % kernel[d];
+          krest /= kernel[d];
+        }
+        for (std::size_t d = 0; d < R; ++d) index = index * in[d] + origin[d] + tap[d];
+        const float* v = x + ((q / cells) * volume + index) * c;
+        for (std::int64_t ch = 0; ch < c; ++ch) acc[static_cast<std::size_t>(ch)] += v[ch];
+      }
+      for (std::int64_t ch = 0; ch < c; ++ch)
+        y[q * c + ch] = static_cast<float>(acc[static_cast<std::size_t>(ch)] / static_cast<double>(window));
     }
   });
 }
