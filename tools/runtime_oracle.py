@@ -12,6 +12,7 @@ import argparse
 import numpy as np
 import torch
 import torch.nn.functional as F
+import torchvision
 
 from oracle_io import emit, end
 
@@ -30,6 +31,7 @@ OPS = {
     11: "upsample_nearest: n c factor s0 s1 [s2]",
     12: "composite: n c d0 d1 d2 hidden",
     13: "avg_pool3d: n c d0 d1 d2 k0 k1 k2 s0 s1 s2",
+    14: "deform_conv2d (torchvision, mmcv layout): n c_in c_out h w k stride padding dilation groups deform_groups bias",
 }
 
 
@@ -71,6 +73,9 @@ def cases(full):
         (12, [1, 16, 4, 5, 3, 24]),
         (13, [1, 3, 10, 10, 4, 5, 5, 2, 5, 5, 2]),
         (13, [2, 4, 7, 6, 5, 3, 2, 2, 2, 1, 3]),
+        (14, [1, 8, 12, 9, 11, 3, 1, 1, 1, 1, 1, 0]),
+        (14, [2, 8, 8, 7, 6, 3, 2, 1, 1, 2, 2, 1]),
+        (14, [1, 6, 4, 10, 9, 3, 1, 2, 2, 1, 3, 1]),
     ]
     if full:
         c += [
@@ -81,6 +86,7 @@ def cases(full):
             (3, [1, 64, 64, 100, 100, 8, 0]),                # decoder upsampling
             (4, [80000, 64, 64, 1]),                         # lifting linear, level 0
             (5, [80000, 64]),
+            (14, [1, 256, 256, 32, 156, 3, 1, 1, 1, 1, 1, 0]),  # DCN, backbone stage 3
         ]
     return c
 
@@ -162,6 +168,16 @@ def run_case(code, p, g):
         n, c, d0, d1, d2, k0, k1, k2, s0, s1, s2 = p
         x = randn(g, n, c, d0, d1, d2)
         return [x], F.avg_pool3d(x, (k0, k1, k2), (s0, s1, s2))
+    if code == 14:
+        n, ci, co, h, w, k, s, pad, dil, groups, dg, bias = p
+        x = randn(g, n, ci, h, w)
+        wt = randn(g, co, ci // groups, k, k, scale=(ci // groups * k * k) ** -0.5)
+        ho, wo = (h + 2 * pad - dil * (k - 1) - 1) // s + 1, (w + 2 * pad - dil * (k - 1) - 1) // s + 1
+        offset = randn(g, n, 2 * dg * k * k, ho, wo, scale=2.0)
+        mask = torch.sigmoid(randn(g, n, dg * k * k, ho, wo))
+        b = randn(g, co) if bias else None
+        out = torchvision.ops.deform_conv2d(x, offset, wt, b, stride=s, padding=pad, dilation=dil, mask=mask)
+        return [x, offset, mask, wt] + ([b] if bias else []), out
     raise ValueError(code)
 
 

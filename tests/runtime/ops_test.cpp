@@ -7,6 +7,7 @@
 #include <string>
 
 #include "sphereocc/runtime.hpp"
+#include "sphereocc/runtime/sampler_ops.hpp"
 #include "sphereocc/runtime/torch_layout.hpp"
 #include "support/python_oracle.hpp"
 
@@ -128,6 +129,15 @@ built build_case(const test::oracle_result& r, int k) {
     case 13:
       g.output(g.avg_pool(feed(channels_last(in(0))), {{p[6], p[7], p[8]}, {p[9], p[10], p[11]}}, "avgpool"), "out");
       break;
+    case 14: {
+      const node_id x = feed(channels_last(in(0)));
+      const node_id offset = feed(channels_last(in(1)));
+      const node_id mask = feed(channels_last(in(2)));
+      const node_id w = g.constant(conv_weight_from_torch(in(3)));
+      const node_id bias = has(4) ? g.constant(in(4)) : no_node;
+      g.output(modulated_deform_conv(g, x, offset, mask, w, bias, "dcn", {p[7], p[8], p[9], p[10], p[11]}), "out");
+      break;
+    }
     default:
       FAIL("unknown op code " << p[0]);
   }

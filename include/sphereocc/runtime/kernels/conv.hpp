@@ -14,6 +14,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <span>
@@ -76,35 +77,24 @@ struct conv_problem {
   }
 };
 
-// out = conv(x, w) + bias. scratch must hold threads × scratch_per_thread()
-// floats. Precondition: validate() passed; the spans have the sizes of the
-// layouts above.
-template <std::size_t R>
-void conv(const conv_problem<R>& p, const float* x, const float* w, const float* bias, float* out,
-          thread_pool& pool, std::span<float> scratch) {
-  const auto o = p.out();
-  const std::int64_t pixels = p.out_pixels(), cig = p.c_in / p.groups, cog = p.c_out / p.groups;
-  const std::int64_t taps = p.taps(), row = taps * cig, tile = p.tile();
+namespace detail {
+// The tile loop of the convolutions: per tile of output pixels and per
+// group, gather(begin, rows, g, col) fills col [rows][taps · C_in/g] with
+// the tile's patches, and out[tile][group's columns] += col · w_g. Tiles go
+// to the threads round-robin; their size depends on the problem only.
+template <std::size_t R, class Gather>
+void tiled_conv(const conv_problem<R>& p, std::int64_t scratch_per_thread, Gather&& gather, const float* w,
+                const float* bias, float* out, thread_pool& pool, std::span<float> scratch,
+                const float* pointwise_input = nullptr) {
+  const std::int64_t pixels = p.out_pixels(), cog = p.c_out / p.groups;
+  const std::int64_t row = p.taps() * (p.c_in / p.groups), tile = p.tile();
   const std::int64_t tiles = (pixels + tile - 1) / tile;
   const std::size_t threads = pool.size();
-  if (static_cast<std::int64_t>(scratch.size()) < static_cast<std::int64_t>(threads) * p.scratch_per_thread())
+  if (static_cast<std::int64_t>(scratch.size()) < static_cast<std::int64_t>(threads) * scratch_per_thread)
     throw std::invalid_argument("conv: scratch buffer too small");
-
-  std::array<std::int64_t, R> in_stride{}, out_count{}, tap_count{};
-  in_stride[R - 1] = p.c_in;
-  for (std::size_t d = R - 1; d > 0; --d) in_stride[d - 1] = in_stride[d] * p.in[d];
-  const std::int64_t image = in_stride[0] * p.in[0];
-  out_count[R - 1] = 1;
-  tap_count[R - 1] = 1;
-  for (std::size_t d = R - 1; d > 0; --d) {
-    out_count[d - 1] = out_count[d] * o[d];
-    tap_count[d - 1] = tap_count[d] * p.kernel[d];
-  }
-  const std::int64_t per_image = out_count[0] * o[0];
-
   pool.parallel_for(threads, [&](std::size_t t0, std::size_t t1) {
     for (std::size_t t = t0; t < t1; ++t) {
-      float* col = scratch.data() + t * static_cast<std::size_t>(p.scratch_per_thread());
+      float* col = scratch.data() + t * static_cast<std::size_t>(scratch_per_thread);
       for (std::int64_t tl = static_cast<std::int64_t>(t); tl < tiles; tl += static_cast<std::int64_t>(threads)) {
         const std::int64_t begin = tl * tile, rows = std::min(tile, pixels - begin);
         float* y = out + begin * p.c_out;
@@ -114,45 +104,162 @@ void conv(const conv_problem<R>& p, const float* x, const float* w, const float*
           else
             std::memset(y + r * p.c_out, 0, sizeof(float) * static_cast<std::size_t>(p.c_out));
         }
-        if (p.pointwise()) {
-          gemm(rows, p.c_out, p.c_in, x + begin * p.c_in, p.c_in, w, p.c_out, y, p.c_out, true);
+        if (pointwise_input) {
+          gemm(rows, p.c_out, p.c_in, pointwise_input + begin * p.c_in, p.c_in, w, p.c_out, y, p.c_out, true);
           continue;
         }
         for (std::int64_t g = 0; g < p.groups; ++g) {
-          // Gather the patches of this tile's pixels for group g: [rows][taps][cig].
-          for (std::int64_t r = 0; r < rows; ++r) {
-            std::int64_t pix = begin + r;
-            const std::int64_t n = pix / per_image;
-            pix -= n * per_image;
-            std::array<std::int64_t, R> origin{};
-            for (std::size_t d = 0; d < R; ++d) {
-              const std::int64_t od = pix / out_count[d];
-              pix -= od * out_count[d];
-              origin[d] = od * p.stride[d] - p.padding[d];
-            }
-            float* dst = col + r * row;
-            for (std::int64_t k = 0; k < taps; ++k, dst += cig) {
-              std::int64_t rest = k, offset = n * image + g * cig;
-              bool inside = true;
-              for (std::size_t d = 0; d < R; ++d) {
-                const std::int64_t kd = rest / tap_count[d];
-                rest -= kd * tap_count[d];
-                const std::int64_t id = origin[d] + kd * p.dilation[d];
-                inside = inside && id >= 0 && id < p.in[d];
-                offset += id * in_stride[d];
-              }
-              if (inside)
-                std::memcpy(dst, x + offset, sizeof(float) * static_cast<std::size_t>(cig));
-              else
-                std::memset(dst, 0, sizeof(float) * static_cast<std::size_t>(cig));
-            }
-          }
+          gather(begin, rows, g, col);
           // y[:, g·cog : (g+1)·cog] += col · w_g, w_g the rows of every tap for group g's columns.
           gemm(rows, cog, row, col, row, w + g * cog, p.c_out, y + g * cog, p.c_out, true);
         }
       }
     }
   });
+}
+
+// Element strides of the input and the decomposition of output pixels and taps.
+template <std::size_t R>
+struct conv_indexing {
+  std::array<std::int64_t, R> in_stride{}, out_count{}, tap_count{};
+  std::int64_t image = 0, per_image = 0;
+
+  explicit conv_indexing(const conv_problem<R>& p) {
+    const auto o = p.out();
+    in_stride[R - 1] = p.c_in;
+    out_count[R - 1] = 1;
+    tap_count[R - 1] = 1;
+    for (std::size_t d = R - 1; d > 0; --d) {
+      in_stride[d - 1] = in_stride[d] * p.in[d];
+      out_count[d - 1] = out_count[d] * o[d];
+      tap_count[d - 1] = tap_count[d] * p.kernel[d];
+    }
+    image = in_stride[0] * p.in[0];
+    per_image = out_count[0] * o[0];
+  }
+  // Output pixel → batch index and the input coordinates of its tap 0.
+  std::int64_t origin(const conv_problem<R>& p, std::int64_t pix, std::array<std::int64_t, R>& at) const {
+    const std::int64_t n = pix / per_image;
+    pix -= n * per_image;
+    for (std::size_t d = 0; d < R; ++d) {
+      const std::int64_t od = pix / out_count[d];
+      pix -= od * out_count[d];
+      at[d] = od * p.stride[d] - p.padding[d];
+    }
+    return n;
+  }
+  // Tap k → its kernel coordinates.
+  std::array<std::int64_t, R> tap(std::int64_t k) const {
+    std::array<std::int64_t, R> t{};
+    for (std::size_t d = 0; d < R; ++d) {
+      t[d] = k / tap_count[d];
+      k -= t[d] * tap_count[d];
+    }
+    return t;
+  }
+};
+}  // namespace detail
+
+// out = conv(x, w) + bias. scratch must hold threads × scratch_per_thread()
+// floats. Precondition: validate() passed; the spans have the sizes of the
+// layouts above.
+template <std::size_t R>
+void conv(const conv_problem<R>& p, const float* x, const float* w, const float* bias, float* out,
+          thread_pool& pool, std::span<float> scratch) {
+  if (p.pointwise()) return detail::tiled_conv(p, 0, [](auto...) {}, w, bias, out, pool, scratch, x);
+  const detail::conv_indexing<R> ix(p);
+  const std::int64_t cig = p.c_in / p.groups, taps = p.taps(), row = taps * cig;
+  detail::tiled_conv(
+      p, p.scratch_per_thread(),
+      [&](std::int64_t begin, std::int64_t rows, std::int64_t g, float* col) {
+        for (std::int64_t r = 0; r < rows; ++r) {
+          std::array<std::int64_t, R> origin{};
+          const std::int64_t n = ix.origin(p, begin + r, origin);
+          float* dst = col + r * row;
+          for (std::int64_t k = 0; k < taps; ++k, dst += cig) {
+            const auto kd = ix.tap(k);
+            std::int64_t offset = n * ix.image + g * cig;
+            bool inside = true;
+            for (std::size_t d = 0; d < R; ++d) {
+              const std::int64_t id = origin[d] + kd[d] * p.dilation[d];
+              inside = inside && id >= 0 && id < p.in[d];
+              offset += id * ix.in_stride[d];
+            }
+            if (inside)
+              std::memcpy(dst, x + offset, sizeof(float) * static_cast<std::size_t>(cig));
+            else
+              std::memset(dst, 0, sizeof(float) * static_cast<std::size_t>(cig));
+          }
+        }
+      },
+      w, bias, out, pool, scratch);
+}
+
+// Modulated deformable convolution (DCNv2), mmcv's ModulatedDeformConv2d
+// forward: tap k = i·K_w + j of output pixel (h, w) samples the input
+// bilinearly at (h·s_h − p_h + i·d_h + Δy, w·s_w − p_w + j·d_w + Δx) and is
+// scaled by its mask m before the product with the weight. Layouts
+// (channels-last versions of mmcv's channels): offset [N][H_o][W_o][2·K·G]
+// with (Δy, Δx) of tap k, deform group g at channels g·2K + 2k and +1; mask
+// [N][H_o][W_o][K·G] (already through the sigmoid) at g·K + k; deform group
+// g covers input channels [g·C_in/G, (g+1)·C_in/G). A sample counts only when
+// −1 < y < H and −1 < x < W (mmcv's rule); its taps outside the map read 0.
+// Non-finite offsets make the sample read 0 (the comparisons fail), never an
+// out-of-bounds read. scratch: threads × deform_scratch_per_thread(p) floats.
+// Precondition: validate() passed and deform_groups divides C_in.
+inline std::int64_t deform_scratch_per_thread(const conv_problem<2>& p) {
+  return p.tile() * p.taps() * (p.c_in / p.groups);
+}
+
+inline void deform_conv2d(const conv_problem<2>& p, std::int64_t deform_groups, const float* x, const float* offset,
+                          const float* mask, const float* w, const float* bias, float* out, thread_pool& pool,
+                          std::span<float> scratch) {
+  const detail::conv_indexing<2> ix(p);
+  const std::int64_t cig = p.c_in / p.groups, taps = p.taps(), row = taps * cig;
+  const std::int64_t per_deform = p.c_in / deform_groups;
+  const std::int64_t h = p.in[0], wd = p.in[1];
+  detail::tiled_conv(
+      p, deform_scratch_per_thread(p),
+      [&](std::int64_t begin, std::int64_t rows, std::int64_t g, float* col) {
+        for (std::int64_t r = 0; r < rows; ++r) {
+          const std::int64_t pix = begin + r;
+          std::array<std::int64_t, 2> origin{};
+          const std::int64_t n = ix.origin(p, pix, origin);
+          const float* off = offset + pix * 2 * taps * deform_groups;
+          const float* m = mask + pix * taps * deform_groups;
+          const float* image = x + n * ix.image;
+          float* dst = col + r * row;
+          for (std::int64_t k = 0; k < taps; ++k, dst += cig) {
+            const auto kd = ix.tap(k);
+            // This group's channels may span several deform groups.
+            for (std::int64_t c0 = g * cig; c0 < (g + 1) * cig;) {
+              const std::int64_t dg = c0 / per_deform, c1 = std::min((g + 1) * cig, (dg + 1) * per_deform);
+              const float y = static_cast<float>(origin[0] + kd[0] * p.dilation[0]) + off[dg * 2 * taps + 2 * k];
+              const float xx = static_cast<float>(origin[1] + kd[1] * p.dilation[1]) + off[dg * 2 * taps + 2 * k + 1];
+              const float scale = m[dg * taps + k];
+              float* d = dst + (c0 - g * cig);
+              const std::int64_t count = c1 - c0;
+              if (!(y > -1.0f && xx > -1.0f && y < static_cast<float>(h) && xx < static_cast<float>(wd))) {
+                std::fill_n(d, count, 0.0f);
+              } else {
+                const float yf = std::floor(y), xf = std::floor(xx);
+                const auto y0 = static_cast<std::int64_t>(yf), x0 = static_cast<std::int64_t>(xf);
+                const float ly = y - yf, lx = xx - xf, hy = 1 - ly, hx = 1 - lx;
+                const float wts[4] = {hy * hx * scale, hy * lx * scale, ly * hx * scale, ly * lx * scale};
+                const std::int64_t ys[4] = {y0, y0, y0 + 1, y0 + 1}, xs[4] = {x0, x0 + 1, x0, x0 + 1};
+                std::fill_n(d, count, 0.0f);
+                for (int t = 0; t < 4; ++t) {
+                  if (ys[t] < 0 || ys[t] >= h || xs[t] < 0 || xs[t] >= wd) continue;
+                  const float* src = image + (ys[t] * wd + xs[t]) * p.c_in + c0;
+                  for (std::int64_t c = 0; c < count; ++c) d[c] += wts[t] * src[c];
+                }
+              }
+              c0 = c1;
+            }
+          }
+        }
+      },
+      w, bias, out, pool, scratch);
 }
 
 // ConvTranspose3d with kernel 2, stride 2, no padding: every input voxel
