@@ -4,6 +4,7 @@
   run.py --weights W.safetensors --image pano.png --dump DIR [--dump-blocks]
   run.py --config tiny --seed 7 --synthetic-image --emit           (arrays on stdout)
   run.py --config full --count-params
+  run.py --config full --list-tensors                              (name, shape)
 
 --config is a preset (tiny, full, baseline) or a JSON file; with --weights the
 configuration comes from the file. Without --weights the model is initialised
@@ -139,6 +140,7 @@ def main(argv=None):
     p.add_argument("--dump-blocks", action="store_true")
     p.add_argument("--emit", action="store_true")
     p.add_argument("--count-params", action="store_true")
+    p.add_argument("--list-tensors", action="store_true", help="print every weights-file tensor and its shape")
     args = p.parse_args(argv)
     if args.weights and args.write_weights:
         p.error("--weights and --write-weights exclude each other")
@@ -148,9 +150,14 @@ def main(argv=None):
         p.error("--threads must be at least 1")
     torch.set_num_threads(args.threads)
     try:
-        if args.count_params and not (args.weights or args.write_weights or args.image or args.synthetic_image):
+        if (args.count_params or args.list_tensors) and not (args.weights or args.write_weights or args.image
+                                                             or args.synthetic_image):
             model = SphereOcc(config_module.load(args.config or "tiny"), device="meta")
-            print(parameter_table(model))
+            if args.list_tensors:
+                for name, tensor in model.state_dict().items():
+                    print(name, list(tensor.shape))
+            if args.count_params:
+                print(parameter_table(model))
             return 0
         model = build_model(args)
         if args.count_params:
