@@ -2,8 +2,6 @@
 import contextlib
 import io
 import os
-import tempfile
-import unittest
 
 import torch
 
@@ -31,19 +29,16 @@ def upstream_checkpoint(model):
     return {"meta": {"epoch": 24}, "state_dict": state}
 
 
-class Convert(unittest.TestCase):
+class Convert(support.TempDirCase):
     @classmethod
     def setUpClass(cls):
         cls.model = SphereOcc(cfg.tiny())
         init.initialise(cls.model, support.SEED)
 
     def setUp(self):
-        self.dir = tempfile.TemporaryDirectory()
+        super().setUp()
         self.ckpt = os.path.join(self.dir.name, "epoch_24.pth")
         self.out = os.path.join(self.dir.name, "w.safetensors")
-
-    def tearDown(self):
-        self.dir.cleanup()
 
     def run_main(self, *extra):
         stdout, stderr = io.StringIO(), io.StringIO()

@@ -1,7 +1,6 @@
 """Image readers (PNG, PPM, NPY) on good and hostile files; the synthetic panorama; caffe normalisation."""
 import os
 import struct
-import tempfile
 import unittest
 import zlib
 
@@ -25,13 +24,10 @@ def png_bytes(image, colour=2, depth=8, width=None, height=None, corrupt=False):
     return b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"IDAT", data) + chunk(b"IEND", b"")
 
 
-class Readers(unittest.TestCase):
+class Readers(support.TempDirCase):
     def setUp(self):
-        self.dir = tempfile.TemporaryDirectory()
+        super().setUp()
         self.image = np.random.default_rng(support.SEED).integers(0, 256, (5, 7, 3), dtype=np.uint8)
-
-    def tearDown(self):
-        self.dir.cleanup()
 
     def path(self, name, data=None):
         p = os.path.join(self.dir.name, name)

@@ -1,12 +1,23 @@
 """Shared by the reference tests: the import path, the seed, and a report of it on failure."""
 import os
 import sys
+import tempfile
 import unittest
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 sys.path.insert(0, os.path.join(ROOT, "tools", "reference"))
 
 SEED = int(os.environ.get("SPHEREOCC_TEST_SEED", "7"))
+
+
+class TempDirCase(unittest.TestCase):
+    """A test case with a fresh temporary directory, self.dir, per test."""
+
+    def setUp(self):
+        self.dir = tempfile.TemporaryDirectory()
+
+    def tearDown(self):
+        self.dir.cleanup()
 
 
 def main():

@@ -22,13 +22,10 @@ def raw_file(path, header, data=b"", pad=True):
         f.write(struct.pack("<Q", len(text)) + text + data)
 
 
-class RoundTrip(unittest.TestCase):
+class RoundTrip(support.TempDirCase):
     def setUp(self):
-        self.dir = tempfile.TemporaryDirectory()
+        super().setUp()
         self.path = os.path.join(self.dir.name, "w.safetensors")
-
-    def tearDown(self):
-        self.dir.cleanup()
 
     def test_bit_exact(self):
         g = torch.Generator().manual_seed(support.SEED)
@@ -65,13 +62,10 @@ class RoundTrip(unittest.TestCase):
             self.assertTrue(torch.equal(v, back.state_dict()[k]), k)
 
 
-class HostileFiles(unittest.TestCase):
+class HostileFiles(support.TempDirCase):
     def setUp(self):
-        self.dir = tempfile.TemporaryDirectory()
+        super().setUp()
         self.path = os.path.join(self.dir.name, "bad.safetensors")
-
-    def tearDown(self):
-        self.dir.cleanup()
 
     def expect(self, word):
         with self.assertRaises(weights.WeightsError) as e:

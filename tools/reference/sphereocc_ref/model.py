@@ -327,37 +327,27 @@ class CSRR(nn.Module):
         return volume + gain * self.region_bias[None, :, None, None, None]
 
 
-class SER(nn.Module):
+class SER(MSDeformableAttention3D):
     """Spherical Evidence Re-querying of one level (paper §SER); every voxel is re-queried.
 
-    q~ = q + pos_embed(t) (Linear -> SiLU -> Linear, hidden width D),
-    offsets and softmax weights from q~, sampling around the lifting's
-    reference points on value_proj(V_l) (no embeddings), then output_proj,
-    plus the residual.
+    q~ = q + pos_embed(t) (Linear -> SiLU -> Linear, hidden width D); the
+    deformable attention of the lifting (offsets and softmax weights from q~)
+    samples value_proj(V_l) (no embeddings) around the lifting's reference
+    points; then output_proj, plus the residual.
     """
 
     def __init__(self, config, level, device=None):
-        super().__init__()
-        d, heads, points = config.embed_dims[level], config.num_heads, config.num_points[level]
+        d = config.embed_dims[level]
+        super().__init__(d, config.num_heads, config.num_points[level], device)
         inputs = 4 if config.ser_descriptor == "rtz" else 3
-        self.heads, self.points = heads, points
         self.pos_embed = nn.Sequential(nn.Linear(inputs, d, device=device), nn.SiLU(),
                                        nn.Linear(d, d, device=device))
-        self.sampling_offsets = nn.Linear(d, heads * points * 2, device=device)
-        self.attention_weights = nn.Linear(d, heads * points, device=device)
-        self.value_proj = nn.Linear(d, d, device=device)
         self.output_proj = nn.Linear(d, d, device=device)
 
     def forward(self, queries, descriptor, features, reference, padding):
         _, d, height, width = features.shape
-        n = queries.shape[0]
-        conditioned = queries + self.pos_embed(descriptor)
-        offsets = self.sampling_offsets(conditioned).view(n, self.heads, self.points, 2)
-        weights = self.attention_weights(conditioned).view(n, self.heads, self.points).softmax(-1)
-        normaliser = torch.tensor([width, height], dtype=queries.dtype, device=queries.device)
-        locations = reference[:, None, None, :] + offsets / normaliser
-        value = self.value_proj(features[0].reshape(d, height * width).t())
-        evidence = deformable_sample(value, height, width, locations, weights, padding)
+        value = features[0].reshape(d, height * width).t()
+        evidence = super().forward(queries + self.pos_embed(descriptor), value, height, width, reference, padding)
         return queries + self.output_proj(evidence)
 
 
