@@ -29,7 +29,9 @@ class Config(unittest.TestCase):
                  "csrr_regions[2]": dict(csrr_regions=((5, 5, 2),) * 3), "padding": dict(padding="reflect"),
                  "ser_descriptor": dict(ser_descriptor="rho"), "wrap_x": dict(content_size=(200, 64),
                                                                                padding="wrap_x"),
-                 "embed_dims[0]": dict(embed_dims=(12, 32, 64)), "grid level 1": dict(
+                 "embed_dims[0]": dict(embed_dims=(12, 32, 64)),
+                 "finite": dict(point_cloud_range=(-float("inf"), -20.0, -5.0, 20.0, 20.0, 3.0)),
+                 "phi_min": dict(phi_min=float("nan")), "grid level 1": dict(
                      grid_levels=((20, 20, 4), (10, 8, 2), (5, 5, 1)))}
         for word, change in cases.items():
             with self.assertRaises(ValueError) as e:

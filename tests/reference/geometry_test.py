@@ -95,6 +95,10 @@ class ReferencePoints(unittest.TestCase):
         rtz = geometry.descriptor_volume(c, 2, "rtz")
         self.assertEqual(rtz[:, 2, 2, 0].tolist(), [0.0, rtz[1, 2, 2, 0].item(), 0.0, 1.0])
 
+    def test_unknown_descriptor(self):
+        with self.assertRaises(ValueError):
+            geometry.descriptor_volume(cfg.tiny(), 0, "polar")
+
     def test_content_size_scaling(self):
         c = dataclasses.replace(cfg.tiny(), content_size=(192, 48), upstream_normalisation=False)
         s, vis = geometry.reference_points(c, 0)

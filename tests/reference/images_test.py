@@ -88,6 +88,11 @@ class Synthetic(unittest.TestCase):
         inner = np.abs(a[:, 100].astype(int) - a[:, 101].astype(int)).mean()
         self.assertLess(seam, 2 * inner + 5)
 
+    def test_bad_size(self):
+        for w, h in ((0, 64), (256, -1), (images.MAX_SIDE + 1, 1)):
+            with self.assertRaises(images.ImageError):
+                images.synthetic_image(w, h, support.SEED)
+
     def test_normalise_is_caffe_bgr(self):
         image = np.zeros((2, 3, 3), dtype=np.uint8)
         image[..., 0], image[..., 1], image[..., 2] = 10, 20, 30  # R, G, B

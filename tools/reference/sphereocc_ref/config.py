@@ -9,6 +9,7 @@ the same JSON is stored in every weights file ("__metadata__" entry
 """
 import dataclasses
 import json
+import math
 from dataclasses import dataclass
 from typing import List, Optional, Tuple
 
@@ -102,7 +103,8 @@ class Config:
             need(self.padding == "zeros" or tuple(self.content_size) == (self.image_width, self.image_height),
                  "wrap_x needs the content to fill the image width (no padding)")
         r = self.point_cloud_range
-        need(len(r) == 6 and all(r[i] < r[i + 3] for i in range(3)), "point_cloud_range needs min < max")
+        need(len(r) == 6 and all(math.isfinite(v) for v in r) and all(r[i] < r[i + 3] for i in range(3)),
+             "point_cloud_range needs finite min < max")
         n = self.levels
         need(n == 3, "the decoder of SPEC §4 takes exactly 3 grid levels")
         for name in ("embed_dims", "ffn_dims", "num_layers", "num_points", "csrr_regions"):

@@ -3,6 +3,9 @@
 Frame: x forward, y left, z up, metres. theta = atan2(y, x) in [-pi, pi)
 (+pi is returned as -pi), phi = atan2(z, rho) (= asin(z / r); 0 at the
 origin). Everything is computed in float64 and rounded once to float32.
+Inputs come from a validated Config (finite range, phi_min < phi_max), so
+every value is finite; voxels on the z axis and on the -x axis are the
+degenerate cases, handled as stated per function.
 Orders: "query" order is (z, y, x) flattened with x fastest (upstream's
 volume queries); volumes are (C, X, Y, Z).
 """
@@ -49,9 +52,11 @@ def descriptor_volume(config, level, kind):
     """Returns: the descriptor volume (C, X, Y, Z) float32 of level `level`.
 
     kind 'csrr' [x, y, sin, cos, z, rho], 'rtz' [rho, z, sin, cos], 'xyz'
-    [x, y, z]; x, y, rho divided by the half extent in x, z mapped linearly
+    [x, y, z] (another kind raises ValueError); x, y, rho divided by the half extent in x, z mapped linearly
     from [z_min, z_max] to [-1, 1] (SPEC §2). On the z axis sin = 0, cos = 1.
     """
+    if kind not in ("csrr", "rtz", "xyz"):
+        raise ValueError(f"descriptor_volume: kind '{kind}' is not csrr, rtz or xyz")
     x, y, z = voxel_centres(config, level)
     r = config.point_cloud_range
     half = 0.5 * (r[3] - r[0])

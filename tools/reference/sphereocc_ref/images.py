@@ -119,7 +119,9 @@ def synthetic_image(width, height, seed):
 
     Low-frequency sinusoids with whole periods across the width (so column
     W - 1 continues into column 0, as in a real ERP image) plus uniform noise.
+    Raises ImageError for a side outside 1..MAX_SIDE.
     """
+    _check_size("synthetic image", width, height)
     rng = np.random.default_rng(seed)
     u = (np.arange(width) + 0.5) / width
     v = (np.arange(height) + 0.5) / height
@@ -135,7 +137,10 @@ def synthetic_image(width, height, seed):
 
 
 def normalise(image):
-    """Returns: the network input (1, 3, H, W) float32: BGR minus CAFFE_MEAN_BGR (std 1)."""
+    """Returns: the network input (1, 3, H, W) float32: BGR minus CAFFE_MEAN_BGR (std 1).
+
+    Every uint8 value is valid; an empty image gives an empty tensor.
+    """
     bgr = torch.from_numpy(np.ascontiguousarray(image[..., ::-1])).to(torch.float32)
     bgr = bgr - torch.tensor(CAFFE_MEAN_BGR, dtype=torch.float32)
     return bgr.permute(2, 0, 1)[None].contiguous()

@@ -402,6 +402,7 @@ class SphereOcc(nn.Module):
         """Returns: the four logits, coarsest first; `dump(name, tensor)` sees every block boundary.
 
         Raises ValueError when the image is not (1, 3, H, W) of the configured size.
+        Values are not checked: NaN or Inf pixels propagate to the logits.
         """
         c, head = self.config, self.pts_bbox_head
         want = (1, 3, c.image_height, c.image_width)

@@ -25,7 +25,7 @@ def deformable_sample(value, height, width, locations, weights, padding):
 
     value: (height * width, heads * head_dim), rows in (y, x) order, x fastest.
     locations: (N, heads, points, 2) normalised [s_x, s_y]; weights: (N, heads, points).
-    Raises ValueError on inconsistent shapes or an unknown padding.
+    N = 0 gives an empty (0, heads * head_dim) result. Raises ValueError on inconsistent shapes or an unknown padding.
     """
     n, heads, points, _ = locations.shape
     if value.shape[0] != height * width or value.shape[1] % heads != 0:

@@ -40,7 +40,9 @@ def write(path, tensors, metadata=None):
     """Writes {name: tensor} as F32 safetensors with string `metadata`.
 
     Raises WeightsError for a non-string metadata value or an empty or
-    "__metadata__" tensor name. Tensors are converted to float32, C order.
+    "__metadata__" tensor name. Tensors are converted to float32, C order;
+    values are stored as they are (NaN, +-Inf, -0 and subnormals bit-exact),
+    empty and 0-d tensors included.
     """
     header = {}
     if metadata:
