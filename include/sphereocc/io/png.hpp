@@ -57,12 +57,31 @@ inline int png_predict(int type, int a, int b, int c) {
 
 // Writes to `out` the row that filter `type` turned into `filtered`;
 // `previous` is the unfiltered row above (zeros for the first row); bpp is
-// the bytes per pixel.
+// the bytes per pixel. `out` may overlap `filtered` if it starts at or before
+// it (byte i is read before byte i is written). One loop per filter type,
+// the first pixel apart (it has no left neighbour): the decoder's hot loop.
 inline void png_unfilter_row(int type, std::span<const std::uint8_t> filtered, std::span<const std::uint8_t> previous,
                              std::size_t bpp, std::span<std::uint8_t> out) {
-  for (std::size_t i = 0; i < out.size(); ++i) {
-    const int a = i >= bpp ? out[i - bpp] : 0, c = i >= bpp ? previous[i - bpp] : 0;
-    out[i] = static_cast<std::uint8_t>(filtered[i] + png_predict(type, a, previous[i], c));
+  const std::size_t n = out.size(), first = std::min(bpp, n);
+  const auto set = [&](std::size_t i, int predicted) { out[i] = static_cast<std::uint8_t>(filtered[i] + predicted); };
+  switch (type) {
+    case 0:
+      for (std::size_t i = 0; i < n; ++i) out[i] = filtered[i];
+      return;
+    case 1:
+      for (std::size_t i = 0; i < first; ++i) out[i] = filtered[i];
+      for (std::size_t i = bpp; i < n; ++i) set(i, out[i - bpp]);
+      return;
+    case 2:
+      for (std::size_t i = 0; i < n; ++i) set(i, previous[i]);
+      return;
+    case 3:
+      for (std::size_t i = 0; i < first; ++i) set(i, previous[i] / 2);
+      for (std::size_t i = bpp; i < n; ++i) set(i, (out[i - bpp] + previous[i]) / 2);
+      return;
+    default:  // 4, Paeth; the caller has rejected types over 4
+      for (std::size_t i = 0; i < first; ++i) set(i, previous[i]);
+      for (std::size_t i = bpp; i < n; ++i) set(i, paeth(out[i - bpp], previous[i], previous[i - bpp]));
   }
 }
 
@@ -110,7 +129,7 @@ inline image parse_png(std::span<const std::byte> bytes, const std::string& name
   }
   image im;
   std::size_t channels = 0;
-  std::vector<std::byte> compressed;
+  std::vector<std::span<const std::byte>> compressed;  // the IDAT data, one stream
   bool seen_idat = false, idat_ended = false, seen_end = false;
   std::size_t at = 8;
   for (std::size_t index = 0; !seen_end; ++index) {
@@ -151,7 +170,7 @@ inline image parse_png(std::span<const std::byte> bytes, const std::string& name
     } else if (type == "IDAT") {
       if (idat_ended) fail("IDAT chunks are not consecutive");
       seen_idat = true;
-      compressed.insert(compressed.end(), data.begin(), data.end());
+      compressed.push_back(data);
     } else if (type == "IEND") {
       if (length != 0) fail("IEND chunk is not empty");
       seen_end = true;
@@ -169,15 +188,20 @@ inline image parse_png(std::span<const std::byte> bytes, const std::string& name
   std::vector<std::uint8_t> raw(im.height * (stride + 1));
   const std::string problem = detail::inflate_exact(compressed, std::as_writable_bytes(std::span(raw)), detail::deflate_format::zlib);
   if (!problem.empty()) fail("image data: " + problem);
-  im.pixels.resize(im.height * stride);
+  // Unfiltered in place: row y moves from y·(stride + 1) + 1 to y·stride, so
+  // every byte is written at or before where it is read, after it is read,
+  // and the row above stays intact until row y is done.
   const std::vector<std::uint8_t> zeros(stride);
+  const std::span<std::uint8_t> buffer(raw);
   for (std::size_t y = 0; y < im.height; ++y) {
     const int filter = raw[y * (stride + 1)];
     if (filter > 4) fail("bad filter type " + std::to_string(filter) + " in row " + std::to_string(y));
-    const std::span<const std::uint8_t> previous = y == 0 ? std::span(zeros) : std::span(im.pixels).subspan((y - 1) * stride, stride);
-    detail::png_unfilter_row(filter, std::span(raw).subspan(y * (stride + 1) + 1, stride), previous, im.channels,
-                             std::span(im.pixels).subspan(y * stride, stride));
+    const std::span<const std::uint8_t> previous = y == 0 ? std::span(zeros) : buffer.subspan((y - 1) * stride, stride);
+    detail::png_unfilter_row(filter, buffer.subspan(y * (stride + 1) + 1, stride), previous, im.channels,
+                             buffer.subspan(y * stride, stride));
   }
+  raw.resize(im.height * stride);
+  im.pixels = std::move(raw);
   return im;
 }
 

@@ -6,6 +6,7 @@
 #include <zlib.h>
 
 #include <algorithm>
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <limits>
@@ -21,11 +22,14 @@ inline constexpr std::size_t zlib_max_piece = std::numeric_limits<uInt>::max();
 
 enum class deflate_format { raw, zlib };
 
-// Inflates `in` into exactly `out.size()` bytes, never writing past `out`.
+// Inflates the concatenation of `pieces` (one stream split over several
+// buffers, as PNG splits it over IDAT chunks) into exactly `out.size()`
+// bytes, never writing past `out`.
 // Returns: an empty string on success, else the problem: a malformed stream
 // (zlib's message), a stream that would inflate to more than out.size()
 // bytes, one that ends short of it, or bytes left after the end of the stream.
-inline std::string inflate_exact(std::span<const std::byte> in, std::span<std::byte> out, deflate_format format) {
+inline std::string inflate_exact(std::span<const std::span<const std::byte>> pieces, std::span<std::byte> out,
+                                 deflate_format format) {
   z_stream z{};
   if (inflateInit2(&z, format == deflate_format::raw ? -MAX_WBITS : MAX_WBITS) != Z_OK) return "zlib cannot start";
   struct ender {
@@ -34,10 +38,16 @@ inline std::string inflate_exact(std::span<const std::byte> in, std::span<std::b
   } end_on_exit{z};
   Bytef spare;  // one byte past `out`: receiving anything there means the stream is too long
   const auto too_long = "inflates to more than " + std::to_string(out.size()) + " bytes";
+  std::size_t total = 0;
+  for (const auto piece : pieces) total += piece.size();
+  std::size_t piece = 0, offset = 0;  // where the next input starts
   for (;;) {
-    if (z.avail_in == 0 && z.total_in < in.size()) {
-      z.next_in = const_cast<Bytef*>(reinterpret_cast<const Bytef*>(in.data() + z.total_in));
-      z.avail_in = static_cast<uInt>(std::min(in.size() - z.total_in, zlib_max_piece));
+    if (z.avail_in == 0 && z.total_in < total) {
+      for (; offset == pieces[piece].size(); ++piece) offset = 0;
+      const std::size_t n = std::min(pieces[piece].size() - offset, zlib_max_piece);
+      z.next_in = const_cast<Bytef*>(reinterpret_cast<const Bytef*>(pieces[piece].data() + offset));
+      z.avail_in = static_cast<uInt>(n);
+      offset += n;
     }
     if (z.avail_out == 0) {
       if (z.total_out < out.size()) {
@@ -51,7 +61,7 @@ inline std::string inflate_exact(std::span<const std::byte> in, std::span<std::b
     const int status = inflate(&z, Z_NO_FLUSH);
     if (z.total_out > out.size()) return too_long;
     if (status == Z_STREAM_END) break;
-    if (status == Z_BUF_ERROR && z.avail_in == 0 && z.total_in == in.size()) {
+    if (status == Z_BUF_ERROR && z.avail_in == 0 && z.total_in == total) {
       return "deflate stream ends early, after " + std::to_string(z.total_out) + " of " +
              std::to_string(out.size()) + " bytes";
     }
@@ -62,10 +72,14 @@ inline std::string inflate_exact(std::span<const std::byte> in, std::span<std::b
   if (z.total_out != out.size()) {
     return "inflates to " + std::to_string(z.total_out) + " bytes, not " + std::to_string(out.size());
   }
-  if (z.total_in != in.size()) {
-    return std::to_string(in.size() - z.total_in) + " bytes follow the end of the deflate stream";
-  }
+  if (z.total_in != total) return std::to_string(total - z.total_in) + " bytes follow the end of the deflate stream";
   return {};
+}
+
+// Inflates `in` into exactly `out.size()` bytes; as above.
+inline std::string inflate_exact(std::span<const std::byte> in, std::span<std::byte> out, deflate_format format) {
+  const std::array<std::span<const std::byte>, 1> pieces{in};
+  return inflate_exact(pieces, out, format);
 }
 
 // Returns: the CRC-32 (zip, PNG) of `bytes`, continuing from `crc`.
