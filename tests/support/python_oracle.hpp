@@ -9,6 +9,7 @@
 
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <map>
 #include <sstream>
@@ -59,12 +60,22 @@ inline std::size_t oracle_dtype_size(const std::string& dtype) {
   throw std::runtime_error("oracle: unknown dtype " + dtype);
 }
 
+inline std::string python_command(const std::string& script, const std::string& args) {
+  return std::string(SPHEREOCC_PYTHON) + " " + SPHEREOCC_SOURCE_DIR + "/" + script + " " + args;
+}
+
+// Runs `SPHEREOCC_PYTHON SPHEREOCC_SOURCE_DIR/<script> <args>` for its effect
+// (files it writes). Throws std::runtime_error when it fails.
+inline void run_python(const std::string& script, const std::string& args) {
+  const std::string command = python_command(script, args);
+  if (std::system(command.c_str()) != 0) throw std::runtime_error("python: failed: " + command);
+}
+
 // Runs `SPHEREOCC_PYTHON SPHEREOCC_SOURCE_DIR/<script> <args>`.
 // Returns: every array the script printed, by name.
 // Throws std::runtime_error when the script fails or its output is malformed.
 inline oracle_result run_python_oracle(const std::string& script, const std::string& args = "") {
-  const std::string command = std::string(SPHEREOCC_PYTHON) + " " + SPHEREOCC_SOURCE_DIR + "/" +
-                              script + " " + args;
+  const std::string command = python_command(script, args);
   FILE* pipe = popen(command.c_str(), "r");
   if (!pipe) throw std::runtime_error("oracle: cannot start " + command);
   std::string out;

@@ -31,6 +31,7 @@ class weight_store {
   explicit weight_store(io::safetensors_file file) : file_(std::make_shared<io::safetensors_file>(std::move(file))) {}
 
   const std::string& file_name() const { return file_->name(); }
+  const io::safetensors_file& file() const { return *file_; }
   const std::map<std::string, std::string>& metadata() const { return file_->metadata(); }
   bool has(const std::string& name) const { return file_->find(name) != nullptr; }
 

@@ -1,0 +1,122 @@
+// sphereocc-run: SphereOcc on one ERP image.
+//
+//   sphereocc-run --weights W.safetensors --image pano.(png|ppm) --out pred.npy
+//                 [--sparse pred_sparse.npy] [--logits logits.npy] [--profile] [--threads N]
+//
+// The configuration comes from the weights file's "sphereocc_config"
+// metadata; the image must have the network's input size (RGB or RGBA; alpha
+// is dropped). pred.npy holds the dense uint8 labels [X][Y][Z] (0 = empty);
+// --sparse writes SurroundOcc's (N, 4) int64 [x, y, z, label] rows of the
+// occupied voxels; --logits the float32 (C+1, X, Y, Z) logits of the finest
+// stage. Per-stage times are printed; --profile prints the runtime's
+// per-node table. Errors print one line naming the file and exit 1.
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <map>
+#include <string>
+
+#include <sphereocc/grid/sparse.hpp>
+#include <sphereocc/io.hpp>
+#include <sphereocc/model/sphereocc.hpp>
+
+namespace {
+
+using namespace sphereocc;
+
+[[noreturn]] void usage(const char* problem) {
+  std::fprintf(stderr,
+               "sphereocc-run: %s\nusage: sphereocc-run --weights W.safetensors --image pano.(png|ppm) --out pred.npy\n"
+               "                     [--sparse sparse.npy] [--logits logits.npy] [--profile] [--threads N]\n",
+               problem);
+  std::exit(2);
+}
+
+io::image read_image(const std::string& path) {
+  const auto ext = path.size() >= 4 ? path.substr(path.size() - 4) : "";
+  if (ext == ".png" || ext == ".PNG") return io::read_png(path);
+  if (ext == ".ppm" || ext == ".PPM") return io::read_ppm(path);
+  throw std::runtime_error(path + ": not a .png or .ppm file");
+}
+
+// The RGB samples of an RGB or RGBA image.
+std::vector<std::uint8_t> rgb_of(const io::image& im, const std::string& path) {
+  if (im.channels == 3) return im.pixels;
+  if (im.channels != 4) throw std::runtime_error(path + ": needs an RGB or RGBA image, has " + std::to_string(im.channels) + " channels");
+  std::vector<std::uint8_t> rgb;
+  rgb.reserve(im.width * im.height * 3);
+  for (std::size_t p = 0; p < im.width * im.height; ++p) rgb.insert(rgb.end(), &im.pixels[p * 4], &im.pixels[p * 4 + 3]);
+  return rgb;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::map<std::string, std::string> args;
+  bool profile = false;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--profile") {
+      profile = true;
+    } else if (a == "--weights" || a == "--image" || a == "--out" || a == "--sparse" || a == "--logits" ||
+               a == "--threads") {
+      if (i + 1 >= argc) usage((a + " needs a value").c_str());
+      args[a] = argv[++i];
+    } else {
+      usage(("unknown argument " + a).c_str());
+    }
+  }
+  for (const char* required : {"--weights", "--image", "--out"})
+    if (!args.count(required)) usage((std::string(required) + " is required").c_str());
+  try {
+    std::size_t threads = default_thread_count();
+    if (args.count("--threads")) {
+      const long n = std::strtol(args["--threads"].c_str(), nullptr, 10);
+      if (n < 1) usage("--threads needs a positive number");
+      threads = static_cast<std::size_t>(n);
+    }
+    thread_pool pool(threads);
+    using clock = std::chrono::steady_clock;
+    const auto t0 = clock::now();
+    rt::weight_store weights(args["--weights"]);
+    const auto config = model::network::config_of(weights);
+    model::network net(config, weights, {}, pool);
+    const auto t1 = clock::now();
+    const io::image im = read_image(args["--image"]);
+    const rt::tensor input = net.preprocess(rgb_of(im, args["--image"]), static_cast<std::int64_t>(im.width),
+                                            static_cast<std::int64_t>(im.height), 3);
+    const auto result = net.run(input);
+    const auto t2 = clock::now();
+
+    const auto out = config.output_size();
+    const std::int64_t shape[] = {out[0], out[1], out[2]};
+    io::write_npy<std::uint8_t>(args["--out"], shape, result.labels);
+    if (args.count("--sparse")) {
+      const voxel_grid<> grid(out, grid_range{{config.point_cloud_range[0], config.point_cloud_range[1], config.point_cloud_range[2]},
+                                              {config.point_cloud_range[3], config.point_cloud_range[4], config.point_cloud_range[5]}});
+      const auto rows = dense_to_sparse(grid, std::span<const std::uint8_t>(result.labels));
+      const std::int64_t sparse_shape[] = {static_cast<std::int64_t>(rows.size() / 4), 4};
+      io::write_npy<std::int64_t>(args["--sparse"], sparse_shape, rows);
+    }
+    if (args.count("--logits")) {
+      const auto& l = result.logits[3];
+      const std::int64_t logits_shape[] = {l.shape()[0], l.shape()[1], l.shape()[2], l.shape()[3]};
+      io::write_npy<float>(args["--logits"], logits_shape, l.values<float>());
+    }
+
+    std::map<std::string, double> stages;
+    const auto& nodes = net.graph().nodes();
+    for (std::size_t i = 0; i < nodes.size(); ++i) stages[model::stage_of(nodes[i].name)] += net.executor().profile()[i].seconds;
+    std::printf("sphereocc-run: %s -> %s (%lld x %lld x %lld voxels), %zu threads\n", args["--image"].c_str(),
+                args["--out"].c_str(), static_cast<long long>(out[0]), static_cast<long long>(out[1]),
+                static_cast<long long>(out[2]), threads);
+    std::printf("  load and plan  %9.1f ms\n", std::chrono::duration<double>(t1 - t0).count() * 1e3);
+    for (const auto& [stage, s] : stages) std::printf("  %-14s %9.1f ms\n", stage.c_str(), s * 1e3);
+    std::printf("  forward total  %9.1f ms\n", std::chrono::duration<double>(t2 - t1).count() * 1e3);
+    if (profile) std::printf("\n%s", net.executor().profile_table().c_str());
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "sphereocc-run: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,332 @@
+// SphereOcc's configuration: every knob of SPEC §4, the same fields (and
+// JSON) as the PyTorch reference's Config (tools/reference/sphereocc_ref/
+// config.py), so that a weights file's "sphereocc_config" metadata says
+// which network it holds.
+//
+// Conventions: grid levels are (X, Y, Z) voxel counts, finest first, over
+// point_cloud_range = (x_min, y_min, z_min, x_max, y_max, z_max) in metres;
+// the decoder output is twice the finest level per axis; images are W × H.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <numbers>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "sphereocc/metrics/detail/json.hpp"
+
+namespace sphereocc::model {
+
+class config_error : public std::invalid_argument {
+ public:
+  using std::invalid_argument::invalid_argument;
+};
+
+using level3 = std::array<std::int64_t, 3>;
+
+struct config {
+  // Backbone: mmdet ResNet, caffe style, frozen BN, C3–C5.
+  int depth = 101;
+  std::int64_t stem_channels = 64;
+  std::int64_t base_channels = 64;
+  std::array<bool, 4> stage_with_dcn{false, false, true, true};
+  // Input image and camera (SPEC §1).
+  std::int64_t image_width = 2496;
+  std::int64_t image_height = 512;
+  double phi_min = -0.815;
+  double phi_max = std::numbers::pi / 2;
+  // Content (W_img, H_img) of a right/bottom zero-padded input; with
+  // upstream_normalisation the reference points are normalised by the
+  // content but sample the padded map, as upstream does.
+  std::optional<std::array<std::int64_t, 2>> content_size;
+  bool upstream_normalisation = true;
+  // Voxel grids (SPEC §3).
+  std::array<double, 6> point_cloud_range{-50, -50, -5, 50, 50, 3};
+  std::vector<level3> grid_levels{{100, 100, 8}, {50, 50, 4}, {25, 25, 2}};
+  // Neck and lifting.
+  std::int64_t fpn_channels = 512;
+  std::vector<std::int64_t> embed_dims{64, 128, 256};
+  std::vector<std::int64_t> ffn_dims{128, 256, 512};
+  std::vector<std::int64_t> num_layers{1, 3, 6};
+  std::vector<std::int64_t> num_points{2, 4, 8};
+  std::int64_t num_heads = 8;
+  std::int64_t num_cams = 6;            // rows of cams_embeds (row 0 used)
+  std::int64_t num_feature_levels = 4;  // rows of level_embeds (row 0 used)
+  std::int64_t gn_groups = 16;
+  // CSRR.
+  bool csrr = true;
+  std::int64_t csrr_dims = 16;
+  std::int64_t csrr_kernel = 1;
+  std::vector<level3> csrr_regions{{5, 5, 2}, {5, 5, 2}, {5, 5, 2}};
+  // SER.
+  bool ser = true;
+  std::string ser_descriptor = "rtz";  // "rtz" [ρ, z, sin θ, cos θ] or "xyz" [x, y, z]
+  // Padding of the lifting and SER samplers: "zeros" or "wrap_x".
+  std::string padding = "zeros";
+  // Decoder (upstream OccHead) and heads.
+  std::vector<std::int64_t> conv_input{256, 256, 128, 128, 64, 64, 64};
+  std::vector<std::int64_t> conv_output{256, 128, 128, 64, 64, 64, 32};
+  std::vector<std::int64_t> upsample_strides{1, 2, 1, 2, 1, 2, 1};
+  std::vector<std::int64_t> out_indices{0, 2, 4, 6};
+  std::int64_t num_classes = 10;  // C + 1, class 0 = empty
+
+  std::size_t levels() const { return grid_levels.size(); }
+  bool bottleneck() const { return depth == 50 || depth == 101; }
+  std::vector<std::int64_t> stage_blocks() const {
+    switch (depth) {
+      case 18: return {2, 2, 2, 2};
+      case 34: case 50: return {3, 4, 6, 3};
+      case 101: return {3, 4, 23, 3};
+    }
+    throw config_error("config: depth " + std::to_string(depth) + " is not one of 18, 34, 50, 101");
+  }
+  // Returns: the channels of C3, C4, C5.
+  std::array<std::int64_t, 3> backbone_channels() const {
+    const std::int64_t e = bottleneck() ? 4 : 1;
+    return {base_channels * 2 * e, base_channels * 4 * e, base_channels * 8 * e};
+  }
+  level3 output_size() const { return {2 * grid_levels[0][0], 2 * grid_levels[0][1], 2 * grid_levels[0][2]}; }
+
+  // Throws config_error naming the first knob out of range or inconsistent
+  // (the reference's rules, in its order).
+  void validate() const;
+
+  // SPEC §4 defaults: ResNet-101-DCN, 2496 × 512, 200 × 200 × 16, CSRR and SER on.
+  static config full() { return {}; }
+  // The paper's SurroundOcc baseline: full() without CSRR and SER.
+  static config baseline() {
+    config c;
+    c.csrr = c.ser = false;
+    return c;
+  }
+  // The CI parity configuration of the reference (config.py tiny()).
+  static config tiny() {
+    config c;
+    c.depth = 50;
+    c.stem_channels = c.base_channels = 16;
+    c.image_width = 256;
+    c.image_height = 64;
+    c.phi_min = -0.5;
+    c.point_cloud_range = {-20, -20, -5, 20, 20, 3};
+    c.grid_levels = {{20, 20, 4}, {10, 10, 2}, {5, 5, 1}};
+    c.fpn_channels = 64;
+    c.embed_dims = {16, 32, 64};
+    c.ffn_dims = {32, 64, 128};
+    c.csrr_regions = {{5, 5, 2}, {5, 5, 2}, {5, 5, 1}};
+    c.conv_input = {64, 32, 32, 16, 16, 16, 16};
+    c.conv_output = {32, 32, 16, 16, 16, 16, 16};
+    return c;
+  }
+
+  // Returns: the configuration in a JSON object with the reference's keys
+  // (unknown keys are an error; absent keys keep their defaults).
+  // Throws config_error naming the key, or for an invalid configuration.
+  static config from_json(std::string_view text);
+  // Returns: the configuration as a JSON object with the reference's keys
+  // (sorted, as the reference writes them); from_json reads it back.
+  std::string to_json() const;
+};
+
+inline void config::validate() const {
+  auto need = [](bool ok, const std::string& what) {
+    if (!ok) throw config_error("config: " + what);
+  };
+  stage_blocks();
+  need(bottleneck() || !(stage_with_dcn[0] || stage_with_dcn[1] || stage_with_dcn[2] || stage_with_dcn[3]),
+       "DCN needs a Bottleneck ResNet (depth 50 or 101)");
+  need(stem_channels > 0 && base_channels > 0, "stem/base channels must be positive");
+  need(image_width > 0 && image_height > 0 && image_width % 32 == 0 && image_height % 32 == 0,
+       "image " + std::to_string(image_width) + "x" + std::to_string(image_height) +
+           " must be positive multiples of 32");
+  need(-std::numbers::pi / 2 <= phi_min && phi_min < phi_max && phi_max <= std::numbers::pi / 2,
+       "need -pi/2 <= phi_min < phi_max <= pi/2");
+  if (content_size) {
+    const auto [w, h] = *content_size;
+    need(0 < w && w <= image_width && 0 < h && h <= image_height, "content_size must fit the image");
+    need(padding == "zeros" || (w == image_width && h == image_height),
+         "wrap_x needs the content to fill the image width (no padding)");
+  }
+  for (int a = 0; a < 3; ++a) need(point_cloud_range[a] < point_cloud_range[a + 3], "point_cloud_range needs min < max");
+  const std::size_t n = levels();
+  need(n == 3, "the decoder of SPEC §4 takes exactly 3 grid levels");
+  need(embed_dims.size() == n && ffn_dims.size() == n && num_layers.size() == n && num_points.size() == n &&
+           csrr_regions.size() == n,
+       "embed_dims, ffn_dims, num_layers, num_points, csrr_regions need one entry per grid level");
+  for (std::size_t l = 1; l < n; ++l)
+    for (int a = 0; a < 3; ++a)
+      need(2 * grid_levels[l][a] == grid_levels[l - 1][a],
+           "grid level " + std::to_string(l) + " must be half of level " + std::to_string(l - 1));
+  for (std::size_t l = 0; l < n; ++l) {
+    const auto L = std::to_string(l);
+    need(num_heads > 0 && embed_dims[l] % num_heads == 0, "embed_dims[" + L + "] is not divisible by the heads");
+    need(gn_groups > 0 && embed_dims[l] % gn_groups == 0, "embed_dims[" + L + "] is not divisible by gn_groups");
+    need(num_layers[l] >= 1 && num_points[l] >= 1, "level " + L + " needs layers and points");
+    for (int a = 0; a < 3; ++a)
+      need(csrr_regions[l][a] >= 1 && grid_levels[l][a] % csrr_regions[l][a] == 0,
+           "csrr_regions[" + L + "] does not divide level " + L);
+  }
+  need(csrr_kernel % 2 == 1 && csrr_kernel > 0, "csrr_kernel must be odd");
+  need(ser_descriptor == "rtz" || ser_descriptor == "xyz", "ser_descriptor '" + ser_descriptor + "' is not rtz or xyz");
+  need(padding == "zeros" || padding == "wrap_x", "padding '" + padding + "' is not zeros or wrap_x");
+  const std::size_t k = conv_output.size();
+  need(k == 7 && conv_input.size() == k && upsample_strides.size() == k,
+       "conv_input, conv_output, upsample_strides need 7 entries");
+  need(out_indices == std::vector<std::int64_t>{0, 2, 4, 6}, "out_indices must be (0, 2, 4, 6)");
+  need(conv_input[0] == embed_dims[2], "conv_input[0] must equal embed_dims[2]");
+  for (std::size_t i = 1; i < k; ++i)
+    need(conv_input[i] == conv_output[i - 1], "conv_input[" + std::to_string(i) + "] != conv_output[" + std::to_string(i - 1) + "]");
+  need(conv_output[1] == embed_dims[1] && conv_output[3] == embed_dims[0],
+       "the skips need conv_output[1] == embed_dims[1] and conv_output[3] == embed_dims[0]");
+  int doubling = 0;
+  for (std::size_t i = 0; i < k; ++i) {
+    need(conv_output[i] % gn_groups == 0, "conv_output not divisible by gn_groups");
+    need(upsample_strides[i] == 1 || upsample_strides[i] == 2, "upsample_strides must hold 1s and 2s");
+    doubling += upsample_strides[i] == 2;
+  }
+  need(doubling == 3, "upsample_strides must hold three 2s");
+  need(num_classes >= 2, "num_classes must be at least 2");
+}
+
+inline config config::from_json(std::string_view text) {
+  using sphereocc::detail::json_value;
+  config c;
+  json_value doc;
+  try {
+    doc = sphereocc::detail::json_parser::parse(text);
+  } catch (const sphereocc::detail::json_error& e) {
+    throw config_error(std::string("config: malformed JSON: ") + e.what());
+  }
+  const auto integers = [](const json_value& v) {
+    std::vector<std::int64_t> out;
+    for (const auto& x : v.array()) out.push_back(x.integer<std::int64_t>());
+    return out;
+  };
+  const auto triples = [&](const json_value& v) {
+    std::vector<level3> out;
+    for (const auto& x : v.array()) {
+      const auto t = integers(x);
+      if (t.size() != 3) throw sphereocc::detail::json_error("expected [X, Y, Z]");
+      out.push_back({t[0], t[1], t[2]});
+    }
+    return out;
+  };
+  const sphereocc::detail::json_object* members = nullptr;
+  try {
+    members = &doc.as<sphereocc::detail::json_object>("an object");
+  } catch (const sphereocc::detail::json_error& e) {
+    throw config_error(std::string("config: ") + e.what());
+  }
+  for (const auto& [key, v] : *members) {
+    try {
+      if (key == "depth") c.depth = v.integer<int>();
+      else if (key == "stem_channels") c.stem_channels = v.integer<std::int64_t>();
+      else if (key == "base_channels") c.base_channels = v.integer<std::int64_t>();
+      else if (key == "stage_with_dcn") {
+        const auto& a = v.array();
+        if (a.size() != 4) throw sphereocc::detail::json_error("expected 4 flags");
+        for (std::size_t i = 0; i < 4; ++i) c.stage_with_dcn[i] = a[i].as<bool>("a boolean");
+      } else if (key == "image_width") c.image_width = v.integer<std::int64_t>();
+      else if (key == "image_height") c.image_height = v.integer<std::int64_t>();
+      else if (key == "phi_min") c.phi_min = v.real();
+      else if (key == "phi_max") c.phi_max = v.real();
+      else if (key == "content_size") {
+        if (v.is_null()) c.content_size.reset();
+        else {
+          const auto t = integers(v);
+          if (t.size() != 2) throw sphereocc::detail::json_error("expected [W, H]");
+          c.content_size = std::array<std::int64_t, 2>{t[0], t[1]};
+        }
+      } else if (key == "upstream_normalisation") c.upstream_normalisation = v.as<bool>("a boolean");
+      else if (key == "point_cloud_range") {
+        const auto& a = v.array();
+        if (a.size() != 6) throw sphereocc::detail::json_error("expected 6 numbers");
+        for (std::size_t i = 0; i < 6; ++i) c.point_cloud_range[i] = a[i].real();
+      } else if (key == "grid_levels") c.grid_levels = triples(v);
+      else if (key == "fpn_channels") c.fpn_channels = v.integer<std::int64_t>();
+      else if (key == "embed_dims") c.embed_dims = integers(v);
+      else if (key == "ffn_dims") c.ffn_dims = integers(v);
+      else if (key == "num_layers") c.num_layers = integers(v);
+      else if (key == "num_points") c.num_points = integers(v);
+      else if (key == "num_heads") c.num_heads = v.integer<std::int64_t>();
+      else if (key == "num_cams") c.num_cams = v.integer<std::int64_t>();
+      else if (key == "num_feature_levels") c.num_feature_levels = v.integer<std::int64_t>();
+      else if (key == "gn_groups") c.gn_groups = v.integer<std::int64_t>();
+      else if (key == "csrr") c.csrr = v.as<bool>("a boolean");
+      else if (key == "csrr_dims") c.csrr_dims = v.integer<std::int64_t>();
+      else if (key == "csrr_kernel") c.csrr_kernel = v.integer<std::int64_t>();
+      else if (key == "csrr_regions") c.csrr_regions = triples(v);
+      else if (key == "ser") c.ser = v.as<bool>("a boolean");
+      else if (key == "ser_descriptor") c.ser_descriptor = v.string();
+      else if (key == "padding") c.padding = v.string();
+      else if (key == "conv_input") c.conv_input = integers(v);
+      else if (key == "conv_output") c.conv_output = integers(v);
+      else if (key == "upsample_strides") c.upsample_strides = integers(v);
+      else if (key == "out_indices") c.out_indices = integers(v);
+      else if (key == "num_classes") c.num_classes = v.integer<std::int64_t>();
+      else throw config_error("config: unknown key \"" + key + "\"");
+    } catch (const sphereocc::detail::json_error& e) {
+      throw config_error("config: key \"" + key + "\": " + e.what());
+    }
+  }
+  c.validate();
+  return c;
+}
+
+inline std::string config::to_json() const {
+  using sphereocc::detail::json_array;
+  using sphereocc::detail::json_object;
+  using sphereocc::detail::json_value;
+  auto list = [](const auto& values) {
+    json_array a;
+    for (const auto& v : values) a.emplace_back(v);
+    return json_value(std::move(a));
+  };
+  auto triples = [&](const std::vector<level3>& values) {
+    json_array a;
+    for (const auto& t : values) a.push_back(list(t));
+    return json_value(std::move(a));
+  };
+  json_object o{
+      {"base_channels", base_channels},
+      {"content_size", content_size ? list(*content_size) : json_value()},
+      {"conv_input", list(conv_input)},
+      {"conv_output", list(conv_output)},
+      {"csrr", csrr},
+      {"csrr_dims", csrr_dims},
+      {"csrr_kernel", csrr_kernel},
+      {"csrr_regions", triples(csrr_regions)},
+      {"depth", depth},
+      {"embed_dims", list(embed_dims)},
+      {"ffn_dims", list(ffn_dims)},
+      {"fpn_channels", fpn_channels},
+      {"gn_groups", gn_groups},
+      {"grid_levels", triples(grid_levels)},
+      {"image_height", image_height},
+      {"image_width", image_width},
+      {"num_cams", num_cams},
+      {"num_classes", num_classes},
+      {"num_feature_levels", num_feature_levels},
+      {"num_heads", num_heads},
+      {"num_layers", list(num_layers)},
+      {"num_points", list(num_points)},
+      {"out_indices", list(out_indices)},
+      {"padding", padding},
+      {"phi_max", phi_max},
+      {"phi_min", phi_min},
+      {"point_cloud_range", list(point_cloud_range)},
+      {"ser", ser},
+      {"ser_descriptor", ser_descriptor},
+      {"stage_with_dcn", list(stage_with_dcn)},
+      {"stem_channels", stem_channels},
+      {"upsample_strides", list(upsample_strides)},
+      {"upstream_normalisation", upstream_normalisation},
+  };
+  std::string out;
+  sphereocc::detail::write_json(json_value(std::move(o)), out);
+  return out;
+}
+
+}  // namespace sphereocc::model

@@ -1,0 +1,1 @@
+sphereocc_add_test(parity_test parity_test.cpp)

@@ -1,0 +1,146 @@
+// The C++ SphereOcc against the PyTorch reference (tools/reference), block by
+// block: a tiny configuration with every block present (ResNet-50 with DCN,
+// CSRR and SER on), in both padding modes. The reference writes seeded
+// weights; tools/model_parity.py runs them on a synthetic image in float32
+// and float64. The C++ model loads the same file, preprocesses the same image
+// and, at every block boundary and at the logits, must be as close to the
+// float64 result as max(1e-4, 4 × PyTorch float32's own distance from it),
+// all relative to the tensor's scale; its argmax labels must agree with the
+// float64 argmax on ≥ 99.99% of the voxels, or as often as PyTorch float32's
+// do where near-ties make that lower.
+//
+// Why not 1e-4 against PyTorch float32 directly: on this randomly initialised
+// network PyTorch's float32 forward is itself up to 2.4e-4 away from its
+// float64 forward (rounding is amplified through the DCN backbone: 1.3e-6 at
+// C3, 1.8e-4 at C5), so two correct float32 implementations can differ by
+// more than 1e-4 from each other. The float64 forward is the exact oracle;
+// ours stays within 2.6× of PyTorch float32's distance from it at every
+// block (docs/model.md has the figures); 4× leaves room for another seed or
+// instruction set, not for a wrong block, which shows up as orders of
+// magnitude.
+#include <catch2/catch.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include "sphereocc/model/sphereocc.hpp"
+#include "support/python_oracle.hpp"
+
+using namespace sphereocc;
+
+namespace {
+
+constexpr int seed = 7;
+
+rt::tensor from_oracle(const test::oracle_array& a) {
+  const auto values = a.as<float>();
+  rt::tensor t = rt::tensor::empty(rt::dtype::f32, rt::shape(std::span<const std::int64_t>(a.shape)));
+  std::copy(values.begin(), values.end(), t.data<float>());
+  return t;
+}
+
+rt::tensor permuted(const rt::tensor& t, const rt::shape& as, std::vector<std::size_t> perm) {
+  return rt::detail::permuted(t.reshaped(as), std::move(perm), "test");
+}
+
+// A block of ours in the reference's layout: maps NCHW, volumes (C, X, Y, Z).
+rt::tensor reference_layout(const std::string& name, const rt::tensor& t, const model::config& c) {
+  if (name.rfind("backbone", 0) == 0 || name.rfind("fpn", 0) == 0 || name.rfind("transfer", 0) == 0)
+    return rt::channels_first(t);
+  const bool query = name.rfind("lifting", 0) == 0 || name.rfind("csrr", 0) == 0 || name.rfind("ser", 0) == 0;
+  const auto& s = t.shape();
+  if (query) {
+    const auto& g = c.grid_levels[static_cast<std::size_t>(name.back() - '0')];
+    return permuted(t, {g[2], g[1], g[0], s[1]}, {3, 2, 1, 0});
+  }
+  return permuted(t, {s[1], s[2], s[3], s[4]}, {3, 2, 1, 0});  // decoder: [1][Z][Y][X][C]
+}
+
+double scaled_error(const rt::tensor& got, const rt::tensor& want) {
+  const auto g = got.values<float>(), w = want.values<float>();
+  double scale = 0, worst = 0;
+  for (float v : w) scale = std::max(scale, static_cast<double>(std::abs(v)));
+  for (std::size_t i = 0; i < w.size(); ++i) worst = std::max(worst, std::abs(static_cast<double>(g[i]) - w[i]));
+  return worst / std::max(scale, 1e-30);
+}
+
+void check_parity(model::config c, const std::string& label) {
+  const auto dir = std::filesystem::temp_directory_path() / ("sphereocc_parity_" + label);
+  std::filesystem::create_directories(dir);
+  const auto config_path = dir / "config.json", weights_path = dir / "weights.safetensors";
+  std::ofstream(config_path) << c.to_json();
+  test::run_python("tools/reference/sphereocc_ref/run.py", "--config " + config_path.string() + " --seed " +
+                                                               std::to_string(seed) + " --write-weights " +
+                                                               weights_path.string());
+  const auto r = test::run_python_oracle("tools/model_parity.py",
+                                         "--weights " + weights_path.string() + " --seed " + std::to_string(seed));
+
+  rt::weight_store weights(weights_path);
+  const model::config stored = model::network::config_of(weights);
+  CHECK(stored.to_json() == c.to_json());
+  model::network net(stored, weights, {.dump_blocks = true});
+
+  // Preprocessing: our BGR − mean from the RGB image equals the reference's input.
+  const auto& image = r.at("image");
+  const auto rgb = image.as<std::uint8_t>();
+  const rt::tensor input = net.preprocess(rgb, image.shape[1], image.shape[0], image.shape[2]);
+  CHECK(scaled_error(rt::channels_first(input), from_oracle(r.at("input"))) == 0);
+
+  const auto result = net.run(input);
+  INFO(label << ", seed " << seed);
+  std::size_t compared = 0;
+  auto compare = [&](const std::string& name, const rt::tensor& got) {
+    const rt::tensor exact = from_oracle(r.at(name + ".f64"));
+    const double torch_error = r.at(name + ".f32_error").as<double>()[0];
+    INFO("block " << name << ": ours " << got.shape().str() << ", reference " << exact.shape().str());
+    REQUIRE(got.shape() == exact.shape());
+    const double ours = scaled_error(got, exact), versus_torch = scaled_error(got, from_oracle(r.at(name)));
+    WARN(label << " " << name << ": ours vs float64 " << ours << ", PyTorch float32 vs float64 " << torch_error
+               << ", ours vs PyTorch float32 " << versus_torch);
+    CHECK(ours <= std::max(1e-4, 4 * torch_error));
+    ++compared;
+  };
+  for (const auto& [name, ours] : result.blocks)
+    if (r.count(name + ".f64")) compare(name, reference_layout(name, ours, c));
+  CHECK(compared == 3 + 3 + 3 + 9 + 7);  // backbone, fpn, transfer, lifting/csrr/ser, decoder
+  for (std::size_t s = 0; s < 4; ++s) compare("logits." + std::to_string(s), result.logits[s]);
+  // Labels: the argmax of the float64 logits is the exact answer.
+  const rt::tensor exact = from_oracle(r.at("logits.3.f64"));
+  const auto torch_labels = r.at("labels").as<std::uint8_t>();
+  const std::int64_t classes = exact.shape()[0], voxels = exact.numel() / classes;
+  REQUIRE(static_cast<std::int64_t>(result.labels.size()) == voxels);
+  std::int64_t ours_right = 0, torch_right = 0;
+  std::vector<bool> seen(static_cast<std::size_t>(classes));
+  for (std::int64_t i = 0; i < voxels; ++i) {
+    std::int64_t best = 0;
+    for (std::int64_t k = 1; k < classes; ++k)
+      if (exact.data<float>()[k * voxels + i] > exact.data<float>()[best * voxels + i]) best = k;
+    ours_right += result.labels[static_cast<std::size_t>(i)] == best;
+    torch_right += torch_labels[static_cast<std::size_t>(i)] == best;
+    seen[static_cast<std::size_t>(best)] = true;
+  }
+  const double ours = static_cast<double>(ours_right) / static_cast<double>(voxels);
+  const double torch = static_cast<double>(torch_right) / static_cast<double>(voxels);
+  WARN(label << ": labels agree with the float64 argmax on " << ours * 100 << "% of " << voxels
+             << " voxels (PyTorch float32: " << torch * 100 << "%)");
+  // ≥ 99.99%, or PyTorch float32's own agreement where near-ties keep that
+  // lower (float32 rounding cannot resolve them for anyone).
+  CHECK(ours >= std::min(0.9999, torch));
+  // A degenerate argmax would make the agreement meaningless.
+  CHECK(std::count(seen.begin(), seen.end(), true) >= 3);
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+
+TEST_CASE("the tiny network matches the PyTorch reference block by block (zeros padding)", "[model][parity]") {
+  check_parity(model::config::tiny(), "tiny_zeros");
+}
+
+TEST_CASE("the tiny network matches the PyTorch reference block by block (wrap_x padding)", "[model][parity]") {
+  auto c = model::config::tiny();
+  c.padding = "wrap_x";
+  check_parity(c, "tiny_wrap_x");
+}
