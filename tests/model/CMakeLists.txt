@@ -1,1 +1,2 @@
 sphereocc_add_test(parity_test parity_test.cpp)
+sphereocc_add_test(parameters_test parameters_test.cpp)
