@@ -87,6 +87,11 @@ class CommandLine(unittest.TestCase):
             dumped = np.load(os.path.join(self.dump, name + ".npy"))
             np.testing.assert_array_equal(arrays[name], dumped.astype(arrays[name].dtype), err_msg=name)
 
+    def test_chosen_blocks(self):
+        r = run("--weights", self.weights, "--image", self.image, "--emit", "--blocks", "ser.1,logits.0")
+        self.assertEqual(r.returncode, 0, r.stderr.decode())
+        self.assertEqual(sorted(parse_wire(r.stdout)), ["image", "input", "logits.0", "ser.1"])
+
     def test_errors_name_the_file(self):
         wrong = os.path.join(self.dir.name, "wrong.ppm")
         with open(wrong, "wb") as f:

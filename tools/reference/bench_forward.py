@@ -5,8 +5,9 @@
     flock /tmp/sphereocc-cpu.lock /usr/bin/python3 tools/reference/bench_forward.py --threads 2
 
 PyTorch at its best on CPU: torch.no_grad, `--threads` intra-op threads,
-channels_last for the backbone and neck when a timed trial shows it faster
-(--channels-last auto) or as forced. The default is the full configuration
+contiguous layout (channels_last for backbone and neck measured no faster on
+this machine, docs/reference.md; --channels-last on forces it, auto picks
+by a timed trial). The default is the full configuration
 (ResNet-101-DCN, 2496x512, 200x200x16), seeded weights (or --weights W) and
 the seeded synthetic image. Stages are timed between the model's block
 boundaries: backbone, FPN, lifting per level (transfer conv + encoder),
@@ -72,7 +73,7 @@ def main():
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--threads", type=int, default=2)
     p.add_argument("--repeat", type=int, default=3)
-    p.add_argument("--channels-last", choices=("auto", "on", "off"), default="auto")
+    p.add_argument("--channels-last", choices=("auto", "on", "off"), default="off")
     args = p.parse_args()
     torch.set_num_threads(args.threads)
     if args.weights:

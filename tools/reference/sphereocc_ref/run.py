@@ -11,9 +11,11 @@ configuration comes from the file. Without --weights the model is initialised
 from --seed. --synthetic-image draws the input from --seed (the same image as
 images.synthetic_image(W, H, seed)); --write-image saves the input (.ppm or
 .npy). --dump DIR writes logits and labels (with --dump-blocks every block
-boundary tensor) as DIR/<name>.npy and DIR/manifest.json (shapes, dtypes,
-layouts). --emit writes the same arrays, plus "image" and "input", to stdout
-in the format of tools/oracle_io.py, for tests/support/python_oracle.hpp.
+boundary tensor, with --blocks A,B only the blocks whose names start with A
+or B) as DIR/<name>.npy and DIR/manifest.json (shapes, dtypes, layouts).
+--emit writes the same arrays (every block unless --blocks), plus "image"
+and "input", to stdout in the format of tools/oracle_io.py, for
+tests/support/python_oracle.hpp.
 Errors (bad files, sizes, names) print one line naming the file and exit 1.
 """
 import argparse
@@ -89,14 +91,14 @@ def input_image(args, config):
     return image
 
 
-def run_forward(model, image, keep_blocks):
-    """Returns: {name: numpy array} of the forward pass (every block, or logits and labels)."""
+def run_forward(model, image, prefixes):
+    """Returns: {name: numpy array}: image, input and the blocks whose names start with one of `prefixes`."""
     arrays = {"image": image}
     x = images.normalise(image)
     arrays["input"] = x.numpy()
 
     def record(name, tensor):
-        if keep_blocks or name.startswith(("logits", "labels")):
+        if name.startswith(prefixes):
             arrays[name] = tensor.detach().cpu().numpy().copy()
 
     with torch.no_grad():
@@ -138,6 +140,7 @@ def main(argv=None):
     p.add_argument("--write-image", metavar="PATH", help="save the input image (.ppm or .npy)")
     p.add_argument("--dump", metavar="DIR")
     p.add_argument("--dump-blocks", action="store_true")
+    p.add_argument("--blocks", metavar="A,B", help="only blocks whose names start with these prefixes")
     p.add_argument("--emit", action="store_true")
     p.add_argument("--count-params", action="store_true")
     p.add_argument("--list-tensors", action="store_true", help="print every weights-file tensor and its shape")
@@ -171,7 +174,13 @@ def main(argv=None):
                     np.save(args.write_image, image)
                 else:
                     images.write_ppm(args.write_image, image)
-            arrays = run_forward(model, image, args.dump_blocks or args.emit)
+            if args.blocks:
+                prefixes = tuple(b for b in args.blocks.split(",") if b)
+            elif args.dump_blocks or args.emit:
+                prefixes = ("",)
+            else:
+                prefixes = ("logits", "labels")
+            arrays = run_forward(model, image, prefixes)
             if args.dump:
                 write_dump(args.dump, arrays, model, args.image or f"synthetic seed {args.seed}")
             if args.emit:
