@@ -161,6 +161,43 @@ class Backbone(unittest.TestCase):
         with torch.no_grad():
             np.testing.assert_allclose(frozen(x).numpy(), reference(x).numpy(), rtol=1e-5, atol=1e-6)
 
+    def test_names_and_counts_match_torchvision_resnets(self):
+        import torchvision
+        for depth in (18, 34, 50, 101):
+            c = dataclasses.replace(cfg.baseline(), depth=depth, stage_with_dcn=(False,) * 4)
+            ours = SphereOcc(c, device="meta").img_backbone.state_dict()
+            theirs = {k: v for k, v in getattr(torchvision.models, f"resnet{depth}")().state_dict().items()
+                      if not k.startswith("fc.") and not k.endswith("num_batches_tracked")}
+            self.assertEqual({k: tuple(v.shape) for k, v in ours.items()},
+                             {k: tuple(v.shape) for k, v in theirs.items()}, f"ResNet-{depth}")
+
+    def test_resnet18_forward_matches_torchvision(self):
+        # BasicBlocks put the stride on conv1 in both styles, so torchvision's ResNet-18 is an oracle.
+        import torchvision
+        torch.manual_seed(support.SEED)
+        reference = torchvision.models.resnet18()
+        for m in reference.modules():
+            if isinstance(m, torch.nn.BatchNorm2d):
+                m.running_mean.uniform_(-0.5, 0.5)
+                m.running_var.uniform_(0.5, 2.0)
+                m.weight.data.uniform_(0.5, 1.5)
+                m.bias.data.uniform_(-0.2, 0.2)
+        reference.eval()
+        c = dataclasses.replace(cfg.tiny(), depth=18, stage_with_dcn=(False,) * 4, stem_channels=64, base_channels=64)
+        ours = SphereOcc(c).img_backbone
+        ours.load_state_dict({k: v for k, v in reference.state_dict().items()
+                              if not k.startswith("fc.") and not k.endswith("num_batches_tracked")})
+        x = torch.randn(1, 3, 64, 96)
+        with torch.no_grad():
+            got = ours(x)
+            y = reference.maxpool(reference.relu(reference.bn1(reference.conv1(x))))
+            c2 = reference.layer1(y)
+            c3 = reference.layer2(c2)
+            c4 = reference.layer3(c3)
+            want = [c3, c4, reference.layer4(c4)]
+        for g, w in zip(got, want):
+            np.testing.assert_allclose(g.numpy(), w.numpy(), rtol=1e-4, atol=1e-4)
+
     def test_backbone_strides_and_channels(self):
         c = cfg.tiny()
         m = SphereOcc(c)

@@ -74,6 +74,11 @@ def _conv(cin, cout, k, stride=1, device=None):
 
 
 class BasicBlock(nn.Module):
+    """mmdet's BasicBlock (ResNet-18/34): two 3x3 convs, stride on the first.
+
+    `dcn` is taken for the common block signature; Config.validate rejects
+    DCN on BasicBlocks, as mmdet has none.
+    """
     expansion = 1
 
     def __init__(self, inplanes, planes, stride, downsample, dcn, device=None):
