@@ -63,6 +63,11 @@ TEST_CASE("read_npy reads what numpy writes, write_npy writes what numpy writes"
     CHECK(a.source == path.string());
     // Bitwise: NaN payloads and -0.0 must survive too.
     CHECK(a.data == data_bytes(expected));
+    if (a.type == io::dtype::b1) {
+      const auto flags = a.values<bool>();
+      CHECK(std::equal(flags.begin(), flags.end(), expected.bytes.begin(),
+                       [](bool f, unsigned char e) { return f == (e != 0); }));
+    }
 
     // Writing it again gives numpy.save's bytes (numpy writes version 1.0, little-endian).
     if (meta[1] == 0 && meta[2] == 1) {
@@ -185,7 +190,7 @@ TEST_CASE("parse_npy rejects hostile files with a clear error") {
 TEST_CASE("read_npy names the file it cannot read") {
   sphereocc::test::scratch_dir dir;
   require_io_error([&] { (void)io::read_npy(dir / "missing.npy"); }, (dir / "missing.npy").string(), "cannot open");
-  require_io_error([&] { (void)io::read_npy(dir.path()); }, dir.path().string(), "");
+  require_io_error([&] { (void)io::read_npy(dir.path()); }, dir.path().string(), "not a regular file");
   sphereocc::test::write_bytes(dir / "short.npy", to_bytes("\x93NUM"));
   require_io_error([&] { (void)io::read_npy(dir / "short.npy"); }, (dir / "short.npy").string(), "bad magic");
 }

@@ -11,6 +11,8 @@
 // - Byte order: arrays in memory are little-endian (the host's order).
 //   Big-endian files ('>i4', ...) are byteswapped on reading (our choice;
 //   numpy reads them too). Writing always produces little-endian.
+// - Element values are not checked: NaN, ±Inf and -0.0 are read and written
+//   bit for bit. An empty array (a dimension 0) has no data bytes.
 // - bool elements must be bytes 0 or 1; any other byte is rejected, since a
 //   C++ bool holding it is undefined behaviour.
 // - Limits: a header of at most max_npy_header_bytes (64 KiB; numpy's own
