@@ -185,10 +185,11 @@ void conv(const conv_problem<R>& p, const float* x, const float* w, const float*
               inside = inside && id >= 0 && id < p.in[d];
               offset += id * ix.in_stride[d];
             }
+            // A loop, not memcpy: the stem has 3 channels per tap.
             if (inside)
-              std::memcpy(dst, x + offset, sizeof(float) * static_cast<std::size_t>(cig));
+              for (std::int64_t ch = 0; ch < cig; ++ch) dst[ch] = x[offset + ch];
             else
-              std::memset(dst, 0, sizeof(float) * static_cast<std::size_t>(cig));
+              std::fill_n(dst, cig, 0.0f);
           }
         }
       },

@@ -43,21 +43,28 @@ inline void permute(const shape& in, std::span<const std::size_t> perm, std::siz
   }
   const std::int64_t inner = rank ? out_dims[rank - 1] : 1, total = in.numel();
   if (total == 0) return;
-  const auto* src = static_cast<const std::byte*>(x);
-  auto* dst = static_cast<std::byte*>(y);
-  pool.parallel_for(static_cast<std::size_t>(total / inner), [&](std::size_t r0, std::size_t r1) {
-    for (auto r = static_cast<std::int64_t>(r0); r < static_cast<std::int64_t>(r1); ++r) {
-      std::int64_t rest = r, offset = 0;
-      for (std::size_t d = rank - 1; d-- > 0;) {
-        offset += (rest % out_dims[d]) * src_stride[d];
-        rest /= out_dims[d];
+  const std::int64_t step = rank ? src_stride[rank - 1] : 1;
+  // Typed element copies: a memcpy call per element costs more than the move.
+  auto run = [&]<class E>(E) {
+    const auto* src = static_cast<const E*>(x);
+    auto* dst = static_cast<E*>(y);
+    pool.parallel_for(static_cast<std::size_t>(total / inner), [&](std::size_t r0, std::size_t r1) {
+      for (auto r = static_cast<std::int64_t>(r0); r < static_cast<std::int64_t>(r1); ++r) {
+        std::int64_t rest = r, offset = 0;
+        for (std::size_t d = rank - 1; d-- > 0;) {
+          offset += (rest % out_dims[d]) * src_stride[d];
+          rest /= out_dims[d];
+        }
+        for (std::int64_t i = 0; i < inner; ++i) dst[r * inner + i] = src[offset + i * step];
       }
-      const std::int64_t step = rank ? src_stride[rank - 1] : 1;
-      for (std::int64_t i = 0; i < inner; ++i)
-        std::memcpy(dst + (r * inner + i) * static_cast<std::int64_t>(bytes),
-                    src + (offset + i * step) * static_cast<std::int64_t>(bytes), bytes);
-    }
-  });
+    });
+  };
+  switch (bytes) {
+    case 1: run(std::uint8_t{}); break;
+    case 4: run(std::uint32_t{}); break;
+    case 8: run(std::uint64_t{}); break;
+    default: throw std::invalid_argument("permute: elements of " + std::to_string(bytes) + " bytes");
+  }
 }
 
 // y[i] = x[index[i]] for rows of c floats. Throws std::out_of_range for an

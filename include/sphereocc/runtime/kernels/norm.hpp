@@ -44,73 +44,57 @@ inline void group_norm(std::int64_t n, std::int64_t s, std::int64_t c, std::int6
                        const float* gamma, const float* beta, float eps, float* y, thread_pool& pool) {
   if (n * s * c == 0) return;
   const std::int64_t cg = c / groups;
-  // Fixed blocks of the spatial axis; each block's per-group sums are
-  // combined in block order.
+  // Per-channel sums and sums of squares in double over fixed blocks of the
+  // spatial axis, combined in block order. One pass: in double, the
+  // cancellation of Σx² − (Σx)²/n costs nothing for float data whose mean is
+  // within 1e6 of its spread.
   constexpr std::int64_t block = 4096;
   const std::int64_t blocks = (s + block - 1) / block;
-  std::vector<double> sums(static_cast<std::size_t>(n * blocks * groups)), squares(sums.size());
+  std::vector<double> sums(static_cast<std::size_t>(n * blocks * c)), squares(sums.size());
   auto for_blocks = [&](auto fn) {
     pool.parallel_for(static_cast<std::size_t>(n * blocks), [&](std::size_t b0, std::size_t b1) {
       for (auto b = static_cast<std::int64_t>(b0); b < static_cast<std::int64_t>(b1); ++b) fn(b / blocks, b % blocks, b);
     });
   };
-  std::vector<double> mean(static_cast<std::size_t>(n * groups)), inv(mean.size());
-  // Pass 1: means.
   for_blocks([&](std::int64_t in, std::int64_t blk, std::int64_t b) {
-    double* acc = &sums[static_cast<std::size_t>(b * groups)];
+    double* acc = &sums[static_cast<std::size_t>(b * c)];
+    double* sq = &squares[static_cast<std::size_t>(b * c)];
     const std::int64_t end = std::min(s, (blk + 1) * block);
     for (std::int64_t p = blk * block; p < end; ++p) {
       const float* v = x + (in * s + p) * c;
-      for (std::int64_t g = 0; g < groups; ++g) {
-        double t = 0;
-        for (std::int64_t i = 0; i < cg; ++i) t += v[g * cg + i];
-        acc[g] += t;
+      for (std::int64_t ch = 0; ch < c; ++ch) {
+        const double t = v[ch];
+        acc[ch] += t;
+        sq[ch] += t * t;
       }
     }
   });
+  std::vector<float> scale(static_cast<std::size_t>(n * c)), shift(scale.size());
   const double count = static_cast<double>(s * cg);
   for (std::int64_t in = 0; in < n; ++in)
     for (std::int64_t g = 0; g < groups; ++g) {
-      double t = 0;
-      for (std::int64_t blk = 0; blk < blocks; ++blk) t += sums[static_cast<std::size_t>((in * blocks + blk) * groups + g)];
-      mean[static_cast<std::size_t>(in * groups + g)] = t / count;
-    }
-  // Pass 2: variances about the mean (two-pass, stable).
-  for_blocks([&](std::int64_t in, std::int64_t blk, std::int64_t b) {
-    double* acc = &squares[static_cast<std::size_t>(b * groups)];
-    const std::int64_t end = std::min(s, (blk + 1) * block);
-    for (std::int64_t p = blk * block; p < end; ++p) {
-      const float* v = x + (in * s + p) * c;
-      for (std::int64_t g = 0; g < groups; ++g) {
-        const double m = mean[static_cast<std::size_t>(in * groups + g)];
-        double t = 0;
-        for (std::int64_t i = 0; i < cg; ++i) t += (v[g * cg + i] - m) * (v[g * cg + i] - m);
-        acc[g] += t;
+      double t = 0, t2 = 0;
+      for (std::int64_t blk = 0; blk < blocks; ++blk)
+        for (std::int64_t ch = g * cg; ch < (g + 1) * cg; ++ch) {
+          t += sums[static_cast<std::size_t>((in * blocks + blk) * c + ch)];
+          t2 += squares[static_cast<std::size_t>((in * blocks + blk) * c + ch)];
+        }
+      const double mean = t / count, var = std::max(0.0, t2 / count - mean * mean);
+      const double inv = 1.0 / std::sqrt(var + eps);
+      for (std::int64_t ch = g * cg; ch < (g + 1) * cg; ++ch) {
+        const double sc = inv * (gamma ? gamma[ch] : 1.0f);
+        scale[static_cast<std::size_t>(in * c + ch)] = static_cast<float>(sc);
+        shift[static_cast<std::size_t>(in * c + ch)] = static_cast<float>((beta ? beta[ch] : 0.0f) - mean * sc);
       }
     }
-  });
-  for (std::int64_t in = 0; in < n; ++in)
-    for (std::int64_t g = 0; g < groups; ++g) {
-      double t = 0;
-      for (std::int64_t blk = 0; blk < blocks; ++blk)
-        t += squares[static_cast<std::size_t>((in * blocks + blk) * groups + g)];
-      inv[static_cast<std::size_t>(in * groups + g)] = 1.0 / std::sqrt(t / count + eps);
-    }
-  // Pass 3: normalise with the per-channel affine folded in.
   for_blocks([&](std::int64_t in, std::int64_t blk, std::int64_t) {
-    std::vector<float> scale(static_cast<std::size_t>(c)), shift(scale.size());
-    for (std::int64_t ch = 0; ch < c; ++ch) {
-      const auto g = static_cast<std::size_t>(in * groups + ch / cg);
-      const double sc = inv[g] * (gamma ? gamma[ch] : 1.0f);
-      scale[static_cast<std::size_t>(ch)] = static_cast<float>(sc);
-      shift[static_cast<std::size_t>(ch)] = static_cast<float>((beta ? beta[ch] : 0.0f) - mean[g] * sc);
-    }
+    const float* sc = &scale[static_cast<std::size_t>(in * c)];
+    const float* sh = &shift[static_cast<std::size_t>(in * c)];
     const std::int64_t end = std::min(s, (blk + 1) * block);
     for (std::int64_t p = blk * block; p < end; ++p) {
       const float* v = x + (in * s + p) * c;
       float* out = y + (in * s + p) * c;
-      for (std::int64_t ch = 0; ch < c; ++ch)
-        out[ch] = v[ch] * scale[static_cast<std::size_t>(ch)] + shift[static_cast<std::size_t>(ch)];
+      for (std::int64_t ch = 0; ch < c; ++ch) out[ch] = v[ch] * sc[ch] + sh[ch];
     }
   });
 }

@@ -1,0 +1,1 @@
+sphereocc_add_benchmark(forward forward_bench.cpp)

@@ -1,0 +1,74 @@
+// SphereOcc's whole forward pass from a weights file and an ERP image, as
+// sphereocc-run does it, at 1 and 2 threads. Counters: time per stage (ms,
+// mean over the iterations) and the process's peak resident memory (MiB).
+//
+//   bench_model_forward --weights=W.safetensors --image=pano.ppm [benchmark flags]
+//
+// bench/model/run.sh makes the weights and image with the PyTorch reference
+// and runs its forward (tools/reference/bench_forward.py) in the same run.
+#include <benchmark/benchmark.h>
+
+#include <sys/resource.h>
+
+#include <cstdio>
+#include <cstring>
+#include <map>
+#include <string>
+
+#include "sphereocc/io.hpp"
+#include "sphereocc/model/sphereocc.hpp"
+
+namespace {
+
+using namespace sphereocc;
+
+std::string weights_path, image_path;
+
+void BM_sphereocc_forward(benchmark::State& state) {
+  thread_pool pool(static_cast<std::size_t>(state.range(0)));
+  rt::weight_store weights(weights_path);
+  model::network net(model::network::config_of(weights), weights, {}, pool);
+  const auto im = image_path.ends_with(".png") ? io::read_png(image_path) : io::read_ppm(image_path);
+  const rt::tensor input = net.preprocess(im.pixels, static_cast<std::int64_t>(im.width),
+                                          static_cast<std::int64_t>(im.height), static_cast<std::int64_t>(im.channels));
+  net.run(input);  // first touch of the arena
+  net.executor().reset_profile();
+  for (auto _ : state) benchmark::DoNotOptimize(net.run(input));
+  std::map<std::string, double> stages;
+  const auto& nodes = net.graph().nodes();
+  for (std::size_t i = 0; i < nodes.size(); ++i) {
+    const auto& p = net.executor().profile()[i];
+    if (p.runs) stages[model::stage_of(nodes[i].name)] += p.seconds / static_cast<double>(p.runs);
+  }
+  for (const auto& [stage, seconds] : stages) state.counters[stage + "_ms"] = seconds * 1e3;
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  state.counters["peak_rss_MiB"] = static_cast<double>(usage.ru_maxrss) / 1024.0;
+  state.counters["threads"] = static_cast<double>(state.range(0));
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::vector<char*> rest{argv[0]};
+  for (int i = 1; i < argc; ++i) {
+    if (std::strncmp(argv[i], "--weights=", 10) == 0) weights_path = argv[i] + 10;
+    else if (std::strncmp(argv[i], "--image=", 8) == 0) image_path = argv[i] + 8;
+    else rest.push_back(argv[i]);
+  }
+  if (weights_path.empty() || image_path.empty()) {
+    std::fprintf(stderr, "usage: %s --weights=W.safetensors --image=pano.(png|ppm) [benchmark flags]\n", argv[0]);
+    return 2;
+  }
+  int n = static_cast<int>(rest.size());
+  benchmark::Initialize(&n, rest.data());
+  benchmark::RegisterBenchmark("BM_sphereocc_forward", BM_sphereocc_forward)
+      ->Arg(2)
+      ->Arg(1)
+      ->UseRealTime()
+      ->Unit(benchmark::kMillisecond)
+      ->Iterations(3);
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
