@@ -13,8 +13,10 @@ add_library(sphereocc_dev INTERFACE)
 target_link_libraries(sphereocc_dev INTERFACE sphereocc::sphereocc)
 # GCC 12 reports its own AVX-512 intrinsics (_mm512_undefined_*) as maybe
 # uninitialised when xsimd inlines them; the warning says nothing about us.
-target_compile_options(sphereocc_dev INTERFACE -Wall -Wextra -Wpedantic -Werror=return-type
-                                               -Wno-maybe-uninitialized)
+target_compile_options(sphereocc_dev INTERFACE -Wall -Wextra -Wpedantic -Werror=return-type)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  target_compile_options(sphereocc_dev INTERFACE -Wno-maybe-uninitialized)
+endif()
 if(SPHEREOCC_NATIVE)
   target_compile_options(sphereocc_dev INTERFACE -march=native)
 endif()

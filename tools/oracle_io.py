@@ -12,7 +12,7 @@ _DTYPES = {np.dtype("float32"): "f4", np.dtype("float64"): "f8",
 
 
 def emit(name, array):
-    a = np.ascontiguousarray(array)
+    a = np.ascontiguousarray(array).reshape(np.shape(array))
     if a.dtype == np.bool_:
         a = a.astype(np.uint8)
     code = _DTYPES[a.dtype]

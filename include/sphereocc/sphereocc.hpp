@@ -2,4 +2,6 @@
 #pragma once
 
 #include "sphereocc/geometry.hpp"
+#include "sphereocc/io.hpp"
+#include "sphereocc/runtime.hpp"
 #include "sphereocc/sim.hpp"
