@@ -1,4 +1,5 @@
 """Seeded initialisation: bit-reproducible, seed-dependent, activations O(1), labels not degenerate."""
+import dataclasses
 import unittest
 
 import numpy as np
@@ -58,6 +59,21 @@ class Initialisation(unittest.TestCase):
         for k, v in self.a.state_dict().items():
             if k.endswith("running_var"):
                 self.assertGreater(v.min().item(), 0, k)
+
+    def test_resnet101_dcn_is_well_conditioned(self):
+        # float32 and float64 forwards of the seeded ResNet-101-DCN stay close: rounding is not amplified
+        # (input-driven DCN offsets once made them disagree by O(1) at C4).
+        c = dataclasses.replace(cfg.tiny(), depth=101, stem_channels=64, base_channels=64)
+        m = SphereOcc(c)
+        init.initialise(m, support.SEED)
+        x = images.normalise(images.synthetic_image(256, 64, support.SEED))
+        backbone = m.img_backbone.eval()
+        with torch.no_grad():
+            single = backbone(x)
+            double = backbone.double()(x.double())
+        for name, a, b in zip(("c3", "c4", "c5"), single, double):
+            error = ((a.double() - b).abs().max() / b.abs().max()).item()
+            self.assertLess(error, 1e-4, name)
 
     def test_activations_order_one_and_labels_varied(self):
         out = forward(self.a, support.SEED)

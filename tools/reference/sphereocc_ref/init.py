@@ -2,10 +2,16 @@
 
 Parity tests compare meaningful numbers only if nothing vanishes or
 overflows, and argmax agreement means something only if the labels vary.
-Every tensor is drawn from one torch.Generator in named_parameters order:
+Every tensor is drawn from one torch.Generator, in module order:
 - conv, linear and embedding weights N(0, 1/fan_in) (embeddings N(0, 1)),
   biases N(0, 0.1^2); the deformable-attention offset biases add upstream's
   init pattern (head h points along angle 2 pi h / heads, point k at k + 1 px);
+- DCN offset convs: weight N(0, 0.01/fan_in), bias N(0, 0.5^2): offsets and
+  mask logits of about half a pixel / half a unit that vary with the input
+  only a little. Input-driven offsets of a pixel make every DCN block amplify
+  float rounding (the offsets move with the features they sample), and over
+  the 26 DCN blocks of ResNet-101 float32 and float64 forwards then disagree
+  by O(1) at C4: no parity test could pass on such weights;
 - frozen BN weight U(0.5, 1.5) (U(0.2, 0.6) on the last BN of a residual
   branch, so the residual stream grows slowly), bias N(0, 0.1^2);
   its running statistics are calibrated: a float64, single-threaded forward
@@ -45,19 +51,25 @@ def initialise(model, seed):
         with torch.no_grad():
             t.copy_(torch.rand(t.shape, generator=g) * (hi - lo) + lo)
 
-    last_bn = set()
+    last_bn, offset_convs = set(), set()
     for m in model.modules():
+        if isinstance(m, ModulatedDeformConv2dPack):
+            offset_convs.add(id(m.conv_offset))
         if isinstance(m, Bottleneck):
             last_bn.add(id(m.bn3))
         elif isinstance(m, BasicBlock):
             last_bn.add(id(m.bn2))
     for m in model.modules():
+        if id(m) in offset_convs:
+            continue  # drawn with its DCN
         if isinstance(m, (nn.Conv2d, nn.Conv3d, nn.ConvTranspose3d, nn.Linear)):
             normal(m.weight, 1 / math.sqrt(_fan_in(m.weight, isinstance(m, nn.ConvTranspose3d))))
             if m.bias is not None:
                 normal(m.bias, 0.1)
         elif isinstance(m, ModulatedDeformConv2dPack):
             normal(m.weight, 1 / math.sqrt(_fan_in(m.weight, False)))
+            normal(m.conv_offset.weight, 0.1 / math.sqrt(_fan_in(m.conv_offset.weight, False)))
+            normal(m.conv_offset.bias, 0.5)
         elif isinstance(m, nn.Embedding):
             normal(m.weight, 1.0)
         elif isinstance(m, FrozenBatchNorm2d):
