@@ -159,6 +159,14 @@ TEMPLATE_TEST_CASE("deformable attention: non-finite locations and weights", "[m
     // Wrap: s_x = 1 + 0.625 is the same pixel centre one period to the right.
     const auto wrapped = attend({cx + 1, cy, cx - 1, cy}, {T(1), T(1)}, sampling_padding::wrap_x());
     CHECK(wrapped[0] == T(26));
+    // Several periods away (beyond the fast path's one-period fold).
+    const auto far = attend({cx + 3, cy, cx - 5, cy}, {T(1), T(1)}, sampling_padding::wrap_x());
+    CHECK(far[0] == T(26));
+    // s_x = 2^30: float rounds x_pix to 2^32, column 0; double keeps
+    // x_pix = 2^32 − 0.5, half-way between column 3 and (wrapping) column 0.
+    const auto huge = attend({T(0x1p30), cy, cx, T(2)}, {T(1), T(1)}, sampling_padding::wrap_x());
+    for (std::int64_t c = 0; c < dim; ++c)
+      CHECK(huge[static_cast<std::size_t>(c)] == (std::is_same_v<T, float> ? T(11 + 100 * c) : T(12.5 + 100 * c)));
   }
 }
 

@@ -27,10 +27,12 @@
 #include <cmath>
 #include <concepts>
 #include <cstdint>
+#include <limits>
 #include <span>
 #include <string>
 
 #include "sphereocc/detail/parallel.hpp"
+#include "sphereocc/sampling/detail/attention_taps.hpp"
 #include "sphereocc/sampling/detail/checks.hpp"
 #include "sphereocc/sampling/detail/lanes.hpp"
 #include "sphereocc/sampling/detail/taps.hpp"
@@ -119,6 +121,104 @@ void deformable_attention_kernel(const T* value, std::span<const attention_level
                     });
 }
 
+#if SPHEREOCC_HAS_SIMD
+// Slots (samples of one query) whose taps the fast path computes at once.
+inline constexpr std::int64_t attention_slot_block = 256;
+
+// Returns: whether the vectorised path applies: head widths with a register
+// tile, zeros or wrap_x(zeros) padding, one head's samples fit a slot block,
+// offsets fit tap_offset_t and map sizes are exact in T.
+template <edge_rule RX, edge_rule RY, std::size_t Dim, std::floating_point T>
+bool attention_fast_path_applies(std::span<const attention_level> levels, const deformable_attention_shape& s) {
+  if constexpr (Dim == 0 || RY != edge_rule::zeros || (RX != edge_rule::zeros && RX != edge_rule::wrap)) {
+    return false;
+  } else {
+    const auto L = static_cast<std::int64_t>(levels.size());
+    if (L * s.points > attention_slot_block) return false;
+    const long double exact = std::ldexp(1.0L, std::numeric_limits<T>::digits);
+    for (const auto& l : levels)
+      if (l.width > exact || l.height > exact) return false;
+    return static_cast<long double>(s.value_rows + 1) * static_cast<long double>(s.heads * s.head_dim) <
+           static_cast<long double>(std::numeric_limits<tap_offset_t<T>>::max());
+  }
+}
+
+// The fast path. Blocks of whole heads' samples (consecutive in memory over
+// heads and queries alike) get their taps from attention_taps into stack
+// arrays; then each head sums its taps into register tiles, one per tap
+// corner, added at the end. A tap that reads nothing points at a row of zeros
+// with weight 0, so the sum has no branches and never multiplies an unread
+// value. Every head's sum happens inside one block, so results do not depend
+// on how the heads are split between threads.
+template <edge_rule RX, std::size_t Dim, std::floating_point T>
+void deformable_attention_fast(const T* value, std::span<const attention_level> levels, const T* locations,
+                               const T* weights, T* output, const deformable_attention_shape& s,
+                               thread_pool& pool) {
+  using offset_t = tap_offset_t<T>;
+  constexpr std::int64_t width = xsimd::batch<T>::size, block = attention_slot_block;
+  alignas(64) static constexpr T zero_row[Dim] = {};
+  const auto L = static_cast<std::int64_t>(levels.size());
+  const std::int64_t M = s.heads, P = s.points, D = s.head_dim, rs = M * D, per_head = L * P;
+  const std::int64_t slots = M * per_head, heads_per_block = block / per_head;
+  // Slot constants, periodic in the query's slots, long enough for a block
+  // starting at any slot of a query.
+  attention_slots<T> table;
+  const auto entries = static_cast<std::size_t>(slots + block + width);
+  for (auto* v : {&table.half_width, &table.half_height, &table.width, &table.height}) v->resize(entries);
+  table.row_step.resize(entries);
+  table.base.resize(entries);
+  for (std::size_t i = 0; i < entries; ++i) {
+    const auto k = static_cast<std::int64_t>(i) % slots;
+    const auto& level = levels[static_cast<std::size_t>((k / P) % L)];
+    table.width[i] = static_cast<T>(level.width);
+    table.height[i] = static_cast<T>(level.height);
+    table.half_width[i] = table.width[i] / 2;
+    table.half_height[i] = table.height[i] / 2;
+    table.row_step[i] = static_cast<offset_t>(level.width * rs);
+    table.base[i] = static_cast<offset_t>(level.start * rs + (k / per_head) * D);
+  }
+  const std::int64_t heads_total = s.batch * s.queries * M, task = attention_task * M;
+  pool.parallel_for(static_cast<std::size_t>((heads_total + task - 1) / task), [&](std::size_t t0, std::size_t t1) {
+    constexpr auto stride = static_cast<std::size_t>(block + width);
+    alignas(64) T x[stride], y[stride], a[stride], weight[4 * stride];
+    alignas(64) offset_t offset[4 * stride];
+    const std::int64_t end = std::min(heads_total, static_cast<std::int64_t>(t1) * task);
+    for (auto h0 = static_cast<std::int64_t>(t0) * task; h0 < end; h0 += heads_per_block) {
+      const std::int64_t heads = std::min(heads_per_block, end - h0), n = heads * per_head, first = h0 * per_head;
+      const std::int64_t rounded = (n + width - 1) / width * width;
+      const T* loc = locations + 2 * first;
+      for (std::int64_t j = 0; j < n; ++j) {  // deinterleave (the compiler vectorises it)
+        x[j] = loc[2 * j];
+        y[j] = loc[2 * j + 1];
+        a[j] = weights[first + j];
+      }
+      for (std::int64_t j = n; j < rounded; ++j) x[j] = y[j] = a[j] = T(0);  // pad lanes sample (0, 0)
+      attention_taps<RX>(x, y, a, static_cast<std::size_t>(rounded), table, static_cast<std::size_t>(first % slots),
+                         offset, weight, stride, rs);
+      // Head h0 + h is head m of query bq, of batch element bq / Q.
+      std::int64_t bq = h0 / M, m = h0 % M;
+      const T* value_b = value + (bq / s.queries) * s.value_rows * rs;
+      for (std::int64_t h = 0; h < heads; ++h) {
+        lane_tile<T, Dim> acc[4];
+        for (auto j = static_cast<std::size_t>(h * per_head); j < static_cast<std::size_t>((h + 1) * per_head); ++j)
+          for (std::size_t t = 0; t < 4; ++t) {
+            const offset_t o = offset[t * stride + j];
+            acc[t].add(o >= 0 ? value_b + o : zero_row, weight[t * stride + j]);
+          }
+        acc[0].add(acc[1]);
+        acc[0].add(acc[2]);
+        acc[0].add(acc[3]);
+        acc[0].store(output + bq * rs + m * D);
+        if (++m == M) {
+          m = 0;
+          if (++bq % s.queries == 0) value_b = value + (bq / s.queries) * s.value_rows * rs;
+        }
+      }
+    }
+  });
+}
+#endif
+
 }  // namespace detail
 
 // Deformable attention of B × Q queries over L value maps (layouts above).
@@ -161,6 +261,14 @@ void multi_scale_deformable_attention(std::span<const T> value, std::span<const 
   if (output.empty()) return;
   detail::dispatch_padding(padding, [&]<edge_rule RX, edge_rule RY>() {
     const auto run = [&]<std::size_t Dim>() {
+#if SPHEREOCC_HAS_SIMD
+      if (detail::attention_fast_path_applies<RX, RY, Dim, T>(levels, s)) {
+        if constexpr (Dim > 0 && RY == edge_rule::zeros && (RX == edge_rule::zeros || RX == edge_rule::wrap))
+          detail::deformable_attention_fast<RX, Dim>(value.data(), levels, sampling_locations.data(),
+                                                     attention_weights.data(), output.data(), s, pool);
+        return;
+      }
+#endif
       detail::deformable_attention_kernel<RX, RY, Dim>(value.data(), levels, sampling_locations.data(),
                                                        attention_weights.data(), output.data(), s, pool);
     };

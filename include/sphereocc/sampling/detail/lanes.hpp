@@ -101,6 +101,11 @@ class lane_tile {
     }
   }
 
+  // acc += other, element by element.
+  void add(const lane_tile& other) {
+    for (std::size_t i = 0; i < acc_.size(); ++i) acc_[i] += other.acc_[i];
+  }
+
   void store(T* out) const {
     if constexpr (scalar) {
       for (std::size_t c = 0; c < N; ++c) out[c] = acc_[c];

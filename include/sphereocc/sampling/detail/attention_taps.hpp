@@ -1,0 +1,127 @@
+// The vectorised tap computation of deformable attention's fast path: for a
+// run of sample slots, the element offsets and weights of the four bilinear
+// taps (nw, ne, sw, se), under zeros padding or the horizontal wrap with zero
+// rows. Lane by lane this is bilinear_corners (taps.hpp) with the attention
+// weight folded in: the same floor, fraction, bounds and products in T. A tap
+// that reads nothing gets offset −1 and weight 0.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <span>
+#include <type_traits>
+#include <vector>
+
+#include "sphereocc/detail/simd.hpp"
+#include "sphereocc/sampling/detail/taps.hpp"
+
+namespace sphereocc::detail {
+
+// Offsets of the fast path: as wide as T, so that a batch of offsets has as
+// many lanes as a batch of T (the path is taken only when they fit).
+template <class T>
+using tap_offset_t = std::conditional_t<sizeof(T) == 4, std::int32_t, std::int64_t>;
+
+// Per-slot constants of the level a slot samples, structure of arrays. Slot
+// s = (m · L + l) · P + p of a query; base is the element offset of head m's
+// channels in level l's first row.
+template <class T>
+struct attention_slots {
+  std::vector<T> half_width, half_height, width, height;
+  std::vector<tap_offset_t<T>> row_step, base;
+};
+
+#if SPHEREOCC_HAS_SIMD
+// Computes the taps of slots [0, n) (n a multiple of the batch size) into
+// offset[t * stride + s] and weight[t * stride + s]. x, y, a: the slots'
+// normalised locations and attention weights; table: the constants of slots
+// [first, first + n).
+template <edge_rule RuleX, std::floating_point T>
+void attention_taps(const T* x, const T* y, const T* a, std::size_t n, const attention_slots<T>& table,
+                    std::size_t first, tap_offset_t<T>* offset, T* weight, std::size_t stride,
+                    std::int64_t column_step) {
+  static_assert(RuleX == edge_rule::zeros || RuleX == edge_rule::wrap);
+  using batch = xsimd::batch<T>;
+  using ibatch = xsimd::batch<tap_offset_t<T>>;
+  using fmask = xsimd::batch_bool<T>;
+  const batch zero(T(0)), one(T(1)), minus_one(T(-1)), minus_half(T(-0.5));
+  const ibatch none(-1), step(static_cast<tap_offset_t<T>>(column_step));
+  for (std::size_t s = 0; s < n; s += batch::size) {
+    const std::size_t k = first + s;
+    const batch width = batch::load_unaligned(table.width.data() + k);
+    const batch height = batch::load_unaligned(table.height.data() + k);
+    const batch px = xsimd::fma((2 * batch::load_unaligned(x + s) - 1) + 1,
+                                batch::load_unaligned(table.half_width.data() + k), minus_half);
+    const batch py = xsimd::fma((2 * batch::load_unaligned(y + s) - 1) + 1,
+                                batch::load_unaligned(table.half_height.data() + k), minus_half);
+    const batch fx = xsimd::floor(px), fy = xsimd::floor(py);
+    const batch ax = px - fx, ay = py - fy;
+
+    const fmask in_y = (py > minus_one) & (py < height);
+    const fmask y0 = in_y & (fy >= zero), y1 = in_y & (fy + one < height);
+    const ibatch row0 = xsimd::to_int(xsimd::select(in_y, fy, zero)) *
+                            ibatch::load_unaligned(table.row_step.data() + k) +
+                        ibatch::load_unaligned(table.base.data() + k);
+    const ibatch row1 = row0 + ibatch::load_unaligned(table.row_step.data() + k);
+
+    fmask x0, x1;
+    ibatch col0, col1;
+    fmask far(false);
+    if constexpr (RuleX == edge_rule::zeros) {
+      const fmask in_x = (px > minus_one) & (px < width);
+      x0 = in_x & (fx >= zero);
+      x1 = in_x & (fx + one < width);
+      col0 = xsimd::to_int(xsimd::select(in_x, fx, zero)) * step;
+      col1 = col0 + step;
+    } else {
+      // One period away at most is folded here; farther finite coordinates
+      // go to the scalar wrap_index below.
+      const fmask finite = xsimd::abs(px) <= batch(std::numeric_limits<T>::max());
+      batch c = xsimd::select(fx < zero, fx + width, fx);
+      c = xsimd::select(c >= width, c - width, c);
+      const fmask folded = finite & (c >= zero) & (c < width);
+      far = finite & !folded;
+      x0 = x1 = folded;
+      const batch next = c + one;
+      col0 = xsimd::to_int(xsimd::select(folded, c, zero)) * step;
+      col1 = xsimd::to_int(xsimd::select(folded & (next < width), next, zero)) * step;
+    }
+
+    const batch att = batch::load_unaligned(a + s);
+    const batch wx[2] = {one - ax, ax}, wy[2] = {one - ay, ay};
+    const fmask vx[2] = {x0, x1}, vy[2] = {y0, y1};
+    const ibatch cols[2] = {col0, col1}, rows[2] = {row0, row1};
+    for (int r = 0; r < 2; ++r)
+      for (int c = 0; c < 2; ++c) {
+        const int t = 2 * r + c;
+        const fmask valid = vy[r] & vx[c];
+        xsimd::select(xsimd::bool_cast(valid), rows[r] + cols[c], none).store_unaligned(offset + t * stride + s);
+        xsimd::select(valid, att * (wy[r] * wx[c]), zero).store_unaligned(weight + t * stride + s);
+      }
+
+    if constexpr (RuleX == edge_rule::wrap) {
+      if (xsimd::any(far)) {
+        bool lane_far[batch::size];
+        far.store_unaligned(lane_far);
+        for (std::size_t i = 0; i < batch::size; ++i) {
+          if (!lane_far[i]) continue;
+          const std::size_t j = s + i, kj = first + j;
+          const auto taps = bilinear_corners<edge_rule::wrap, edge_rule::zeros>(
+              std::fma((2 * x[j] - 1) + 1, table.half_width[kj], T(-0.5)),
+              std::fma((2 * y[j] - 1) + 1, table.half_height[kj], T(-0.5)), static_cast<std::int64_t>(table.width[kj]),
+              static_cast<std::int64_t>(table.height[kj]), column_step, static_cast<std::int64_t>(table.row_step[kj]),
+              false);
+          for (int t = 0; t < 4; ++t) {
+            offset[t * stride + j] =
+                taps.valid[t] ? static_cast<tap_offset_t<T>>(taps.offset[t] + table.base[kj]) : -1;
+            weight[t * stride + j] = taps.valid[t] ? a[j] * taps.weight[t] : T(0);
+          }
+        }
+      }
+    }
+  }
+}
+#endif
+
+}  // namespace sphereocc::detail
