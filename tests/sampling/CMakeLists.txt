@@ -1,2 +1,3 @@
 sphereocc_add_test(grid_sample_test grid_sample_test.cpp)
 sphereocc_add_test(deformable_attention_test deformable_attention_test.cpp)
+sphereocc_add_test(region_gate_test region_gate_test.cpp)
