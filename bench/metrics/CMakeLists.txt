@@ -1,0 +1,1 @@
+sphereocc_add_benchmark(accumulate accumulate_bench.cpp)

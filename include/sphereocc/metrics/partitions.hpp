@@ -1,0 +1,154 @@
+// The spatial partitions the paper reports occupancy metrics over (SPEC §5,
+// paper "Angular and Vertical Region Analysis" and "Robustness under Reduced
+// Spherical FoVs").
+//
+// Frame: grid/voxel_grid.hpp; a voxel belongs to a partition by its centre.
+// Azimuth: eight 45° intervals [0°, 45°), …, [315°, 360°) of the voxel
+//   column's azimuth. The origin is the paper's (its class-composition figure:
+//   "0° aligned with the ego-vehicle heading", the image centre): θ = 0 on +x,
+//   counter-clockwise towards +y (left), as geometry/spherical.hpp, taken
+//   modulo 360°. azimuth_origin::image_left measures from the ERP image's left
+//   edge instead (θ + 180°, the u/W · 360° of the ERP camera), for tables
+//   made that way. A centre exactly on a boundary belongs to the interval that
+//   starts there; a column on the z axis has θ = 0.
+// Vertical: groups of voxel layers by index k; the paper's are 12–15 (top),
+//   8–11, 4–7 and 0–3 (bottom) of 16 layers.
+// Reduced FoV: the voxels whose centre direction, seen from the origin, lies
+//   in a reduced field of view of the ERP camera (geometry/fov.hpp). The
+//   paper's robustness table evaluates the whole grid of predictions made
+//   from masked images; these regions are an extra view of the same numbers.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "sphereocc/geometry/fov.hpp"
+#include "sphereocc/geometry/spherical.hpp"
+#include "sphereocc/grid/voxel_grid.hpp"
+
+namespace sphereocc {
+
+inline constexpr int azimuth_sectors = 8;
+
+enum class azimuth_origin {
+  heading,     // 0° = +x (ego heading, image centre), counter-clockwise
+  image_left,  // 0° = the ERP image's left edge (θ = −180°)
+};
+
+// Layers first..last (inclusive) of voxel index k.
+struct layer_group {
+  std::int64_t first, last;
+  friend bool operator==(const layer_group&, const layer_group&) = default;
+};
+
+struct partition_options {
+  azimuth_origin origin = azimuth_origin::heading;
+  // nullopt: paper_layer_groups of the grid.
+  std::optional<std::vector<layer_group>> layer_groups;
+  // Regions of voxels inside these reduced FoVs (none by default).
+  std::vector<reduced_fov> fovs;
+  erp_camera camera = erp_camera::spheriverse();
+};
+
+// Returns: the sector [0, 8) of direction (x, y) from the origin, as in the
+// header (heading origin); (0, 0) is sector 0. Decided by sign and magnitude
+// comparisons, which are exact, so a direction on or next to a boundary is
+// never misplaced by rounding.
+// Throws std::invalid_argument when x or y is NaN or ±Inf.
+inline int azimuth_sector(double x, double y) {
+  if (!std::isfinite(x) || !std::isfinite(y))
+    throw std::invalid_argument("azimuth_sector: the direction is not finite");
+  if (x == 0 && y == 0) return 0;
+  if (y > 0 || (y == 0 && x > 0)) {  // θ ∈ [0°, 180°)
+    if (x > 0) return y < x ? 0 : 1;
+    return y > -x ? 2 : 3;
+  }
+  if (x < 0) return y > x ? 4 : 5;   // θ ∈ [180°, 270°)
+  return y < -x ? 6 : 7;             // θ ∈ [270°, 360°)
+}
+
+// Returns: the name of sector s, e.g. "45-90" (any s, no check).
+inline std::string azimuth_sector_name(int s) {
+  return std::to_string(45 * s) + "-" + std::to_string(45 * (s + 1));
+}
+
+// Returns: the paper's four groups, top first, for a grid of Z layers: four
+// equal groups when 4 divides Z (12–15, 8–11, 4–7, 0–3 for Z = 16), else none.
+inline std::vector<layer_group> paper_layer_groups(std::int64_t z) {
+  if (z % 4 != 0) return {};
+  const std::int64_t n = z / 4;
+  return {{3 * n, 4 * n - 1}, {2 * n, 3 * n - 1}, {n, 2 * n - 1}, {0, n - 1}};
+}
+
+inline std::string layer_group_name(const layer_group& g) {
+  return std::to_string(g.first) + "-" + std::to_string(g.last);
+}
+
+inline std::string fov_name(const reduced_fov& f) {
+  auto text = [](double v) {
+    std::string s = std::to_string(v);
+    s.erase(s.find_last_not_of('0') + 1);
+    if (s.back() == '.') s.pop_back();
+    return s;
+  };
+  return "h" + text(f.horizontal_deg) + "-v" + text(f.vertical_deg);
+}
+
+// Returns: the sector of every column (i, j) of the grid, [x][y].
+template <std::int64_t X, std::int64_t Y, std::int64_t Z>
+std::vector<std::uint8_t> azimuth_sector_of_columns(const voxel_grid<X, Y, Z>& grid, azimuth_origin origin) {
+  std::vector<std::uint8_t> out;
+  out.reserve(static_cast<std::size_t>(grid.extent(0) * grid.extent(1)));
+  for (std::int64_t i = 0; i < grid.extent(0); ++i) {
+    for (std::int64_t j = 0; j < grid.extent(1); ++j) {
+      const auto c = grid.voxel_centre({i, j, 0});
+      const int s = azimuth_sector(c[0], c[1]);
+      out.push_back(static_cast<std::uint8_t>(origin == azimuth_origin::heading ? s : (s + 4) % azimuth_sectors));
+    }
+  }
+  return out;
+}
+
+// Returns: the group index of every layer k, or groups.size() for a layer in
+// none.
+// Throws std::invalid_argument when a group is empty, leaves [0, Z) or
+// overlaps another.
+inline std::vector<std::uint8_t> layer_group_of_layers(const std::vector<layer_group>& groups, std::int64_t z) {
+  if (groups.size() > 254) throw std::invalid_argument("layer groups: more than 254 groups");
+  std::vector<std::uint8_t> out(static_cast<std::size_t>(z), static_cast<std::uint8_t>(groups.size()));
+  for (std::size_t g = 0; g < groups.size(); ++g) {
+    const auto [first, last] = groups[g];
+    if (first < 0 || first > last || last >= z)
+      throw std::invalid_argument("layer group " + layer_group_name(groups[g]) + " is not within [0, " +
+                                  std::to_string(z - 1) + "]");
+    for (std::int64_t k = first; k <= last; ++k) {
+      if (out[static_cast<std::size_t>(k)] != groups.size())
+        throw std::invalid_argument("layer group " + layer_group_name(groups[g]) + " overlaps another");
+      out[static_cast<std::size_t>(k)] = static_cast<std::uint8_t>(g);
+    }
+  }
+  return out;
+}
+
+// Returns: 1 for every voxel (dense order) whose centre direction is in the
+// reduced FoV, else 0.
+// Throws std::invalid_argument for an invalid camera or FoV.
+template <std::int64_t X, std::int64_t Y, std::int64_t Z>
+std::vector<std::uint8_t> fov_region(const voxel_grid<X, Y, Z>& grid, const erp_camera& camera,
+                                     const reduced_fov& fov) {
+  camera.validate();
+  std::vector<std::uint8_t> out;
+  out.reserve(static_cast<std::size_t>(grid.size()));
+  grid.for_each_voxel([&](const voxel_index& v) {
+    const auto c = grid.voxel_centre(v);
+    const auto s = xyz_to_spherical(c[0], c[1], c[2]);
+    out.push_back(fov_keeps(camera, fov, s.azimuth, s.elevation) ? 1 : 0);
+  });
+  return out;
+}
+
+}  // namespace sphereocc

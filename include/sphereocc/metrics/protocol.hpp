@@ -1,0 +1,81 @@
+// Named evaluation protocols of semantic occupancy (SPEC §5), because the
+// field's numbers differ by protocol.
+//
+//   surroundocc  labels 0..C (0 = empty, 1..C classes), GT 255 ignored;
+//                mIoU over classes 1..C; GeoIoU = occupied (≠ 0) vs empty;
+//                SurroundOcc's `evaluation_semantic` and its dataset's
+//                `evaluate`. C = 9 for Spheriverse.
+//   occ3d        labels 0..17 (0..16 classes, 17 = free), GT 255 ignored,
+//                voxels outside the camera mask ignored; mIoU = nanmean over
+//                classes 0..16 (Occ3D's `Metric_mIoU`); GeoIoU (our addition:
+//                Occ3D reports none) = occupied (≠ 17) vs free.
+// Both: a class whose IoU has a zero denominator (absent from ground truth
+// and prediction alike) has IoU NaN and is left out of the mean. That is
+// Occ3D's nanmean; SurroundOcc's np.mean would turn the whole mIoU into NaN,
+// which we do not reproduce (docs/metrics.md).
+// Label 255 in a prediction is accepted as "occupied, no class": it counts as
+// occupied for GeoIoU and matches no class. Any other label outside the
+// protocol's range is an error.
+#pragma once
+
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "sphereocc/taxonomy/semantic_hierarchy.hpp"
+
+namespace sphereocc {
+
+enum class protocol { surroundocc, occ3d };
+
+struct protocol_spec {
+  protocol kind = protocol::surroundocc;
+  int num_labels = 10;          // valid labels 0..num_labels − 1, and 255
+  std::uint8_t free_label = 0;  // empty (surroundocc) or free (occ3d)
+  int first_class = 1;          // the classes averaged into mIoU
+  int last_class = 9;
+  std::vector<std::string> class_names;  // of first_class..last_class
+
+  int num_classes() const { return last_class - first_class + 1; }
+  friend bool operator==(const protocol_spec&, const protocol_spec&) = default;
+};
+
+// Occ3D-nuScenes' class names, labels 0..16 (17 is free).
+inline const std::vector<std::string>& occ3d_class_names() {
+  static const std::vector<std::string> names = {
+      "others",   "car",        "truck",   "trailer",           "bus",        "construction_vehicle",
+      "bicycle",  "motorcycle", "pedestrian", "traffic_cone",   "barrier",    "driveable_surface",
+      "other_flat", "sidewalk", "terrain", "manmade",           "vegetation"};
+  return names;
+}
+
+// Returns: the surroundocc protocol with C classes; their names are the
+// Spheriverse benchmark names when C = 9, else "class 1".."class C".
+// Throws std::invalid_argument unless 1 ≤ C ≤ 253 (labels 0..C, and 255).
+inline protocol_spec surroundocc_protocol(int num_classes = num_unified_classes) {
+  if (num_classes < 1 || num_classes > 253)
+    throw std::invalid_argument("surroundocc protocol: " + std::to_string(num_classes) +
+                                " classes is outside [1, 253]");
+  protocol_spec p{protocol::surroundocc, num_classes + 1, 0, 1, num_classes, {}};
+  for (int c = 1; c <= num_classes; ++c)
+    p.class_names.push_back(num_classes == num_unified_classes ? std::string(unified_class_by_id(c).benchmark_name)
+                                                               : "class " + std::to_string(c));
+  return p;
+}
+
+// Returns: the occ3d protocol (18 labels, 17 = free, classes 0..16).
+inline protocol_spec occ3d_protocol() { return {protocol::occ3d, 18, 17, 0, 16, occ3d_class_names()}; }
+
+inline std::string_view protocol_name(protocol p) { return p == protocol::surroundocc ? "surroundocc" : "occ3d"; }
+
+// Returns: the protocol named "surroundocc" (with num_classes) or "occ3d".
+// Throws std::invalid_argument for another name.
+inline protocol_spec protocol_by_name(std::string_view name, int num_classes = num_unified_classes) {
+  if (name == "surroundocc") return surroundocc_protocol(num_classes);
+  if (name == "occ3d") return occ3d_protocol();
+  throw std::invalid_argument("unknown protocol '" + std::string(name) + "' (surroundocc or occ3d)");
+}
+
+}  // namespace sphereocc

@@ -1,0 +1,6 @@
+sphereocc_add_test(occupancy_accumulator_test occupancy_accumulator_test.cpp)
+sphereocc_add_test(label_scan_test label_scan_test.cpp)
+sphereocc_add_test(partitions_test partitions_test.cpp)
+sphereocc_add_test(confusion_matrix_test confusion_matrix_test.cpp)
+sphereocc_add_test(serialize_test serialize_test.cpp)
+sphereocc_add_test(bev_accumulator_test bev_accumulator_test.cpp)
