@@ -1,3 +1,4 @@
 sphereocc_add_test(grid_sample_test grid_sample_test.cpp)
 sphereocc_add_test(deformable_attention_test deformable_attention_test.cpp)
 sphereocc_add_test(region_gate_test region_gate_test.cpp)
+sphereocc_add_test(deformable_conv_test deformable_conv_test.cpp)
