@@ -75,6 +75,10 @@ constexpr std::int64_t checked_product(std::int64_t a, std::int64_t b) {
   return a > std::numeric_limits<std::int64_t>::max() / b ? -1 : a * b;
 }
 
+// Returns: floor((c − min) / size), the (not range-checked) index of
+// coordinate c on an axis, as an integer-valued double; NaN for NaN or ±Inf.
+inline double voxel_coordinate(double c, double min, double size) { return std::floor((c - min) / size); }
+
 constexpr std::int64_t checked_volume(std::int64_t x, std::int64_t y, std::int64_t z) {
   const std::int64_t xy = checked_product(x, y);
   return xy < 0 ? -1 : checked_product(xy, z);
@@ -212,7 +216,7 @@ class voxel_grid {
   // Returns: the index along axis a of coordinate c, or -1 outside [0, extent)
   // or for NaN/±Inf.
   std::int64_t index_on(int axis, double c) const {
-    const double f = std::floor((c - range_.min[axis]) / voxel_size_[axis]);
+    const double f = detail::voxel_coordinate(c, range_.min[axis], voxel_size_[axis]);
     // NaN fails both comparisons; f is an integer-valued double, so comparing
     // it with the extent in double is exact for any extent below 2^53.
     if (!(f >= 0 && f < static_cast<double>(extent(axis)))) return -1;

@@ -14,7 +14,7 @@
 #pragma once
 
 #include <algorithm>
-#include <atomic>
+#include <array>
 #include <bit>
 #include <cmath>
 #include <concepts>
@@ -27,6 +27,7 @@
 #include <vector>
 
 #include "sphereocc/detail/parallel.hpp"
+#include "sphereocc/detail/simd.hpp"
 #include "sphereocc/grid/voxel_grid.hpp"
 
 namespace sphereocc {
@@ -44,6 +45,77 @@ struct voxelize_options {
 };
 
 namespace detail {
+// The placement of points: world_to_voxel's arithmetic, floor((c − min) /
+// size) range-checked on the integer-valued result, written once for double
+// and xsimd batches of double. flat is the dense index of inside points (exact
+// in double below 2^53) and 0 for the others.
+template <class T>
+struct placement {
+  T flat, inside, finite;  // inside and finite: 1 or 0
+};
+
+template <class T>
+placement<T> place(T x, T y, T z, const std::array<double, 3>& lo, const std::array<double, 3>& size,
+                   const std::array<double, 3>& extent, double largest) {
+  using std::abs;
+  using std::floor;
+  const T fx = floor((x - T(lo[0])) / T(size[0])), fy = floor((y - T(lo[1])) / T(size[1])),
+          fz = floor((z - T(lo[2])) / T(size[2]));
+  // NaN fails every comparison, so it is neither inside nor finite.
+  const auto inside = fx >= T(0) && fx < T(extent[0]) && fy >= T(0) && fy < T(extent[1]) && fz >= T(0) &&
+                      fz < T(extent[2]);
+  const auto finite = abs(x) <= T(largest) && abs(y) <= T(largest) && abs(z) <= T(largest);
+  const T one(1), zero(0);
+  return {select(inside, (fx * T(extent[1]) + fy) * T(extent[2]) + fz, zero), select(inside, one, zero),
+          select(finite, one, zero)};
+}
+
+// Writes the key (voxel << 8 | label) of inside points [begin, end) with
+// Stride values per point (0: stride at run time), and `outside` or
+// `outside − 1` (non-finite) for the others. Chunks are copied to contiguous
+// doubles and placed a batch at a time.
+template <std::size_t Stride, class P, class L, std::int64_t X, std::int64_t Y, std::int64_t Z>
+void key_points(const voxel_grid<X, Y, Z>& grid, const P* points, std::size_t stride, const L* labels,
+                std::uint64_t* keys, std::size_t begin, std::size_t end, std::uint64_t outside) {
+  const std::size_t step = Stride ? Stride : stride;
+  const std::array<double, 3> extent{static_cast<double>(grid.extent(0)), static_cast<double>(grid.extent(1)),
+                                     static_cast<double>(grid.extent(2))};
+  constexpr double largest = std::numeric_limits<P>::max();
+  constexpr std::size_t chunk = 256;
+  alignas(64) double x[chunk], y[chunk], z[chunk], flat[chunk], inside[chunk], finite[chunk];
+  for (std::size_t first = begin; first < end; first += chunk) {
+    const std::size_t m = std::min(chunk, end - first);
+    for (std::size_t q = 0; q < m; ++q) {
+      const P* c = points + (first + q) * step;
+      x[q] = c[0];
+      y[q] = c[1];
+      z[q] = c[2];
+    }
+    std::size_t q = 0;
+#if SPHEREOCC_HAS_SIMD
+    using B = xsimd::batch<double>;
+    for (; q + B::size <= m; q += B::size) {
+      const auto r = place(B::load_aligned(x + q), B::load_aligned(y + q), B::load_aligned(z + q),
+                           grid.range().min, grid.voxel_size(), extent, largest);
+      r.flat.store_aligned(flat + q);
+      r.inside.store_aligned(inside + q);
+      r.finite.store_aligned(finite + q);
+    }
+#endif
+    for (; q < m; ++q) {
+      const auto r = place(x[q], y[q], z[q], grid.range().min, grid.voxel_size(), extent, largest);
+      flat[q] = r.flat;
+      inside[q] = r.inside;
+      finite[q] = r.finite;
+    }
+    for (q = 0; q < m; ++q) {
+      const std::uint64_t key = static_cast<std::uint64_t>(flat[q]) << 8 | static_cast<std::uint64_t>(labels[first + q]);
+      const std::uint64_t keep = std::uint64_t{0} - static_cast<std::uint64_t>(inside[q]);
+      keys[first + q] = (key & keep) | ((outside - 1 + static_cast<std::uint64_t>(finite[q])) & ~keep);
+    }
+  }
+}
+
 // Sorts keys < 2^bits ascending: least-significant-digit radix sort, 11-bit
 // digits, stable; scratch is resized to keys.size().
 inline void radix_sort(std::vector<std::uint64_t>& keys, std::vector<std::uint64_t>& scratch, int bits) {
@@ -95,7 +167,7 @@ inline void vote_sorted_keys(std::span<const std::uint64_t> keys, const voxelize
 // Precondition (else std::invalid_argument): floats_per_point ≥ 3,
 // points.size() = floats_per_point · labels.size().
 // Throws std::invalid_argument, naming the first such point, when a label is
-// outside [0, 255]; nothing is returned then.
+// outside [0, 255] (only possible for label types other than uint8).
 template <std::floating_point P, std::integral L, std::int64_t X, std::int64_t Y, std::int64_t Z>
 voxelization voxelize(const voxel_grid<X, Y, Z>& grid, std::span<const P> points, std::size_t floats_per_point,
                       std::span<const L> labels, const voxelize_options& options = {},
@@ -106,36 +178,31 @@ voxelization voxelize(const voxel_grid<X, Y, Z>& grid, std::span<const P> points
     throw std::invalid_argument("voxelize: " + std::to_string(points.size()) + " point values for " +
                                 std::to_string(labels.size()) + " labels at " + std::to_string(floats_per_point) +
                                 " values per point");
-  // Keys are voxel << 8 | label below the two sentinels.
-  if (grid.size() > (std::int64_t{1} << 55))
+  // Keys are voxel << 8 | label below the two sentinels, and flat indices
+  // are computed exactly in double.
+  if (grid.size() > (std::int64_t{1} << 52))
     throw std::invalid_argument("voxelize: grid of " + std::to_string(grid.size()) + " voxels is too large");
   const std::size_t n = labels.size();
   constexpr std::uint64_t dropped_outside = std::numeric_limits<std::uint64_t>::max();
   constexpr std::uint64_t dropped_non_finite = dropped_outside - 1;
+  // Labels first, so that a bad one leaves nothing half done.
+  if constexpr (!std::same_as<L, std::uint8_t>) {
+    for (std::size_t p = 0; p < n; ++p)
+      if (std::cmp_less(labels[p], 0) || std::cmp_greater(labels[p], 255))
+        throw std::invalid_argument("voxelize: point " + std::to_string(p) + " has label " +
+                                    std::to_string(static_cast<std::int64_t>(labels[p])) + " outside [0, 255]");
+  }
   std::vector<std::uint64_t> keys(n);
-  std::atomic<std::size_t> first_bad_label{n};
   pool.parallel_for(n, [&](std::size_t begin, std::size_t end) {
-    for (std::size_t p = begin; p < end; ++p) {
-      const L label = labels[p];
-      if (std::cmp_less(label, 0) || std::cmp_greater(label, 255)) {
-        std::size_t seen = first_bad_label.load();
-        while (p < seen && !first_bad_label.compare_exchange_weak(seen, p)) {
-        }
-        return;
-      }
-      const P* c = points.data() + p * floats_per_point;
-      if (!(std::isfinite(c[0]) && std::isfinite(c[1]) && std::isfinite(c[2]))) {
-        keys[p] = dropped_non_finite;
-        continue;
-      }
-      const auto v = grid.world_to_voxel(c[0], c[1], c[2]);
-      keys[p] = v ? static_cast<std::uint64_t>(grid.flat_index(*v)) << 8 | static_cast<std::uint64_t>(label)
-                  : dropped_outside;
-    }
+    // The usual strides at compile time, so that the loads vectorise.
+    const P* xyz = points.data();
+    if (floats_per_point == 4)
+      detail::key_points<4>(grid, xyz, 4, labels.data(), keys.data(), begin, end, dropped_outside);
+    else if (floats_per_point == 5)
+      detail::key_points<5>(grid, xyz, 5, labels.data(), keys.data(), begin, end, dropped_outside);
+    else
+      detail::key_points<0>(grid, xyz, floats_per_point, labels.data(), keys.data(), begin, end, dropped_outside);
   });
-  if (const std::size_t bad = first_bad_label.load(); bad < n)
-    throw std::invalid_argument("voxelize: point " + std::to_string(bad) + " has label " +
-                                std::to_string(static_cast<std::int64_t>(labels[bad])) + " outside [0, 255]");
 
   voxelization result;
   std::size_t kept = 0;

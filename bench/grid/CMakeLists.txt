@@ -1,0 +1,1 @@
+sphereocc_add_benchmark(voxelize voxelize_bench.cpp)
