@@ -1,23 +1,12 @@
 // The C++ SphereOcc against the PyTorch reference (tools/reference), block by
 // block: a tiny configuration with every block present (ResNet-50 with DCN,
-// CSRR and SER on), in both padding modes. The reference writes seeded
-// weights; tools/model_parity.py runs them on a synthetic image in float32
-// and float64. The C++ model loads the same file, preprocesses the same image
-// and, at every block boundary and at the logits, must be as close to the
-// float64 result as max(1e-4, 4 × PyTorch float32's own distance from it),
-// all relative to the tensor's scale; its argmax labels must agree with the
-// float64 argmax on ≥ 99.99% of the voxels, or as often as PyTorch float32's
-// do where near-ties make that lower.
-//
-// Why not 1e-4 against PyTorch float32 directly: on this randomly initialised
-// network PyTorch's float32 forward is itself up to 2.4e-4 away from its
-// float64 forward (rounding is amplified through the DCN backbone: 1.3e-6 at
-// C3, 1.8e-4 at C5), so two correct float32 implementations can differ by
-// more than 1e-4 from each other. The float64 forward is the exact oracle;
-// ours stays within 2.6× of PyTorch float32's distance from it at every
-// block (docs/model.md has the figures); 4× leaves room for another seed or
-// instruction set, not for a wrong block, which shows up as orders of
-// magnitude.
+// CSRR and SER on) in both padding modes, and (optimised builds) SPEC §4's
+// full size. The reference writes seeded weights; tools/model_parity.py runs
+// them on a synthetic image in float32 and in float64. The C++ model loads
+// the same file and preprocesses the same image. At every block boundary and
+// at the logits it must be within 1e-4 (max |a − b| / max |b|) of PyTorch's
+// float32 result and of the exact float64 one; its argmax labels must agree
+// with both on ≥ 99.99% of the voxels.
 #include <catch2/catch.hpp>
 
 #include <algorithm>
@@ -99,7 +88,8 @@ void check_parity(model::config c, const std::string& label) {
     const double ours = scaled_error(got, exact), versus_torch = scaled_error(got, from_oracle(r.at(name)));
     WARN(label << " " << name << ": ours vs float64 " << ours << ", PyTorch float32 vs float64 " << torch_error
                << ", ours vs PyTorch float32 " << versus_torch);
-    CHECK(ours <= std::max(1e-4, 4 * torch_error));
+    CHECK(versus_torch <= 1e-4);
+    CHECK(ours <= 1e-4);
     ++compared;
   };
   for (const auto& [name, ours] : result.blocks)
@@ -111,7 +101,7 @@ void check_parity(model::config c, const std::string& label) {
   const auto torch_labels = r.at("labels").as<std::uint8_t>();
   const std::int64_t classes = exact.shape()[0], voxels = exact.numel() / classes;
   REQUIRE(static_cast<std::int64_t>(result.labels.size()) == voxels);
-  std::int64_t ours_right = 0, torch_right = 0;
+  std::int64_t ours_right = 0, torch_right = 0, same_as_torch = 0;
   std::vector<bool> seen(static_cast<std::size_t>(classes));
   for (std::int64_t i = 0; i < voxels; ++i) {
     std::int64_t best = 0;
@@ -119,15 +109,17 @@ void check_parity(model::config c, const std::string& label) {
       if (exact.data<float>()[k * voxels + i] > exact.data<float>()[best * voxels + i]) best = k;
     ours_right += result.labels[static_cast<std::size_t>(i)] == best;
     torch_right += torch_labels[static_cast<std::size_t>(i)] == best;
+    same_as_torch += torch_labels[static_cast<std::size_t>(i)] == result.labels[static_cast<std::size_t>(i)];
     seen[static_cast<std::size_t>(best)] = true;
   }
   const double ours = static_cast<double>(ours_right) / static_cast<double>(voxels);
   const double torch = static_cast<double>(torch_right) / static_cast<double>(voxels);
+  const double versus_torch = static_cast<double>(same_as_torch) / static_cast<double>(voxels);
   WARN(label << ": labels agree with the float64 argmax on " << ours * 100 << "% of " << voxels
-             << " voxels (PyTorch float32: " << torch * 100 << "%)");
-  // ≥ 99.99%, or PyTorch float32's own agreement where near-ties keep that
-  // lower (float32 rounding cannot resolve them for anyone).
-  CHECK(ours >= std::min(0.9999, torch));
+             << " voxels (PyTorch float32: " << torch * 100 << "%), with PyTorch float32's on " << versus_torch * 100
+             << "%");
+  CHECK(ours >= 0.9999);
+  CHECK(versus_torch >= 0.9999);
   // A degenerate argmax would make the agreement meaningless.
   CHECK(std::count(seen.begin(), seen.end(), true) >= 3);
   std::filesystem::remove_all(dir);
