@@ -133,9 +133,16 @@ built build_case(const test::oracle_result& r, int k) {
       const node_id x = feed(channels_last(in(0)));
       const node_id offset = feed(channels_last(in(1)));
       const node_id mask = feed(channels_last(in(2)));
-      const node_id w = g.constant(conv_weight_from_torch(in(3)));
+      // PyTorch's [C_out][C_in/g][kH][kW] → OHWI [C_out][kH][kW][C_in/g]
+      const node_id w = g.constant(rt::detail::permuted(in(3), {0, 2, 3, 1}, "ohwi"));
       const node_id bias = has(4) ? g.constant(in(4)) : no_node;
-      g.output(modulated_deform_conv(g, x, offset, mask, w, bias, "dcn", {p[7], p[8], p[9], p[10], p[11]}), "out");
+      deformable_conv_params dp;
+      dp.stride_h = dp.stride_w = p[7];
+      dp.pad_h = dp.pad_w = p[8];
+      dp.dilation_h = dp.dilation_w = p[9];
+      dp.groups = p[10];
+      dp.deform_groups = p[11];
+      g.output(modulated_deform_conv(g, x, offset, mask, w, bias, "dcn", dp), "out");
       break;
     }
     default:

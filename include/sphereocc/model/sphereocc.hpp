@@ -239,8 +239,10 @@ class network {
     const node_id mask = graph_.sigmoid(offset_conv(18, 9, name + ".conv_offset.mask"), name + ".mask");
     rt::tensor w = rt::conv_weight_from_torch(w_->get(name + ".weight", {planes, c_in, 3, 3}));
     const auto bias = fold_bn(w, bn);
-    return rt::modulated_deform_conv(graph_, x, offset, mask, constant(std::move(w), name + ".weight"),
-                                     values_constant(bias, {planes}, name + ".bias"), name);
+    // [kH][kW][C_in][C_out] → the sampler's [C_out][kH][kW][C_in]
+    rt::tensor ohwi = rt::detail::permuted(w, {3, 0, 1, 2}, "dcn_weight");
+    return rt::modulated_deform_conv(graph_, x, offset, mask, constant(std::move(ohwi), name + ".weight"),
+                                     values_constant(bias, {planes}, name + ".bias"), name, {});
   }
 
   node_id bottleneck(node_id x, const std::string& p, std::int64_t planes, std::int64_t stride, bool dcn_block,

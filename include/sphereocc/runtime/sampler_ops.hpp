@@ -12,7 +12,7 @@
 #include <vector>
 
 #include "sphereocc/runtime/graph.hpp"
-#include "sphereocc/runtime/kernels/conv.hpp"
+#include "sphereocc/sampling/deformable_conv.hpp"
 #include "sphereocc/sampling/deformable_attention.hpp"
 
 namespace sphereocc::rt {
@@ -58,17 +58,14 @@ inline node_id deformable_attention(graph& g, node_id value, node_id locations, 
   return g.custom(std::move(op), {value, locations, weights}, shape{s.queries, sv[1]}, std::move(name));
 }
 
-struct deform_conv_attrs {
-  std::int64_t stride = 1, padding = 1, dilation = 1, groups = 1, deform_groups = 1;
-};
-
-// Modulated deformable convolution (DCNv2, mmcv semantics; runtime/kernels/
-// conv.hpp deform_conv2d): x [N][H][W][C_in], offset [N][H_o][W_o][2·K·G],
-// mask [N][H_o][W_o][K·G] (after the sigmoid), weight [kH][kW][C_in/g][C_out],
-// bias [C_out] or no_node → [N][H_o][W_o][C_out].
+// Modulated deformable convolution (DCNv2; sampling/deformable_conv.hpp,
+// mmcv semantics): x [N][H][W][C_in], offset [N][H_o][W_o][2·K·G] with (Δy,
+// Δx) of tap k, deform group g at channels (g·K + k)·2 + {0, 1}, mask
+// [N][H_o][W_o][K·G] (after the sigmoid), weight [C_out][kH][kW][C_in/g]
+// (OHWI), bias [C_out] or no_node → [N][H_o][W_o][C_out].
 // Throws graph_error naming the node for inconsistent shapes.
 inline node_id modulated_deform_conv(graph& g, node_id x, node_id offset, node_id mask, node_id weight, node_id bias,
-                                     std::string name, deform_conv_attrs a = {}) {
+                                     std::string name, deformable_conv_params p) {
   const auto fail = [&](const std::string& what) {
     throw graph_error("graph: node '" + name + "' (modulated_deform_conv): " + what);
   };
@@ -77,46 +74,44 @@ inline node_id modulated_deform_conv(graph& g, node_id x, node_id offset, node_i
   if (bias != no_node && bias >= g.nodes().size()) fail("the bias is dangling");
   const auto& sx = g.at(x).shape;
   const auto& sw = g.at(weight).shape;
-  if (sx.rank() != 4 || sw.rank() != 4) fail("needs x [N][H][W][C] and weight [kH][kW][C_in/g][C_out]");
-  kernels::conv_problem<2> p;
-  p.batch = sx[0];
-  p.in = {sx[1], sx[2]};
-  p.kernel = {sw[0], sw[1]};
-  p.stride = {a.stride, a.stride};
-  p.padding = {a.padding, a.padding};
-  p.dilation = {a.dilation, a.dilation};
-  p.c_in = sx[3];
-  p.c_out = sw[3];
-  p.groups = a.groups;
+  if (sx.rank() != 4 || sw.rank() != 4) fail("needs x [N][H][W][C] and weight [C_out][kH][kW][C_in/g]");
+  p.out_channels = sw[0];
+  p.kernel_h = sw[1];
+  p.kernel_w = sw[2];
+  const feature_map_shape in{sx[0], sx[3], sx[1], sx[2]};
+  sphereocc::detail::conv_geometry geo;
   try {
-    p.validate(name);
+    geo = sphereocc::detail::conv_shape(in, p, "modulated_deform_conv");
   } catch (const std::invalid_argument& e) {
     fail(e.what());
   }
-  if (sw[2] * a.groups != sx[3]) fail("weight " + sw.str() + " does not match the input channels of " + sx.str());
-  if (a.deform_groups < 1 || sx[3] % a.deform_groups) fail("deform_groups must divide the input channels");
-  const auto o = p.out();
-  const std::int64_t taps = p.taps();
-  if (!(g.at(offset).shape == shape{sx[0], o[0], o[1], 2 * taps * a.deform_groups}))
-    fail("offset is " + g.at(offset).shape.str() + ", needs [" + std::to_string(sx[0]) + ", " + std::to_string(o[0]) +
-         ", " + std::to_string(o[1]) + ", " + std::to_string(2 * taps * a.deform_groups) + "]");
-  if (!(g.at(mask).shape == shape{sx[0], o[0], o[1], taps * a.deform_groups})) fail("mask is " + g.at(mask).shape.str());
-  if (bias != no_node && !(g.at(bias).shape == shape{p.c_out})) fail("bias is " + g.at(bias).shape.str());
+  if (sw[3] * p.groups != sx[3]) fail("weight " + sw.str() + " does not match the input channels of " + sx.str());
+  const std::int64_t taps = geo.taps;
+  if (!(g.at(offset).shape == shape{sx[0], geo.out_h, geo.out_w, 2 * taps * p.deform_groups}))
+    fail("offset is " + g.at(offset).shape.str() + ", needs [" + std::to_string(sx[0]) + ", " +
+         std::to_string(geo.out_h) + ", " + std::to_string(geo.out_w) + ", " +
+         std::to_string(2 * taps * p.deform_groups) + "]");
+  if (!(g.at(mask).shape == shape{sx[0], geo.out_h, geo.out_w, taps * p.deform_groups}))
+    fail("mask is " + g.at(mask).shape.str());
+  if (bias != no_node && !(g.at(bias).shape == shape{p.out_channels})) fail("bias is " + g.at(bias).shape.str());
 
   custom_op op;
   op.kind = "modulated_deform_conv";
-  op.flops = 2 * p.out_pixels() * taps * (p.c_in / p.groups) * p.c_out;
-  op.scratch_floats_per_thread = kernels::deform_scratch_per_thread(p);
+  op.flops = 2 * sx[0] * geo.out_h * geo.out_w * taps * (sx[3] / p.groups) * p.out_channels;
+  // The kernel's workspace for T threads (packed weights plus a column block
+  // per thread) is at most T times its one-thread size.
+  op.scratch_floats_per_thread = deformable_conv_workspace_size<float>(in, p, 1);
   const bool has_bias = bias != no_node;
-  op.run = [p, dg = a.deform_groups, has_bias](std::span<const tensor* const> in, tensor& out, thread_pool& pool,
-                                               std::span<float> scratch) {
-    kernels::deform_conv2d(p, dg, in[0]->data<float>(), in[1]->data<float>(), in[2]->data<float>(),
-                           in[3]->data<float>(), has_bias ? in[4]->data<float>() : nullptr, out.data<float>(), pool,
-                           scratch);
+  op.run = [in, p, has_bias](std::span<const tensor* const> ins, tensor& out, thread_pool& pool,
+                             std::span<float> scratch) {
+    deformable_conv2d<float>(ins[0]->values<float>(), in, ins[1]->values<float>(), ins[2]->values<float>(),
+                             ins[3]->values<float>(), has_bias ? ins[4]->values<float>() : std::span<const float>{},
+                             out.values<float>(), p, scratch, pool);
   };
   std::vector<node_id> inputs{x, offset, mask, weight};
   if (has_bias) inputs.push_back(bias);
-  return g.custom(std::move(op), std::move(inputs), shape{sx[0], o[0], o[1], p.c_out}, std::move(name));
+  return g.custom(std::move(op), std::move(inputs), shape{sx[0], geo.out_h, geo.out_w, p.out_channels},
+                  std::move(name));
 }
 
 }  // namespace sphereocc::rt

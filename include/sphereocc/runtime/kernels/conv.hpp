@@ -14,7 +14,6 @@
 
 #include <algorithm>
 #include <array>
-#include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <span>
@@ -190,73 +189,6 @@ void conv(const conv_problem<R>& p, const float* x, const float* w, const float*
               for (std::int64_t ch = 0; ch < cig; ++ch) dst[ch] = x[offset + ch];
             else
               std::fill_n(dst, cig, 0.0f);
-          }
-        }
-      },
-      w, bias, out, pool, scratch);
-}
-
-// Modulated deformable convolution (DCNv2), mmcv's ModulatedDeformConv2d
-// forward: tap k = i·K_w + j of output pixel (h, w) samples the input
-// bilinearly at (h·s_h − p_h + i·d_h + Δy, w·s_w − p_w + j·d_w + Δx) and is
-// scaled by its mask m before the product with the weight. Layouts
-// (channels-last versions of mmcv's channels): offset [N][H_o][W_o][2·K·G]
-// with (Δy, Δx) of tap k, deform group g at channels g·2K + 2k and +1; mask
-// [N][H_o][W_o][K·G] (already through the sigmoid) at g·K + k; deform group
-// g covers input channels [g·C_in/G, (g+1)·C_in/G). A sample counts only when
-// −1 < y < H and −1 < x < W (mmcv's rule); its taps outside the map read 0.
-// Non-finite offsets make the sample read 0 (the comparisons fail), never an
-// out-of-bounds read. scratch: threads × deform_scratch_per_thread(p) floats.
-// Precondition: validate() passed and deform_groups divides C_in.
-inline std::int64_t deform_scratch_per_thread(const conv_problem<2>& p) {
-  return p.tile() * p.taps() * (p.c_in / p.groups);
-}
-
-inline void deform_conv2d(const conv_problem<2>& p, std::int64_t deform_groups, const float* x, const float* offset,
-                          const float* mask, const float* w, const float* bias, float* out, thread_pool& pool,
-                          std::span<float> scratch) {
-  const detail::conv_indexing<2> ix(p);
-  const std::int64_t cig = p.c_in / p.groups, taps = p.taps(), row = taps * cig;
-  const std::int64_t per_deform = p.c_in / deform_groups;
-  const std::int64_t h = p.in[0], wd = p.in[1];
-  detail::tiled_conv(
-      p, deform_scratch_per_thread(p),
-      [&](std::int64_t begin, std::int64_t rows, std::int64_t g, float* col) {
-        for (std::int64_t r = 0; r < rows; ++r) {
-          const std::int64_t pix = begin + r;
-          std::array<std::int64_t, 2> origin{};
-          const std::int64_t n = ix.origin(p, pix, origin);
-          const float* off = offset + pix * 2 * taps * deform_groups;
-          const float* m = mask + pix * taps * deform_groups;
-          const float* image = x + n * ix.image;
-          float* dst = col + r * row;
-          for (std::int64_t k = 0; k < taps; ++k, dst += cig) {
-            const auto kd = ix.tap(k);
-            // This group's channels may span several deform groups.
-            for (std::int64_t c0 = g * cig; c0 < (g + 1) * cig;) {
-              const std::int64_t dg = c0 / per_deform, c1 = std::min((g + 1) * cig, (dg + 1) * per_deform);
-              const float y = static_cast<float>(origin[0] + kd[0] * p.dilation[0]) + off[dg * 2 * taps + 2 * k];
-              const float xx = static_cast<float>(origin[1] + kd[1] * p.dilation[1]) + off[dg * 2 * taps + 2 * k + 1];
-              const float scale = m[dg * taps + k];
-              float* d = dst + (c0 - g * cig);
-              const std::int64_t count = c1 - c0;
-              if (!(y > -1.0f && xx > -1.0f && y < static_cast<float>(h) && xx < static_cast<float>(wd))) {
-                std::fill_n(d, count, 0.0f);
-              } else {
-                const float yf = std::floor(y), xf = std::floor(xx);
-                const auto y0 = static_cast<std::int64_t>(yf), x0 = static_cast<std::int64_t>(xf);
-                const float ly = y - yf, lx = xx - xf, hy = 1 - ly, hx = 1 - lx;
-                const float wts[4] = {hy * hx * scale, hy * lx * scale, ly * hx * scale, ly * lx * scale};
-                const std::int64_t ys[4] = {y0, y0, y0 + 1, y0 + 1}, xs[4] = {x0, x0 + 1, x0, x0 + 1};
-                std::fill_n(d, count, 0.0f);
-                for (int t = 0; t < 4; ++t) {
-                  if (ys[t] < 0 || ys[t] >= h || xs[t] < 0 || xs[t] >= wd) continue;
-                  const float* src = image + (ys[t] * wd + xs[t]) * p.c_in + c0;
-                  for (std::int64_t c = 0; c < count; ++c) d[c] += wts[t] * src[c];
-                }
-              }
-              c0 = c1;
-            }
           }
         }
       },
