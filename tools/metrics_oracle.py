@@ -101,8 +101,11 @@ def centres(extents, lo, hi):
 def partitions(extents, lo, hi, fovs, phi_min=-0.815, phi_max=np.pi / 2):
     """Boolean voxel masks [x][y][z]: 8 sectors, layer groups, FoV regions."""
     x, y, z = centres(extents, lo, hi)
-    deg = np.degrees(np.arctan2(y, x)) % 360.0
-    sector = np.minimum((deg // 45).astype(int), 7)
+    # Angles within 1e-9 of a multiple of 45 degrees (centres on a boundary up
+    # to rounding) go to the interval starting there.
+    eighths = (np.degrees(np.arctan2(y, x)) % 360.0) / 45
+    nearest = np.round(eighths)
+    sector = np.where(np.abs(eighths - nearest) < 1e-9, nearest, np.floor(eighths)).astype(int) % 8
     sectors = [sector == s for s in range(8)]
     nz = extents[2]
     groups = []

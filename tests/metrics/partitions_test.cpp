@@ -21,10 +21,15 @@ TEST_CASE("azimuth sectors: exact on the boundaries, atan2 elsewhere", "[partiti
   CHECK(azimuth_sector(1, -1) == 7);
   CHECK(azimuth_sector(0, 0) == 0);
   CHECK(azimuth_sector(-0.0, 0.0) == 0);
-  // Just past a boundary, counter-clockwise, and just before 360°.
-  CHECK(azimuth_sector(1, std::nextafter(1.0, 2.0)) == 1);
-  CHECK(azimuth_sector(1, std::nextafter(1.0, 0.0)) == 0);
-  CHECK(azimuth_sector(1, -1e-300) == 7);
+  // On a boundary up to rounding, as computed voxel centres are.
+  CHECK(azimuth_sector(1, std::nextafter(1.0, 0.0)) == 1);
+  CHECK(azimuth_sector(-40 + 99.5 * 0.4, -40 + 100.5 * 0.4) == 3);
+  CHECK(azimuth_sector(1, -1e-300) == 0);
+  // Past the tolerance, counter-clockwise, and just before 360°.
+  CHECK(azimuth_sector(1, 1 + 1e-9) == 1);
+  CHECK(azimuth_sector(1, 1 - 1e-9) == 0);
+  CHECK(azimuth_sector(1, -1e-9) == 7);
+  CHECK(azimuth_sector(-1, -1e-9) == 4);
   for (double bad : {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity()}) {
     CHECK_THROWS_WITH(azimuth_sector(bad, 1), Catch::Contains("not finite"));
     CHECK_THROWS(azimuth_sector(1, -bad));
@@ -55,6 +60,13 @@ TEST_CASE("azimuth sectors of a grid's columns", "[partitions]") {
   CHECK(at(heading, 0, 1) == 4);
   CHECK(at(heading, 3, 0) == 7);
   for (std::size_t c = 0; c < 16; ++c) CHECK(left[c] == (heading[c] + 4) % 8);
+  // Occ3D's centres on the anti-diagonal are on it only up to rounding.
+  const auto occ3d = azimuth_sector_of_columns(occ3d_grid(), azimuth_origin::heading);
+  CHECK(occ3d[99 * 200 + 100] == 3);   // (-0.2, 0.2): 135°
+  CHECK(occ3d[100 * 200 + 100] == 1);  // (0.2, 0.2): 45°
+  // The centre column of an odd grid is on the z axis: sector 0.
+  const voxel_grid<> odd({5, 5, 1}, {{-40, -40, 0}, {40, 40, 1}});
+  CHECK(azimuth_sector_of_columns(odd, azimuth_origin::heading)[2 * 5 + 2] == 0);
   CHECK(azimuth_sector_name(0) == "0-45");
   CHECK(azimuth_sector_name(7) == "315-360");
 }

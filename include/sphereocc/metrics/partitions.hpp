@@ -9,8 +9,8 @@
 //   counter-clockwise towards +y (left), as geometry/spherical.hpp, taken
 //   modulo 360°. azimuth_origin::image_left measures from the ERP image's left
 //   edge instead (θ + 180°, the u/W · 360° of the ERP camera), for tables
-//   made that way. A centre exactly on a boundary belongs to the interval that
-//   starts there; a column on the z axis has θ = 0.
+//   made that way. A centre on a boundary belongs to the interval that starts
+//   there; a column on the z axis has θ = 0.
 // Vertical: groups of voxel layers by index k; the paper's are 12–15 (top),
 //   8–11, 4–7 and 0–3 (bottom) of 16 layers.
 // Reduced FoV: the voxels whose centre direction, seen from the origin, lies
@@ -54,21 +54,34 @@ struct partition_options {
   erp_camera camera = erp_camera::spheriverse();
 };
 
+// Directions within this relative distance of a sector boundary are on it
+// (our choice): voxel centres computed in floating point sit on the
+// diagonals only up to rounding (−40 + 99.5 · 0.4 is not −(−40 + 100.5 · 0.4)),
+// and a centre ideally on a boundary must go to the interval starting there.
+// Real centres off a boundary are farther from it by orders of magnitude.
+inline constexpr double azimuth_boundary_tolerance = 1e-12;
+
 // Returns: the sector [0, 8) of direction (x, y) from the origin, as in the
-// header (heading origin); (0, 0) is sector 0. Decided by sign and magnitude
-// comparisons, which are exact, so a direction on or next to a boundary is
-// never misplaced by rounding.
+// header (heading origin); (0, 0) is sector 0. Directions within
+// azimuth_boundary_tolerance · (|x| + |y|) of a boundary line are on it; the
+// others are placed by sign and magnitude comparisons, which are exact.
 // Throws std::invalid_argument when x or y is NaN or ±Inf.
 inline int azimuth_sector(double x, double y) {
   if (!std::isfinite(x) || !std::isfinite(y))
     throw std::invalid_argument("azimuth_sector: the direction is not finite");
   if (x == 0 && y == 0) return 0;
-  if (y > 0 || (y == 0 && x > 0)) {  // θ ∈ [0°, 180°)
+  const double tolerance = azimuth_boundary_tolerance * (std::abs(x) + std::abs(y));
+  auto on = [&](double a, double b) { return std::abs(a - b) <= tolerance; };
+  if (on(y, 0)) return x < 0 ? 4 : 0;
+  if (on(x, 0)) return y > 0 ? 2 : 6;
+  if (on(x, y)) return x > 0 ? 1 : 5;
+  if (on(x, -y)) return y > 0 ? 3 : 7;
+  if (y > 0) {  // θ ∈ (0°, 180°)
     if (x > 0) return y < x ? 0 : 1;
     return y > -x ? 2 : 3;
   }
-  if (x < 0) return y > x ? 4 : 5;   // θ ∈ [180°, 270°)
-  return y < -x ? 6 : 7;             // θ ∈ [270°, 360°)
+  if (x < 0) return y > x ? 4 : 5;  // θ ∈ (180°, 270°)
+  return y < -x ? 6 : 7;            // θ ∈ (270°, 360°)
 }
 
 // Returns: the name of sector s, e.g. "45-90" (any s, no check).
@@ -88,6 +101,7 @@ inline std::string layer_group_name(const layer_group& g) {
   return std::to_string(g.first) + "-" + std::to_string(g.last);
 }
 
+// Returns: the name of a reduced FoV, e.g. "h180-v136.7".
 inline std::string fov_name(const reduced_fov& f) {
   auto text = [](double v) {
     std::string s = std::to_string(v);
@@ -95,7 +109,11 @@ inline std::string fov_name(const reduced_fov& f) {
     if (s.back() == '.') s.pop_back();
     return s;
   };
-  return "h" + text(f.horizontal_deg) + "-v" + text(f.vertical_deg);
+  // Appended piecewise: GCC 12 warns (-Wrestrict, a false positive) on
+  // "literal" + std::string.
+  std::string name("h");
+  name.append(text(f.horizontal_deg)).append("-v").append(text(f.vertical_deg));
+  return name;
 }
 
 // Returns: the sector of every column (i, j) of the grid, [x][y].
@@ -106,7 +124,10 @@ std::vector<std::uint8_t> azimuth_sector_of_columns(const voxel_grid<X, Y, Z>& g
   for (std::int64_t i = 0; i < grid.extent(0); ++i) {
     for (std::int64_t j = 0; j < grid.extent(1); ++j) {
       const auto c = grid.voxel_centre({i, j, 0});
-      const int s = azimuth_sector(c[0], c[1]);
+      // The centre column of an odd grid over a symmetric range is on the z
+      // axis up to rounding.
+      const bool axis = std::abs(c[0]) <= 1e-9 * grid.voxel_size()[0] && std::abs(c[1]) <= 1e-9 * grid.voxel_size()[1];
+      const int s = axis ? 0 : azimuth_sector(c[0], c[1]);
       out.push_back(static_cast<std::uint8_t>(origin == azimuth_origin::heading ? s : (s + 4) % azimuth_sectors));
     }
   }

@@ -1,0 +1,8 @@
+add_executable(sphereocc-eval sphereocc_eval.cpp)
+target_link_libraries(sphereocc-eval PRIVATE sphereocc_dev)
+install(TARGETS sphereocc-eval)
+
+# End to end: directories written with numpy, figures checked against the
+# numpy oracle, shards merged, hostile inputs rejected.
+add_test(NAME eval/sphereocc_eval_test
+         COMMAND ${SPHEREOCC_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/sphereocc_eval_test.py $<TARGET_FILE:sphereocc-eval>)
