@@ -13,14 +13,13 @@ import argparse
 import json
 import os
 import sys
-import time
 
 import numpy as np
 
 here = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, here)
 sys.path.insert(0, os.path.join(here, "..", "..", "tools"))
-from geometry_erp import sweep  # noqa: E402
+from geometry_erp import median_time, sweep  # noqa: E402
 from grid_oracle import voxelize  # noqa: E402
 
 EXTENTS, LO, HI = (200, 200, 16), (-50.0, -50.0, -5.0), (50.0, 50.0, 3.0)
@@ -35,16 +34,6 @@ def inputs(rng):
     labels = labels.astype(np.uint8)
     labels[rng.random(labels.size) < 0.05] = 255
     return points, labels
-
-
-def median_time(fn, repeats=51):
-    fn()
-    times = []
-    for _ in range(repeats):
-        t = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t)
-    return float(np.median(times))
 
 
 def main():

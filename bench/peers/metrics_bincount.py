@@ -13,11 +13,13 @@ import argparse
 import json
 import os
 import sys
-import time
 
 import numpy as np
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "tools"))
+here = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, here)
+sys.path.insert(0, os.path.join(here, "..", "..", "tools"))
+from geometry_erp import median_time  # noqa: E402
 from metrics_oracle import structured_frame  # noqa: E402
 
 EXTENTS = (200, 200, 16)
@@ -51,16 +53,6 @@ def occ3d_confusion(gt, pred, mask, labels=18):
     g, p = gt[m], pred[m]
     k = g < labels
     return np.bincount(g[k].astype(np.intp) * labels + p[k], minlength=labels * labels)
-
-
-def median_time(fn, repeats=51):
-    fn()
-    times = []
-    for _ in range(repeats):
-        t = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t)
-    return float(np.median(times))
 
 
 def main():

@@ -4,7 +4,9 @@
 #include <filesystem>
 #include <fstream>
 #include <random>
+#include <array>
 #include <string>
+#include <vector>
 
 #include "sphereocc/metrics/serialize.hpp"
 
@@ -61,7 +63,7 @@ TEST_CASE("reports read back into the same accumulator and text", "[serialize]")
     CHECK(to_json(back) == text);
     // The figures in the report are the accumulator's, in percent.
     const auto f = evaluate_iou(acc.counts().overall, p);
-    const auto doc = detail::json_parser::parse(text);
+    const auto doc = detail::parse_json(text);
     CHECK(doc.at("miou").real() == 100 * f.miou);
     CHECK(doc.at("geo_iou").real() == 100 * f.geo_iou);
     CHECK(doc.at("iou").array().size() == static_cast<std::size_t>(p.num_classes()));
@@ -72,7 +74,7 @@ TEST_CASE("reports read back into the same accumulator and text", "[serialize]")
 
 TEST_CASE("NaN figures are written as null", "[serialize]") {
   occupancy_accumulator acc(surroundocc_protocol(), voxel_grid<>({4, 4, 4}, surroundocc_range));
-  const auto doc = detail::json_parser::parse(to_json(acc));
+  const auto doc = detail::parse_json(to_json(acc));
   CHECK(doc.at("miou").is_null());
   CHECK(doc.at("iou").array()[0].is_null());
   CHECK(std::isnan(doc.at("geo_iou").real()));
@@ -85,41 +87,42 @@ TEST_CASE("hostile reports are rejected with the file and the problem", "[serial
     check_rejected(good.substr(0, good.size() / 2), "offset");
     check_rejected(good + "x", "trailing characters");
     check_rejected("", "offset 0");
-    check_rejected(std::string(100, '[') + std::string(100, ']'), "nesting deeper than 64");
-    check_rejected(replaced(good, "\"heading\"", "\"head\\q\""), "invalid escape");
-    check_rejected(replaced(good, "\"heading\"", "\"head\x01\""), "control character");
-    check_rejected(replaced(good, "\"frames\": 4", "\"frames\": " + std::string(70, '1')), "longer than 64");
-    check_rejected(replaced(good, "\"frames\": 4", "\"frames\": 04"), "offset");
-    check_rejected(replaced(good, "\"frames\": 4", "\"frames\": -"), "invalid number");
+    check_rejected(std::string(200, '[') + std::string(200, ']'), "recursion limit exceeded");
   }
-  SECTION("another format, version or protocol") {
-    check_rejected(replaced(good, "sphereocc-occupancy-metrics", "something-else"), "format is not");
-    check_rejected(replaced(good, "\"version\": 1", "\"version\": 2"), "unsupported version");
-    check_rejected(replaced(good, "\"protocol\": \"surroundocc\"", "\"protocol\": \"kitti\""), "unknown protocol");
-    check_rejected(replaced(good, "\"num_labels\": 10", "\"num_labels\": 300"), "in [1, 255]");
-    check_rejected(replaced(good, "\"Person\"", "\"Human\""), "class_names differ");
-    check_rejected(replaced(good, "\"format\"", "\"formats\""), "missing member \"format\"");
-  }
-  SECTION("invalid configuration") {
-    check_rejected(replaced(good, "\"extents\": [16, 12, 8]", "\"extents\": [16, -12, 8]"), "integer in [1,");
-    check_rejected(replaced(good, "\"extents\": [16, 12, 8]", "\"extents\": [16, 12]"), "3 integers");
-    check_rejected(replaced(good, "\"min\": [-50, -50, -5]", "\"min\": [-50, null, -5]"), "range on axis 1");
-    check_rejected(replaced(good, "\"heading\"", "\"north\""), "unknown azimuth_origin");
-    check_rejected(replaced(good, "[6, 7]", "[6, 9]"), "not within [0, 7]");
-    check_rejected(replaced(good, "\"horizontal_deg\": 180", "\"horizontal_deg\": 400"), "outside (0, 360]");
-  }
-  SECTION("counts of the wrong shape or value") {
-    const std::string row = "\"confusion\": [\n    [";
-    check_rejected(replaced(good, row, row + "1, "), "row 0 has 12 counts, expected 11");
-    check_rejected(replaced(good, row, "\"confusion\": [\n    {\"a\": 1}, ["), "has 12 rows, expected 11");
-    check_rejected(replaced(good, row, "\"confusion\": [\n    \"a\", ["), "has 12 rows, expected 11");
-    check_rejected(with_first_count(good, "-1"), "expected an integer in [0,");
-    check_rejected(with_first_count(good, "0.5"), "expected an integer");
-    check_rejected(with_first_count(good, "1e3"), "expected an integer");
-    check_rejected(with_first_count(good, "18446744073709551616"), "expected an integer");
-    check_rejected(with_first_count(good, "\"7\""), "expected an integer");
-    check_rejected(replaced(good, "\"frames\": 4", "\"frames\": -4"), "integer in [0,");
-    check_rejected(replaced(good, "\"name\": \"0-45\"", "\"name\": \"0-46\""), "do not fit");
+  // Each row: a piece of the good report, its replacement, the problem named.
+  const std::vector<std::array<std::string, 3>> edits = {
+      // malformed values
+      {"\"heading\"", "\"head\\q\"", "invalid escape"},
+      {"\"heading\"", "\"head\x01\"", "control character"},
+      {"\"frames\": 4", "\"frames\": " + std::string(70, '1'), "longer than 64"},
+      {"\"frames\": 4", "\"frames\": 04", "offset"},
+      {"\"frames\": 4", "\"frames\": -", "expected value"},
+      // another format, version or protocol
+      {"sphereocc-occupancy-metrics", "something-else", "format is not"},
+      {"\"version\": 1", "\"version\": 2", "unsupported version"},
+      {"\"protocol\": \"surroundocc\"", "\"protocol\": \"kitti\"", "unknown protocol"},
+      {"\"num_labels\": 10", "\"num_labels\": 300", "in [1, 255]"},
+      {"\"Person\"", "\"Human\"", "class_names differ"},
+      {"\"format\"", "\"formats\"", "missing member \"format\""},
+      // invalid configuration
+      {"\"extents\": [16, 12, 8]", "\"extents\": [16, -12, 8]", "integer in [1,"},
+      {"\"extents\": [16, 12, 8]", "\"extents\": [16, 12]", "3 integers"},
+      {"\"min\": [-50, -50, -5]", "\"min\": [-50, null, -5]", "range on axis 1"},
+      {"\"heading\"", "\"north\"", "unknown azimuth_origin"},
+      {"[6, 7]", "[6, 9]", "not within [0, 7]"},
+      {"\"horizontal_deg\": 180", "\"horizontal_deg\": 400", "outside (0, 360]"},
+      // counts of the wrong shape or value
+      {"\"confusion\": [\n    [", "\"confusion\": [\n    [1, ", "row 0 has 12 counts, expected 11"},
+      {"\"confusion\": [\n    [", "\"confusion\": [\n    {\"a\": 1}, [", "has 12 rows, expected 11"},
+      {"\"confusion\": [\n    [", "\"confusion\": [\n    \"a\", [", "has 12 rows, expected 11"},
+      {"\"frames\": 4", "\"frames\": -4", "integer in [0,"},
+      {"\"name\": \"0-45\"", "\"name\": \"0-46\"", "do not fit"},
+      {"\"frames\": 4,\n      \"miou\"", "\"frames\": 5,\n      \"miou\"", "another number of frames"},
+  };
+  for (const auto& [from, to, problem] : edits) check_rejected(replaced(good, from, to), problem);
+  SECTION("bad counts") {
+    for (const char* count : {"-1", "0.5", "1e3", "18446744073709551616", "\"7\""})
+      check_rejected(with_first_count(good, count), "expected an integer");
   }
   SECTION("partitions inconsistent with the overall counts") {
     // The first matrix is the overall one: a changed count breaks the sum of
@@ -128,8 +131,6 @@ TEST_CASE("hostile reports are rejected with the file and the problem", "[serial
     const std::string bumped =
         with_first_count(good, std::to_string(std::stoull(good.substr(at, good.find(',', at) - at)) + 1));
     check_rejected(bumped, "azimuth sectors do not add up");
-    check_rejected(replaced(good, "\"frames\": 4,\n      \"miou\"", "\"frames\": 5,\n      \"miou\""),
-                   "another number of frames");
   }
 }
 

@@ -207,10 +207,7 @@ inline std::string to_json(const occupancy_accumulator& a) {
     categories_json.push_back(entry_to_json(categories[c], p, {{"id", c + 1}}));
   doc.emplace_back("scenes", std::move(scenes_json));
   doc.emplace_back("scene_categories", std::move(categories_json));
-  std::string out;
-  write_json(doc, out);
-  out += '\n';
-  return out;
+  return json_text(doc);
 }
 
 // Returns: the accumulator saved in a JSON report; source names the text in
@@ -221,7 +218,7 @@ inline std::string to_json(const occupancy_accumulator& a) {
 inline occupancy_accumulator occupancy_from_json(std::string_view text, const std::string& source) {
   using namespace detail;
   return with_source(source, [&] {
-    const json_value doc = json_parser::parse(text);
+    const json_value doc = parse_json(text);
     check_format(doc, occupancy_json_format);
     const int num_labels = doc.at("num_labels").integer<int>(1, 255);
     const protocol_spec p = protocol_by_name(doc.at("protocol").string(), num_labels - 1);
@@ -279,10 +276,7 @@ inline std::string to_json(const bev_accumulator& a) {
                         {"miou", percent(a.miou())},
                         {"iou", std::move(iou)},
                         {"counts", std::move(counts)}};
-  std::string out;
-  write_json(doc, out);
-  out += '\n';
-  return out;
+  return json_text(doc);
 }
 
 // Returns: the BEV accumulator saved in a JSON report.
@@ -290,7 +284,7 @@ inline std::string to_json(const bev_accumulator& a) {
 inline bev_accumulator bev_from_json(std::string_view text, const std::string& source) {
   using namespace detail;
   return with_source(source, [&] {
-    const json_value doc = json_parser::parse(text);
+    const json_value doc = parse_json(text);
     check_format(doc, bev_json_format);
     const auto& e = doc.at("extents").array();
     if (e.size() != 2) throw json_error("extents must be 2 integers");

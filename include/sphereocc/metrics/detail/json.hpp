@@ -1,20 +1,18 @@
-// A small JSON document model for the metrics files: a parser that treats its
-// input as hostile and a writer whose output depends only on the document.
+// A small JSON document model for the metrics files: the hostile-input
+// parser is io's (io/detail/json.hpp, serde_json's grammar, nesting below 128,
+// strings validated and unescaped); this header builds a document from it and
+// writes documents in a form that depends only on the document.
 //
 // Numbers keep their text, so integers of any size are read exactly (as
 // std::uint64_t or std::int64_t, checked) and doubles are written in the
 // shortest form that reads back to the same value (std::to_chars). NaN and
-// ±Inf have no JSON form: they are written as null.
-// Parser limits: nesting depth 64, numbers of at most 64 characters; strings
-// are UTF-8 passed through, with the escapes \" \\ \/ \b \f \n \r \t and
-// \uXXXX (BMP only, no surrogates). Any violation throws json_error with the
-// byte offset.
+// ±Inf have no JSON form: they are written as null. A number may have at most
+// json_max_number characters. Every error throws json_error.
 #pragma once
 
 #include <charconv>
 #include <cmath>
 #include <cstdint>
-#include <cstdio>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -25,11 +23,15 @@
 #include <variant>
 #include <vector>
 
+#include "sphereocc/io/detail/json.hpp"
+
 namespace sphereocc::detail {
 
 struct json_error : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
+
+inline constexpr std::size_t json_max_number = 64;
 
 struct json_value;
 using json_array = std::vector<json_value>;
@@ -102,177 +104,55 @@ struct json_value {
   }
 };
 
-class json_parser {
- public:
-  static constexpr int max_depth = 64;
-  static constexpr std::size_t max_number = 64;
+namespace json_detail {
+// Builds the document of the value at the reader's cursor; numbers keep
+// their text (the reader validates the grammar as it skips them).
+inline json_value read_value(io::detail::json_reader& r, std::string_view text, int depth) {
+  json_value v;
+  switch (r.peek()) {
+    case '{': {
+      json_object o;
+      r.read_object(depth, [&](const std::string& key) { o.emplace_back(key, read_value(r, text, depth + 1)); });
+      v.v = std::move(o);
+      return v;
+    }
+    case '[': {
+      json_array a;
+      r.read_array(depth, [&] { a.push_back(read_value(r, text, depth + 1)); });
+      v.v = std::move(a);
+      return v;
+    }
+    case '"': v.v = r.read_string(); return v;
+    case 'n': r.read_null(); return v;
+    case 't':
+    case 'f': v.v = text[r.offset()] == 't'; break;
+    default: {
+      const std::size_t start = r.offset();
+      r.skip_value(depth);
+      if (r.offset() - start > json_max_number)
+        throw json_error("offset " + std::to_string(start) + ": number longer than " +
+                         std::to_string(json_max_number) + " characters");
+      v.v = json_number{std::string(text.substr(start, r.offset() - start))};
+      return v;
+    }
+  }
+  r.skip_value(depth);  // true or false
+  return v;
+}
+}  // namespace json_detail
 
-  // Returns: the document of text, which must hold exactly one value.
-  // Throws json_error("offset N: problem").
-  static json_value parse(std::string_view text) {
-    json_parser p(text);
-    p.skip_space();
-    json_value v = p.value(0);
-    p.skip_space();
-    if (p.pos_ != text.size()) p.fail("trailing characters after the document");
+// Returns: the document of text, which must hold exactly one value.
+// Throws json_error("offset N: problem") for malformed JSON.
+inline json_value parse_json(std::string_view text) {
+  io::detail::json_reader r(text);
+  try {
+    json_value v = json_detail::read_value(r, text, 0);
+    r.expect_end();
     return v;
+  } catch (const io::detail::json_error& e) {
+    throw json_error("offset " + std::to_string(e.offset) + ": " + e.message);
   }
-
- private:
-  explicit json_parser(std::string_view text) : text_(text) {}
-
-  [[noreturn]] void fail(const std::string& what) const {
-    throw json_error("offset " + std::to_string(pos_) + ": " + what);
-  }
-
-  void skip_space() {
-    while (pos_ < text_.size() && (text_[pos_] == ' ' || text_[pos_] == '\n' || text_[pos_] == '\r' || text_[pos_] == '\t'))
-      ++pos_;
-  }
-
-  char peek() const { return pos_ < text_.size() ? text_[pos_] : '\0'; }
-
-  void expect(char c) {
-    if (peek() != c) fail(std::string("expected '") + c + "'");
-    ++pos_;
-  }
-
-  void literal(std::string_view word) {
-    if (text_.substr(pos_, word.size()) != word) fail("invalid literal");
-    pos_ += word.size();
-  }
-
-  json_value value(int depth) {
-    if (depth >= max_depth) fail("nesting deeper than " + std::to_string(max_depth));
-    switch (peek()) {
-      case '{': return object(depth);
-      case '[': return array(depth);
-      case '"': return string();
-      case 't': literal("true"); return true;
-      case 'f': literal("false"); return false;
-      case 'n': literal("null"); return {};
-      default: return number();
-    }
-  }
-
-  json_value object(int depth) {
-    expect('{');
-    json_object out;
-    skip_space();
-    if (peek() == '}') {
-      ++pos_;
-      return out;
-    }
-    for (;;) {
-      skip_space();
-      std::string key = string();
-      skip_space();
-      expect(':');
-      skip_space();
-      out.emplace_back(std::move(key), value(depth + 1));
-      skip_space();
-      if (peek() == '}') {
-        ++pos_;
-        return out;
-      }
-      expect(',');
-    }
-  }
-
-  json_value array(int depth) {
-    expect('[');
-    json_array out;
-    skip_space();
-    if (peek() == ']') {
-      ++pos_;
-      return out;
-    }
-    for (;;) {
-      skip_space();
-      out.push_back(value(depth + 1));
-      skip_space();
-      if (peek() == ']') {
-        ++pos_;
-        return out;
-      }
-      expect(',');
-    }
-  }
-
-  std::string string() {
-    expect('"');
-    std::string out;
-    for (;;) {
-      if (pos_ >= text_.size()) fail("unterminated string");
-      const char c = text_[pos_++];
-      if (c == '"') return out;
-      if (static_cast<unsigned char>(c) < 0x20) fail("control character in a string");
-      if (c != '\\') {
-        out += c;
-        continue;
-      }
-      if (pos_ >= text_.size()) fail("unterminated escape");
-      switch (const char e = text_[pos_++]) {
-        case '"': case '\\': case '/': out += e; break;
-        case 'b': out += '\b'; break;
-        case 'f': out += '\f'; break;
-        case 'n': out += '\n'; break;
-        case 'r': out += '\r'; break;
-        case 't': out += '\t'; break;
-        case 'u': unicode_escape(out); break;
-        default: fail("invalid escape");
-      }
-    }
-  }
-
-  void unicode_escape(std::string& out) {
-    if (text_.size() - pos_ < 4) fail("truncated \\u escape");
-    unsigned code = 0;
-    const auto r = std::from_chars(text_.data() + pos_, text_.data() + pos_ + 4, code, 16);
-    if (r.ec != std::errc() || r.ptr != text_.data() + pos_ + 4) fail("invalid \\u escape");
-    if (code >= 0xd800 && code <= 0xdfff) fail("surrogate \\u escapes are not supported");
-    pos_ += 4;
-    if (code < 0x80) {
-      out += static_cast<char>(code);
-    } else if (code < 0x800) {
-      out += static_cast<char>(0xc0 | code >> 6);
-      out += static_cast<char>(0x80 | (code & 0x3f));
-    } else {
-      out += static_cast<char>(0xe0 | code >> 12);
-      out += static_cast<char>(0x80 | ((code >> 6) & 0x3f));
-      out += static_cast<char>(0x80 | (code & 0x3f));
-    }
-  }
-
-  json_value number() {
-    // JSON's grammar: -?(0|[1-9][0-9]*)(\.[0-9]+)?([eE][+-]?[0-9]+)?
-    const std::size_t start = pos_;
-    auto digits = [&] {
-      const std::size_t from = pos_;
-      while (pos_ < text_.size() && text_[pos_] >= '0' && text_[pos_] <= '9') ++pos_;
-      if (pos_ == from) fail("invalid number");
-    };
-    if (peek() == '-') ++pos_;
-    if (peek() == '0') ++pos_;
-    else digits();
-    if (peek() == '.') {
-      ++pos_;
-      digits();
-    }
-    if (peek() == 'e' || peek() == 'E') {
-      ++pos_;
-      if (peek() == '+' || peek() == '-') ++pos_;
-      digits();
-    }
-    if (pos_ - start > max_number) fail("number longer than " + std::to_string(max_number) + " characters");
-    json_value v;
-    v.v = json_number{std::string(text_.substr(start, pos_ - start))};
-    return v;
-  }
-
-  std::string_view text_;
-  std::size_t pos_ = 0;
-};
+}
 
 // Writes v; arrays of scalars go on one line, everything else is indented by
 // two spaces per level. The output ends without a newline.
@@ -288,22 +168,7 @@ inline void write_json(const json_value& v, std::string& out, int indent = 0) {
     void operator()(std::nullptr_t) const { out += "null"; }
     void operator()(bool b) const { out += b ? "true" : "false"; }
     void operator()(const json_number& n) const { out += n.text; }
-    void operator()(const std::string& s) const {
-      out += '"';
-      for (const char c : s) {
-        if (c == '"' || c == '\\') {
-          out += '\\';
-          out += c;
-        } else if (static_cast<unsigned char>(c) < 0x20) {
-          char buffer[8];
-          std::snprintf(buffer, sizeof buffer, "\\u%04x", static_cast<unsigned>(c));
-          out += buffer;
-        } else {
-          out += c;
-        }
-      }
-      out += '"';
-    }
+    void operator()(const std::string& s) const { io::detail::append_json_string(out, s); }
     void operator()(const json_array& a) const {
       bool flat = true;
       for (const auto& e : a)
@@ -322,7 +187,7 @@ inline void write_json(const json_value& v, std::string& out, int indent = 0) {
       for (std::size_t i = 0; i < o.size(); ++i) {
         if (i) out += ',';
         nl(indent + 1);
-        (*this)(o[i].first);
+        io::detail::append_json_string(out, o[i].first);
         out += ": ";
         write_json(o[i].second, out, indent + 1);
       }
@@ -331,6 +196,14 @@ inline void write_json(const json_value& v, std::string& out, int indent = 0) {
     }
   };
   std::visit(visitor{out, indent, newline}, v.v);
+}
+
+// Returns: the text of a document, ending with a newline.
+inline std::string json_text(const json_value& doc) {
+  std::string out;
+  write_json(doc, out);
+  out += '\n';
+  return out;
 }
 
 }  // namespace sphereocc::detail
