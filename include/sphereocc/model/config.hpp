@@ -195,7 +195,7 @@ inline config config::from_json(std::string_view text) {
   config c;
   json_value doc;
   try {
-    doc = sphereocc::detail::json_parser::parse(text);
+    doc = sphereocc::detail::parse_json(text);
   } catch (const sphereocc::detail::json_error& e) {
     throw config_error(std::string("config: malformed JSON: ") + e.what());
   }
