@@ -32,7 +32,7 @@ void run_dcn(benchmark::State& state, const std::string& dir, const dcn_stage& s
   const feature_map_shape shape{1, C, s.height, s.width};
   const deformable_conv_params params{C};
   std::vector<float> workspace(
-      static_cast<std::size_t>(deformable_conv_workspace_size(shape, params, default_pool().size())));
+      static_cast<std::size_t>(deformable_conv_workspace_size<float>(shape, params, default_pool().size())));
   for (auto _ : state) {
     deformable_conv2d<float>(input, shape, offset, mask, weight, bias, out, params, workspace);
     benchmark::DoNotOptimize(out.data());

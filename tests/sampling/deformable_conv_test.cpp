@@ -57,7 +57,7 @@ template <class T>
 std::vector<T> run(const dcn_case<T>& c, thread_pool& pool = default_pool()) {
   const std::int64_t pixels = c.out_h * c.out_w;
   std::vector<T> out(static_cast<std::size_t>(c.shape.batch * pixels * c.params.out_channels), T(-12345));
-  std::vector<T> workspace(static_cast<std::size_t>(deformable_conv_workspace_size(c.shape, c.params, pool.size())));
+  std::vector<T> workspace(static_cast<std::size_t>(deformable_conv_workspace_size<T>(c.shape, c.params, pool.size())));
   deformable_conv2d<T>(c.input, c.shape, c.offset, c.mask, c.weight, c.bias, out, c.params, workspace, pool);
   return to_channels_first(out, c.shape.batch, c.params.out_channels, pixels);
 }
@@ -105,7 +105,7 @@ TEMPLATE_TEST_CASE("deformable_conv2d: non-finite offsets and masks", "[dcn][edg
   const feature_map_shape shape{1, 1, 2, 3};
   const std::vector<T> input = {1, 2, 3, 4, 5, 6}, weight = {1}, none;
   const deformable_conv_params params{1, 1, 1, 1, 1, 0, 0, 1, 1, 1, 1};
-  std::vector<T> workspace(static_cast<std::size_t>(deformable_conv_workspace_size(shape, params, default_pool().size())));
+  std::vector<T> workspace(static_cast<std::size_t>(deformable_conv_workspace_size<T>(shape, params, default_pool().size())));
   const auto conv = [&](std::vector<T> offset, std::vector<T> mask) {
     std::vector<T> out(6);
     deformable_conv2d<T>(input, shape, offset, mask, weight, none, out, params, workspace);
@@ -139,7 +139,7 @@ TEST_CASE("deformable_conv2d rejects bad parameters and sizes", "[dcn][errors]")
   const deformable_conv_params params{4};
   std::vector<float> input(120, 1.0f), offset(30 * 18, 0.0f), mask(30 * 9, 1.0f), weight(4 * 9 * 4, 0.1f), bias,
       out(30 * 4, -1.0f);
-  std::vector<float> workspace(static_cast<std::size_t>(deformable_conv_workspace_size(shape, params, 2)));
+  std::vector<float> workspace(static_cast<std::size_t>(deformable_conv_workspace_size<float>(shape, params, 2)));
   thread_pool two(2);
   CHECK_NOTHROW(deformable_conv2d<float>(input, shape, offset, mask, weight, bias, out, params, workspace, two));
   std::fill(out.begin(), out.end(), -1.0f);

@@ -35,6 +35,7 @@
 #include "sphereocc/sampling/detail/attention_taps.hpp"
 #include "sphereocc/sampling/detail/checks.hpp"
 #include "sphereocc/sampling/detail/lanes.hpp"
+#include "sphereocc/sampling/detail/schedule.hpp"
 #include "sphereocc/sampling/detail/taps.hpp"
 #include "sphereocc/sampling/padding.hpp"
 
@@ -58,7 +59,7 @@ struct deformable_attention_shape {
 
 namespace detail {
 
-// Queries per parallel task.
+// Queries per unit of work (sampling/detail/schedule.hpp).
 inline constexpr std::int64_t attention_task = 32;
 
 // Sums one query's samples for one head into acc (a lane_tile, or a row
@@ -70,8 +71,7 @@ inline void attend_head(Acc& acc, const T* value_b, std::span<const attention_le
     const T* map = value_b + level.start * row_stride;
     const T half_w = static_cast<T>(level.width) / 2, half_h = static_cast<T>(level.height) / 2;
     for (std::int64_t p = 0; p < points; ++p, loc += 2, ++weight) {
-      const T gx = 2 * loc[0] - 1, gy = 2 * loc[1] - 1;
-      const T x = std::fma(gx + 1, half_w, T(-0.5)), y = std::fma(gy + 1, half_h, T(-0.5));
+      const T x = attention_pixel(loc[0], half_w), y = attention_pixel(loc[1], half_h);
       const auto taps = bilinear_corners<RX, RY>(x, y, level.width, level.height, row_stride,
                                                  level.width * row_stride, false);
       if (!taps.any()) continue;
@@ -97,28 +97,24 @@ void deformable_attention_kernel(const T* value, std::span<const attention_level
   const std::int64_t L = static_cast<std::int64_t>(levels.size());
   const std::int64_t M = s.heads, D = s.head_dim, P = s.points, row_stride = M * D;
   const std::int64_t total = s.batch * s.queries;
-  pool.parallel_for(static_cast<std::size_t>((total + attention_task - 1) / attention_task),
-                    [&](std::size_t t0, std::size_t t1) {
-                      const std::int64_t end = std::min(total, static_cast<std::int64_t>(t1) * attention_task);
-                      for (auto bq = static_cast<std::int64_t>(t0) * attention_task; bq < end; ++bq) {
-                        const T* value_b = value + (bq / s.queries) * s.value_rows * row_stride;
-                        for (std::int64_t m = 0; m < M; ++m) {
-                          const std::int64_t sample = (bq * M + m) * L * P;
-                          T* out = output + bq * row_stride + m * D;
-                          if constexpr (Dim > 0) {
-                            lane_tile<T, Dim> acc;
-                            attend_head<RX, RY>(acc, value_b + m * D, levels, row_stride, locations + 2 * sample,
-                                                weights + sample, P);
-                            acc.store(out);
-                          } else {
-                            std::fill_n(out, D, T(0));
-                            row_accumulator<T> acc{out, D};
-                            attend_head<RX, RY>(acc, value_b + m * D, levels, row_stride, locations + 2 * sample,
-                                                weights + sample, P);
-                          }
-                        }
-                      }
-                    });
+  for_each_unit(pool, (total + attention_task - 1) / attention_task, [](std::int64_t) { return 0; }, [&](int, std::int64_t u) {
+    for (std::int64_t bq = u * attention_task; bq < std::min(total, (u + 1) * attention_task); ++bq) {
+      const T* value_b = value + (bq / s.queries) * s.value_rows * row_stride;
+      for (std::int64_t m = 0; m < M; ++m) {
+        const std::int64_t sample = (bq * M + m) * L * P;
+        T* out = output + bq * row_stride + m * D;
+        if constexpr (Dim > 0) {
+          lane_tile<T, Dim> acc;
+          attend_head<RX, RY>(acc, value_b + m * D, levels, row_stride, locations + 2 * sample, weights + sample, P);
+          acc.store(out);
+        } else {
+          std::fill_n(out, D, T(0));
+          row_accumulator<T> acc{out, D};
+          attend_head<RX, RY>(acc, value_b + m * D, levels, row_stride, locations + 2 * sample, weights + sample, P);
+        }
+      }
+    }
+  });
 }
 
 #if SPHEREOCC_HAS_SIMD
@@ -177,19 +173,25 @@ void deformable_attention_fast(const T* value, std::span<const attention_level> 
     table.row_step[i] = static_cast<offset_t>(level.width * rs);
     table.base[i] = static_cast<offset_t>(level.start * rs + (k / per_head) * D);
   }
-  const std::int64_t heads_total = s.batch * s.queries * M, task = attention_task * M;
-  pool.parallel_for(static_cast<std::size_t>((heads_total + task - 1) / task), [&](std::size_t t0, std::size_t t1) {
-    constexpr auto stride = static_cast<std::size_t>(block + width);
+  constexpr auto stride = static_cast<std::size_t>(block + width);
+  struct scratch {
     alignas(64) T x[stride], y[stride], a[stride], weight[4 * stride];
     alignas(64) offset_t offset[4 * stride];
-    const std::int64_t end = std::min(heads_total, static_cast<std::int64_t>(t1) * task);
-    for (auto h0 = static_cast<std::int64_t>(t0) * task; h0 < end; h0 += heads_per_block) {
+  };
+  const std::int64_t heads_total = s.batch * s.queries * M, task = attention_task * M;
+  for_each_unit(pool, (heads_total + task - 1) / task, [](std::int64_t) { return scratch{}; }, [&](scratch& w, std::int64_t u) {
+    T *x = w.x, *y = w.y, *a = w.a, *weight = w.weight;
+    offset_t* offset = w.offset;
+    const std::int64_t end = std::min(heads_total, (u + 1) * task);
+    for (std::int64_t h0 = u * task; h0 < end; h0 += heads_per_block) {
       const std::int64_t heads = std::min(heads_per_block, end - h0), n = heads * per_head, first = h0 * per_head;
       const std::int64_t rounded = (n + width - 1) / width * width;
       const T* loc = locations + 2 * first;
-      for (std::int64_t j = 0; j < n; ++j) {  // deinterleave (the compiler vectorises it)
-        x[j] = loc[2 * j];
-        y[j] = loc[2 * j + 1];
+      const T* half_w = table.half_width.data() + first % slots;
+      const T* half_h = table.half_height.data() + first % slots;
+      for (std::int64_t j = 0; j < n; ++j) {  // deinterleave to pixel coordinates (vectorised by the compiler)
+        x[j] = attention_pixel(loc[2 * j], half_w[j]);
+        y[j] = attention_pixel(loc[2 * j + 1], half_h[j]);
         a[j] = weights[first + j];
       }
       for (std::int64_t j = n; j < rounded; ++j) x[j] = y[j] = a[j] = T(0);  // pad lanes sample (0, 0)

@@ -25,16 +25,15 @@
 // rule: a sample contributes only when −1 < y < H and −1 < x < W — and
 // multiplies the result by the mask (an outside sample is 0 · mask, so a NaN
 // mask gives NaN, as in mmcv and torchvision). The sampled columns then meet
-// the weights in a matrix product (Eigen's GEMM) per group.
+// the weights in a matrix product per group (detail/panel_gemm.hpp).
 //
-// Threads: output pixels go in fixed blocks of deformable_conv_block, each
-// block's columns into the calling thread's slice of the workspace, so
-// results are bit-identical for any thread count. Eigen's GEMM allocates its
-// packing buffers (bounded by its cache blocking) on each call.
+// Workspace (deformable_conv_workspace_size): the weights packed for the
+// product, then per thread one block of columns and the product's scratch. Threads: output pixels go in
+// fixed blocks of deformable_conv_block, dealt to the threads in turn, so
+// results are bit-identical for any thread count. No other allocation.
 #pragma once
 
 #include <algorithm>
-#include <atomic>
 #include <concepts>
 #include <cstdint>
 #include <span>
@@ -42,11 +41,11 @@
 #include <string>
 #include <utility>
 
-#include <Eigen/Core>
-
 #include "sphereocc/detail/parallel.hpp"
 #include "sphereocc/sampling/detail/checks.hpp"
 #include "sphereocc/sampling/detail/lanes.hpp"
+#include "sphereocc/sampling/detail/panel_gemm.hpp"
+#include "sphereocc/sampling/detail/schedule.hpp"
 #include "sphereocc/sampling/detail/taps.hpp"
 #include "sphereocc/sampling/feature_map.hpp"
 
@@ -104,15 +103,34 @@ inline conv_geometry conv_shape(const feature_map_shape& in, const deformable_co
 
 }  // namespace detail
 
-// Returns: the workspace deformable_conv2d needs, in elements of T: one
-// block of columns per thread of the pool that will run it.
+namespace detail {
+
+// Returns: the elements of the packed weights of all groups.
+template <class T>
+std::int64_t packed_weights_size(const deformable_conv_params& p, const conv_geometry& g, std::int64_t channels) {
+  return p.groups * packed_size<T>(p.out_channels / p.groups, g.taps * (channels / p.groups));
+}
+
+}  // namespace detail
+
+// Returns: the workspace deformable_conv2d<T> needs, in elements of T: the
+// packed weights, and per thread of the pool that will run it one block of
+// columns and the product's scratch.
 // Throws std::invalid_argument as deformable_conv2d does for bad shapes.
-inline std::int64_t deformable_conv_workspace_size(const feature_map_shape& input, const deformable_conv_params& params,
-                                                   std::size_t threads) {
-  const auto g = detail::conv_shape(input, params, "deformable_conv_workspace_size");
-  return detail::checked_product({static_cast<std::int64_t>(std::max<std::size_t>(threads, 1)),
-                                  deformable_conv_block, g.columns},
-                                 "deformable_conv_workspace_size", "workspace");
+template <std::floating_point T>
+std::int64_t deformable_conv_workspace_size(const feature_map_shape& input, const deformable_conv_params& params,
+                                            std::size_t threads) {
+  constexpr const char* fn = "deformable_conv_workspace_size";
+  const auto g = detail::conv_shape(input, params, fn);
+  const std::int64_t per_thread =
+      detail::checked_product({deformable_conv_block, g.columns}, fn, "workspace") +
+      detail::gemm_scratch_size<T>(deformable_conv_block);
+  const std::int64_t columns = detail::checked_product(
+      {static_cast<std::int64_t>(std::max<std::size_t>(threads, 1)), per_thread}, fn, "workspace");
+  std::int64_t total = 0;
+  if (__builtin_add_overflow(columns, detail::packed_weights_size<T>(params, g, input.channels), &total))
+    throw std::invalid_argument(std::string(fn) + ": workspace has more than 2^63 elements");
+  return total;
 }
 
 // Writes PyTorch's [C_out, C_in, k_h, k_w] weights as [C_out, k_h, k_w, C_in]
@@ -157,56 +175,57 @@ void deformable_conv2d(std::span<const T> input, const feature_map_shape& in, st
   detail::require_size(weight, detail::checked_product({Co, K, Cg}, fn, "weight"), fn, "weight");
   if (!bias.empty()) detail::require_size(bias, Co, fn, "bias");
   detail::require_size(output, detail::checked_product({pixels, Co}, fn, "output"), fn, "output");
-  const std::int64_t needed = deformable_conv_workspace_size(in, p, pool.size());
+  const std::int64_t needed = deformable_conv_workspace_size<T>(in, p, pool.size());
   if (static_cast<std::int64_t>(workspace.size()) < needed)
     throw std::invalid_argument(std::string(fn) + ": workspace has " + std::to_string(workspace.size()) +
                                 " elements, it needs " + std::to_string(needed));
   if (pixels == 0) return;
 
-  using matrix = Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
-  using const_view = Eigen::Map<const matrix, 0, Eigen::OuterStride<>>;
-  using view = Eigen::Map<matrix, 0, Eigen::OuterStride<>>;
+  // Workspace: packed weights of each group, then the threads' column blocks.
+  const std::int64_t depth = K * Cg, per_group = detail::packed_size<T>(Cog, depth);
+  const std::int64_t panels = per_group / (detail::panel_width<T> * depth);
+  T* packed = workspace.data();
+  detail::for_each_unit(pool, p.groups * panels, [](std::int64_t) { return 0; }, [&](int, std::int64_t u) {
+    const std::int64_t grp = u / panels, panel = u % panels;
+    detail::pack_panels(weight.data() + grp * Cog * depth, depth, Cog, depth, panel, panel + 1,
+                        packed + grp * per_group);
+  });
   const std::int64_t per_image = g.out_h * g.out_w, blocks = (pixels + deformable_conv_block - 1) / deformable_conv_block;
-  std::atomic<std::size_t> next_slot{0};
-  pool.parallel_for(static_cast<std::size_t>(blocks), [&](std::size_t b0, std::size_t b1) {
-    T* columns = workspace.data() + next_slot.fetch_add(1) * deformable_conv_block * g.columns;
-    for (auto b = static_cast<std::int64_t>(b0); b < static_cast<std::int64_t>(b1); ++b) {
-      const std::int64_t p0 = b * deformable_conv_block, rows = std::min(deformable_conv_block, pixels - p0);
-      // Columns: row r = output pixel p0 + r, [group][tap][channel of group].
-      for (std::int64_t r = 0; r < rows; ++r) {
-        const std::int64_t q = p0 + r, n = q / per_image, oy = (q % per_image) / g.out_w, ox = q % g.out_w;
-        const T* image = input.data() + n * in.height * in.width * C;
-        const T* off = offset.data() + q * p.deform_groups * K * 2;
-        const T* msk = mask.data() + q * p.deform_groups * K;
-        T* col = columns + r * g.columns;
-        for (std::int64_t d = 0; d < p.deform_groups; ++d)
-          for (std::int64_t k = 0; k < K; ++k) {
-            const std::int64_t i = k / p.kernel_w, j = k % p.kernel_w;
-            const T y = static_cast<T>(oy * p.stride_h - p.pad_h + i * p.dilation_h) + off[(d * K + k) * 2];
-            const T x = static_cast<T>(ox * p.stride_w - p.pad_w + j * p.dilation_w) + off[(d * K + k) * 2 + 1];
-            const auto taps = detail::bilinear_corners<edge_rule::zeros, edge_rule::zeros>(x, y, in.width, in.height, C,
-                                                                                           in.width * C, false);
-            // The deform group's channels, split where they cross a group.
-            for (std::int64_t c = d * Cd; c < (d + 1) * Cd;) {
-              const std::int64_t group = c / Cg, end = std::min((d + 1) * Cd, (group + 1) * Cg);
-              const T* rows4[4] = {image + taps.offset[0] + c, image + taps.offset[1] + c, image + taps.offset[2] + c,
-                                   image + taps.offset[3] + c};
-              detail::blend_taps(col + (group * K + k) * Cg + (c - group * Cg), rows4, taps.weight, taps.valid,
-                                 end - c, msk[d * K + k]);
-              c = end;
-            }
+  const std::int64_t lane_size = deformable_conv_block * g.columns + detail::gemm_scratch_size<T>(deformable_conv_block);
+  const auto lane_columns = [&](std::int64_t lane) { return packed + p.groups * per_group + lane * lane_size; };
+  detail::for_each_unit(pool, blocks, lane_columns, [&](T* columns, std::int64_t b) {
+    const std::int64_t p0 = b * deformable_conv_block, rows = std::min(deformable_conv_block, pixels - p0);
+    // Columns: row r = output pixel p0 + r, [group][tap][channel of group].
+    for (std::int64_t r = 0; r < rows; ++r) {
+      const std::int64_t q = p0 + r, n = q / per_image, oy = (q % per_image) / g.out_w, ox = q % g.out_w;
+      const T* image = input.data() + n * in.height * in.width * C;
+      const T* off = offset.data() + q * p.deform_groups * K * 2;
+      const T* msk = mask.data() + q * p.deform_groups * K;
+      T* col = columns + r * g.columns;
+      for (std::int64_t d = 0; d < p.deform_groups; ++d)
+        for (std::int64_t k = 0; k < K; ++k) {
+          const std::int64_t i = k / p.kernel_w, j = k % p.kernel_w;
+          const T y = static_cast<T>(oy * p.stride_h - p.pad_h + i * p.dilation_h) + off[(d * K + k) * 2];
+          const T x = static_cast<T>(ox * p.stride_w - p.pad_w + j * p.dilation_w) + off[(d * K + k) * 2 + 1];
+          const auto taps = detail::bilinear_corners<edge_rule::zeros, edge_rule::zeros>(x, y, in.width, in.height, C,
+                                                                                         in.width * C, false);
+          // The deform group's channels, split where they cross a group.
+          for (std::int64_t c = d * Cd; c < (d + 1) * Cd;) {
+            const std::int64_t group = c / Cg, end = std::min((d + 1) * Cd, (group + 1) * Cg);
+            const T* rows4[4] = {image + taps.offset[0] + c, image + taps.offset[1] + c, image + taps.offset[2] + c,
+                                 image + taps.offset[3] + c};
+            detail::blend_taps(col + (group * K + k) * Cg + (c - group * Cg), rows4, taps.weight, taps.valid,
+                               end - c, msk[d * K + k]);
+            c = end;
           }
-      }
-      for (std::int64_t grp = 0; grp < p.groups; ++grp) {
-        const const_view cols(columns + grp * K * Cg, rows, K * Cg, Eigen::OuterStride<>(g.columns));
-        const const_view w(weight.data() + grp * Cog * K * Cg, Cog, K * Cg, Eigen::OuterStride<>(K * Cg));
-        view out(output.data() + p0 * Co + grp * Cog, rows, Cog, Eigen::OuterStride<>(Co));
-        out.noalias() = cols * w.transpose();
-      }
-      if (!bias.empty())
-        for (std::int64_t r = 0; r < rows; ++r)
-          for (std::int64_t o = 0; o < Co; ++o) output[static_cast<std::size_t>((p0 + r) * Co + o)] += bias[o];
+        }
     }
+    for (std::int64_t grp = 0; grp < p.groups; ++grp)
+      detail::panel_gemm(columns + grp * depth, g.columns, rows, packed + grp * per_group, Cog, depth,
+                         output.data() + p0 * Co + grp * Cog, Co, columns + deformable_conv_block * g.columns);
+    if (!bias.empty())
+      for (std::int64_t r = 0; r < rows; ++r)
+        for (std::int64_t o = 0; o < Co; ++o) output[static_cast<std::size_t>((p0 + r) * Co + o)] += bias[o];
   });
 }
 

@@ -27,6 +27,7 @@
 #include "sphereocc/detail/parallel.hpp"
 #include "sphereocc/sampling/detail/checks.hpp"
 #include "sphereocc/sampling/detail/lanes.hpp"
+#include "sphereocc/sampling/detail/schedule.hpp"
 #include "sphereocc/sampling/detail/taps.hpp"
 #include "sphereocc/sampling/feature_map.hpp"
 #include "sphereocc/sampling/padding.hpp"
@@ -66,55 +67,58 @@ void grid_sample_channels_first(const T* input, const feature_map_shape& s, cons
   const std::int64_t plane = s.height * s.width;
   const std::int64_t blocks_per_map = (points + grid_block - 1) / grid_block;
   const bool nearest = o.mode == interpolation::nearest;
-  pool.parallel_for(static_cast<std::size_t>(s.batch * blocks_per_map), [&](std::size_t b0, std::size_t b1) {
+  struct scratch {
     std::int64_t offset[4][grid_block];
     T weight[4][grid_block];
     bool valid[4][grid_block];
-    for (auto b = static_cast<std::int64_t>(b0); b < static_cast<std::int64_t>(b1); ++b) {
-      const std::int64_t n = b / blocks_per_map, p0 = (b % blocks_per_map) * grid_block;
-      const std::int64_t m = std::min(grid_block, points - p0);
-      const T* g = grid + (n * points + p0) * 2;
-      for (std::int64_t j = 0; j < m; ++j) {
-        const T x = ax.pixel(g[2 * j]), y = ay.pixel(g[2 * j + 1]);
-        if (nearest) {
-          const auto tap = nearest_corner<RX, RY>(x, y, s.width, s.height, 1, s.width, o.align_corners);
-          offset[0][j] = tap.offset;
-          valid[0][j] = tap.valid;
-        } else {
-          const auto taps = bilinear_corners<RX, RY>(x, y, s.width, s.height, 1, s.width, o.align_corners);
-          for (int t = 0; t < 4; ++t) {
-            offset[t][j] = taps.offset[t];
-            weight[t][j] = taps.weight[t];
-            valid[t][j] = taps.valid[t];
-          }
+  };
+  for_each_unit(pool, s.batch * blocks_per_map, [](std::int64_t) { return scratch{}; }, [&](scratch& w, std::int64_t b) {
+    auto& offset = w.offset;
+    auto& weight = w.weight;
+    auto& valid = w.valid;
+    const std::int64_t n = b / blocks_per_map, p0 = (b % blocks_per_map) * grid_block;
+    const std::int64_t m = std::min(grid_block, points - p0);
+    const T* g = grid + (n * points + p0) * 2;
+    for (std::int64_t j = 0; j < m; ++j) {
+      const T x = ax.pixel(g[2 * j]), y = ay.pixel(g[2 * j + 1]);
+      if (nearest) {
+        const auto tap = nearest_corner<RX, RY>(x, y, s.width, s.height, 1, s.width, o.align_corners);
+        offset[0][j] = tap.offset;
+        valid[0][j] = tap.valid;
+      } else {
+        const auto taps = bilinear_corners<RX, RY>(x, y, s.width, s.height, 1, s.width, o.align_corners);
+        for (int t = 0; t < 4; ++t) {
+          offset[t][j] = taps.offset[t];
+          weight[t][j] = taps.weight[t];
+          valid[t][j] = taps.valid[t];
         }
       }
-      for (std::int64_t c = 0; c < s.channels; ++c) {
-        const T* in = input + (n * s.channels + c) * plane;
-        T* out = output + (n * s.channels + c) * points + p0;
-        if (nearest) {
-          for (std::int64_t j = 0; j < m; ++j) {
-            const T v = in[offset[0][j]];
-            out[j] = valid[0][j] ? v : T(0);
-          }
-          continue;
-        }
+    }
+    for (std::int64_t c = 0; c < s.channels; ++c) {
+      const T* in = input + (n * s.channels + c) * plane;
+      T* out = output + (n * s.channels + c) * points + p0;
+      if (nearest) {
         for (std::int64_t j = 0; j < m; ++j) {
-          // Unconditional loads (offset 0 when invalid) then a select: the
-          // loop vectorises into gathers and blends.
-          T v[4];
-          for (int t = 0; t < 4; ++t) {
-            const T loaded = in[offset[t][j]];
-            v[t] = valid[t][j] ? loaded : T(0);
-          }
-          out[j] = ((v[0] * weight[0][j] + v[1] * weight[1][j]) + v[2] * weight[2][j]) + v[3] * weight[3][j];
+          const T v = in[offset[0][j]];
+          out[j] = valid[0][j] ? v : T(0);
         }
+        continue;
+      }
+      for (std::int64_t j = 0; j < m; ++j) {
+        // Unconditional loads (offset 0 when invalid) then a select: the
+        // loop vectorises into gathers and blends.
+        T v[4];
+        for (int t = 0; t < 4; ++t) {
+          const T loaded = in[offset[t][j]];
+          v[t] = valid[t][j] ? loaded : T(0);
+        }
+        out[j] = ((v[0] * weight[0][j] + v[1] * weight[1][j]) + v[2] * weight[2][j]) + v[3] * weight[3][j];
       }
     }
   });
 }
 
-// Points per parallel task of the channels-last kernel.
+// Points per unit of work of the channels-last kernel.
 inline constexpr std::int64_t grid_task = 64;
 
 template <edge_rule RX, edge_rule RY, std::floating_point T>
@@ -123,9 +127,8 @@ void grid_sample_channels_last(const T* input, const feature_map_shape& s, const
   const grid_axis<T> ax(s.width, o.align_corners), ay(s.height, o.align_corners);
   const std::int64_t C = s.channels, map = s.height * s.width * C, total = s.batch * points;
   const bool nearest = o.mode == interpolation::nearest;
-  pool.parallel_for(static_cast<std::size_t>((total + grid_task - 1) / grid_task), [&](std::size_t b0, std::size_t b1) {
-    const std::int64_t end = std::min(total, static_cast<std::int64_t>(b1) * grid_task);
-    for (auto q = static_cast<std::int64_t>(b0) * grid_task; q < end; ++q) {
+  for_each_unit(pool, (total + grid_task - 1) / grid_task, [](std::int64_t) { return 0; }, [&](int, std::int64_t u) {
+    for (std::int64_t q = u * grid_task; q < std::min(total, (u + 1) * grid_task); ++q) {
       const T* in = input + (q / points) * map;
       const T x = ax.pixel(grid[2 * q]), y = ay.pixel(grid[2 * q + 1]);
       T* out = output + q * C;

@@ -6,6 +6,8 @@
 // that reads nothing gets offset −1 and weight 0.
 #pragma once
 
+#include <cmath>
+#include <concepts>
 #include <cstddef>
 #include <cstdint>
 #include <limits>
@@ -32,29 +34,35 @@ struct attention_slots {
   std::vector<tap_offset_t<T>> row_step, base;
 };
 
+// Returns: the pixel coordinate of normalised location s on an axis of n
+// pixels, n / 2 = half: mmcv's PyTorch path (g = 2 s − 1, then grid_sample's
+// fused fma(g + 1, n / 2, −0.5)). Scalar on purpose: std::fma rounds once on
+// every instruction set, where a batch fma without FMA hardware rounds twice.
+template <std::floating_point T>
+inline T attention_pixel(T s, T half) {
+  return std::fma((2 * s - 1) + 1, half, T(-0.5));
+}
+
 #if SPHEREOCC_HAS_SIMD
 // Computes the taps of slots [0, n) (n a multiple of the batch size) into
-// offset[t * stride + s] and weight[t * stride + s]. x, y, a: the slots'
-// normalised locations and attention weights; table: the constants of slots
-// [first, first + n).
+// offset[t * stride + s] and weight[t * stride + s]. px, py: the slots' pixel
+// coordinates (attention_pixel), a: their attention weights; table: the
+// constants of slots [first, first + n).
 template <edge_rule RuleX, std::floating_point T>
-void attention_taps(const T* x, const T* y, const T* a, std::size_t n, const attention_slots<T>& table,
+void attention_taps(const T* px_in, const T* py_in, const T* a, std::size_t n, const attention_slots<T>& table,
                     std::size_t first, tap_offset_t<T>* offset, T* weight, std::size_t stride,
                     std::int64_t column_step) {
   static_assert(RuleX == edge_rule::zeros || RuleX == edge_rule::wrap);
   using batch = xsimd::batch<T>;
   using ibatch = xsimd::batch<tap_offset_t<T>>;
   using fmask = xsimd::batch_bool<T>;
-  const batch zero(T(0)), one(T(1)), minus_one(T(-1)), minus_half(T(-0.5));
+  const batch zero(T(0)), one(T(1)), minus_one(T(-1));
   const ibatch none(-1), step(static_cast<tap_offset_t<T>>(column_step));
   for (std::size_t s = 0; s < n; s += batch::size) {
     const std::size_t k = first + s;
     const batch width = batch::load_unaligned(table.width.data() + k);
     const batch height = batch::load_unaligned(table.height.data() + k);
-    const batch px = xsimd::fma((2 * batch::load_unaligned(x + s) - 1) + 1,
-                                batch::load_unaligned(table.half_width.data() + k), minus_half);
-    const batch py = xsimd::fma((2 * batch::load_unaligned(y + s) - 1) + 1,
-                                batch::load_unaligned(table.half_height.data() + k), minus_half);
+    const batch px = batch::load_unaligned(px_in + s), py = batch::load_unaligned(py_in + s);
     const batch fx = xsimd::floor(px), fy = xsimd::floor(py);
     const batch ax = px - fx, ay = py - fy;
 
@@ -108,10 +116,8 @@ void attention_taps(const T* x, const T* y, const T* a, std::size_t n, const att
           if (!lane_far[i]) continue;
           const std::size_t j = s + i, kj = first + j;
           const auto taps = bilinear_corners<edge_rule::wrap, edge_rule::zeros>(
-              std::fma((2 * x[j] - 1) + 1, table.half_width[kj], T(-0.5)),
-              std::fma((2 * y[j] - 1) + 1, table.half_height[kj], T(-0.5)), static_cast<std::int64_t>(table.width[kj]),
-              static_cast<std::int64_t>(table.height[kj]), column_step, static_cast<std::int64_t>(table.row_step[kj]),
-              false);
+              px_in[j], py_in[j], static_cast<std::int64_t>(table.width[kj]), static_cast<std::int64_t>(table.height[kj]),
+              column_step, static_cast<std::int64_t>(table.row_step[kj]), false);
           for (int t = 0; t < 4; ++t) {
             offset[t * stride + j] =
                 taps.valid[t] ? static_cast<tap_offset_t<T>>(taps.offset[t] + table.base[kj]) : -1;
