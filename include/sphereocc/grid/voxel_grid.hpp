@@ -161,6 +161,7 @@ class voxel_grid {
       voxel_grid(const voxel_grid<X2, Y2, Z2>& other)
       : voxel_grid(other.extents(), other.range()) {}
 
+  // Precondition: axis ∈ {0, 1, 2} (any other value reads the z extent).
   constexpr std::int64_t extent(int axis) const {
     return axis == 0 ? x_.value() : axis == 1 ? y_.value() : z_.value();
   }
@@ -215,6 +216,7 @@ class voxel_grid {
 
   // Returns: the index along axis a of coordinate c, or -1 outside [0, extent)
   // or for NaN/±Inf.
+  // Precondition: axis ∈ {0, 1, 2}.
   std::int64_t index_on(int axis, double c) const {
     const double f = detail::voxel_coordinate(c, range_.min[axis], voxel_size_[axis]);
     // NaN fails both comparisons; f is an integer-valued double, so comparing

@@ -114,6 +114,7 @@ class bev_accumulator {
   }
 
   // Returns: the IoU of class index c (0-based), NaN when it never occurs.
+  // Throws std::out_of_range for c ≥ the number of classes.
   double iou(std::size_t c) const {
     const auto& k = counts_.at(c);
     const std::uint64_t union_ = k.tp + k.fp + k.fn;
