@@ -2,6 +2,11 @@
 #pragma once
 
 #include "sphereocc/geometry.hpp"
+#include "sphereocc/grid.hpp"
 #include "sphereocc/io.hpp"
+#include "sphereocc/metrics.hpp"
+#include "sphereocc/model.hpp"
 #include "sphereocc/runtime.hpp"
+#include "sphereocc/sampling.hpp"
 #include "sphereocc/sim.hpp"
+#include "sphereocc/taxonomy.hpp"
