@@ -2,9 +2,10 @@
 deform_conv2d with a mask (DCNv2), cross-checked against mmcv's
 ModulatedDeformConv2d semantics written out below in numpy (float64).
 
-Cases from a fixed seed: the backbone's DCN shapes (ResNet stage 4: 512
-channels at 16x78; stage 3: 256 channels at 32x156, 3x3, pad 1, offsets and
-masks as a 3x3 conv would give), and odd cases with groups, deform groups,
+Cases from a fixed seed: the backbone's DCN layers (ResNet stage 4: 512
+channels, stage 3: 256 channels, 3x3, pad 1; on maps smaller than the
+model's 16x78 and 32x156 so that the sanitizer build stays quick; the
+benchmarks run the full maps), and odd cases with groups, deform groups,
 strides, dilations, non-square kernels and bias. Offsets are N(0, 2) pixels,
 a third of them rounded to whole or half pixels (exact pixel centres and
 edges); masks are in [0, 1]. Everything NCHW, as torchvision takes it; the
@@ -28,8 +29,8 @@ import torchvision
 from oracle_io import emit, end
 
 CASES = [  # N, C, H, W, Co, (kh, kw), stride, pad, dilation, groups, deform_groups, bias
-    (1, 512, 16, 78, 512, (3, 3), (1, 1), (1, 1), (1, 1), 1, 1, False),  # stage 4
-    (1, 256, 32, 156, 256, (3, 3), (1, 1), (1, 1), (1, 1), 1, 1, False),  # stage 3
+    (1, 512, 8, 20, 512, (3, 3), (1, 1), (1, 1), (1, 1), 1, 1, False),  # stage 4 channels
+    (1, 256, 16, 40, 256, (3, 3), (1, 1), (1, 1), (1, 1), 1, 1, False),  # stage 3 channels
     (2, 6, 7, 9, 4, (3, 2), (2, 1), (1, 0), (1, 2), 2, 3, True),
     (1, 5, 4, 6, 3, (1, 1), (1, 1), (0, 0), (1, 1), 1, 1, True),
     (1, 8, 11, 10, 8, (5, 5), (2, 2), (2, 3), (2, 1), 4, 2, True),
