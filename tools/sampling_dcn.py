@@ -20,13 +20,12 @@ test moves it to channels-last. Per case i:
 
 Usage: sampling_dcn.py --seed S --dtype f4|f8
 """
-import argparse
-
 import numpy as np
 import torch
 import torchvision
 
 from oracle_io import emit, end
+from sampling_oracle import oracle_setup
 
 CASES = [  # N, C, H, W, Co, (kh, kw), stride, pad, dilation, groups, deform_groups, bias
     (1, 512, 8, 20, 512, (3, 3), (1, 1), (1, 1), (1, 1), 1, 1, False),  # stage 4 channels
@@ -77,13 +76,7 @@ def mmcv_reference(x, offset, mask, weight, bias, stride, pad, dilation, groups,
 
 
 def main():
-    parser = argparse.ArgumentParser()
-    parser.add_argument("--seed", type=int, required=True)
-    parser.add_argument("--dtype", choices=["f4", "f8"], required=True)
-    args = parser.parse_args()
-    dtype = np.float32 if args.dtype == "f4" else np.float64
-    rng = np.random.default_rng(args.seed)
-    torch.set_num_threads(2)
+    dtype, rng = oracle_setup()
     for i, (n, c, h, w, co, (kh, kw), stride, pad, dil, groups, dgroups, has_bias) in enumerate(CASES):
         ho = (h + 2 * pad[0] - dil[0] * (kh - 1) - 1) // stride[0] + 1
         wo = (w + 2 * pad[1] - dil[1] * (kw - 1) - 1) // stride[1] + 1

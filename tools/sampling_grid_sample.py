@@ -19,13 +19,12 @@ Case "nan" has NaN and +-Inf stored in the input (torch propagates them).
 
 Usage: sampling_grid_sample.py --seed S --dtype f4|f8
 """
-import argparse
-
 import numpy as np
 import torch
 import torch.nn.functional as F
 
 from oracle_io import emit, end
+from sampling_oracle import oracle_setup
 
 SHAPES = [  # N, C, H, W, Ho, Wo
     (1, 1, 1, 1, 7, 9),
@@ -139,13 +138,7 @@ def emit_case(name, inp, grid, dtype, wrap):
 
 
 def main():
-    parser = argparse.ArgumentParser()
-    parser.add_argument("--seed", type=int, required=True)
-    parser.add_argument("--dtype", choices=["f4", "f8"], required=True)
-    args = parser.parse_args()
-    dtype = np.float32 if args.dtype == "f4" else np.float64
-    rng = np.random.default_rng(args.seed)
-    torch.set_num_threads(1)
+    dtype, rng = oracle_setup()
     for i, (n, c, h, w, ho, wo) in enumerate(SHAPES):
         inp = rng.standard_normal((n, c, h, w)).astype(dtype)
         emit_case(str(i), inp, make_grid(rng, n, ho, wo, h, w, dtype), dtype, wrap=True)

@@ -18,13 +18,12 @@ in [-0.5, 1.5] mixed with exact pixel centres, pixel edges, 0 and 1. Per case:
 
 Usage: sampling_msda.py --seed S --dtype f4|f8
 """
-import argparse
-
 import numpy as np
 import torch
 import torch.nn.functional as F
 
 from oracle_io import emit, end
+from sampling_oracle import oracle_setup
 
 CASES = [  # B, Q, M, D, P, [(h, w), ...]
     (1, 1500, 8, 8, 2, [(64, 312)]),  # lifting level 0
@@ -35,14 +34,20 @@ CASES = [  # B, Q, M, D, P, [(h, w), ...]
 ]
 
 
-def msda_from_grids(value, shapes, grids, attn):
-    """mmcv's algorithm with the grid (2 s - 1) given per level."""
+def msda_from_grids(value, shapes, grids, attn, channels_last=False):
+    """mmcv's algorithm with the grid (2 s - 1) given per level;
+    channels_last keeps each level map in NHWC memory instead of copying it
+    to NCHW (bench/peers/sampling_peer.py times both)."""
     bs, _, heads, dim = value.shape
     _, queries, _, levels, points, _ = grids.shape
     value_list = value.split([h * w for h, w in shapes], dim=1)
     sampled = []
     for level, (h, w) in enumerate(shapes):
-        v = value_list[level].flatten(2).transpose(1, 2).reshape(bs * heads, dim, h, w)
+        if channels_last:
+            v = value_list[level].view(bs, h, w, heads, dim).permute(0, 3, 4, 1, 2).reshape(bs * heads, dim, h, w)
+            v = v.contiguous(memory_format=torch.channels_last)
+        else:
+            v = value_list[level].flatten(2).transpose(1, 2).reshape(bs * heads, dim, h, w)
         g = grids[:, :, :, level].transpose(1, 2).flatten(0, 1)
         sampled.append(F.grid_sample(v, g, mode="bilinear", padding_mode="zeros", align_corners=False))
     a = attn.transpose(1, 2).reshape(bs * heads, 1, queries, levels * points)
@@ -83,13 +88,7 @@ def special_locations(n):
 
 
 def main():
-    parser = argparse.ArgumentParser()
-    parser.add_argument("--seed", type=int, required=True)
-    parser.add_argument("--dtype", choices=["f4", "f8"], required=True)
-    args = parser.parse_args()
-    dtype = np.float32 if args.dtype == "f4" else np.float64
-    rng = np.random.default_rng(args.seed)
-    torch.set_num_threads(1)
+    dtype, rng = oracle_setup()
     for i, (b, q, m, d, p, shapes) in enumerate(CASES):
         rows = sum(h * w for h, w in shapes)
         levels = len(shapes)

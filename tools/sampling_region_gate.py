@@ -13,13 +13,12 @@ i.pooled_mag (mean of |scores|, float64).
 
 Usage: sampling_region_gate.py --seed S --dtype f4|f8
 """
-import argparse
-
 import numpy as np
 import torch
 import torch.nn.functional as F
 
 from oracle_io import emit, end
+from sampling_oracle import oracle_setup
 
 CASES = [  # volume, region, channels
     ((100, 100, 8), (5, 5, 2), 64),
@@ -32,13 +31,7 @@ CASES = [  # volume, region, channels
 
 
 def main():
-    parser = argparse.ArgumentParser()
-    parser.add_argument("--seed", type=int, required=True)
-    parser.add_argument("--dtype", choices=["f4", "f8"], required=True)
-    args = parser.parse_args()
-    dtype = np.float32 if args.dtype == "f4" else np.float64
-    rng = np.random.default_rng(args.seed)
-    torch.set_num_threads(1)
+    dtype, rng = oracle_setup()
     cases = list(CASES) + [((6, 4, 2), (3, 2, 1), 2)]
     for i, (volume, region, channels) in enumerate(cases):
         scores = (3 * rng.standard_normal(volume)).astype(dtype)

@@ -19,20 +19,25 @@ stage 4 (512 at 16x78), 3x3, pad 1; offsets and masks (after the sigmoid) come
 from a 3x3 convolution of the input, as ModulatedDeformConv2dPack makes them.
 
 Peers, at their best: torch.no_grad, torch.set_num_threads(N), and the caller
-sets MALLOC_MMAP_MAX_=0 MALLOC_TRIM_THRESHOLD_=100000000000. MSDA: mmcv's
-multi_scale_deformable_attn_pytorch (contiguous and channels_last value maps,
-the faster counts). Bilinear: F.grid_sample on NCHW and channels_last input,
+sets MALLOC_MMAP_MAX_=0 MALLOC_TRIM_THRESHOLD_=100000000000; times are medians
+of 51 runs (geometry_erp.median_time). MSDA: mmcv's
+multi_scale_deformable_attn_pytorch (tools/sampling_msda.py; contiguous and
+channels_last value maps, the faster counts; the grid 2 s - 1 is part of the
+timed call). Bilinear: F.grid_sample on NCHW and channels_last input,
 the faster counts. DCN: torchvision.ops.deform_conv2d, and an im2col made of
 grid_sample followed by a matmul.
 """
 import json
 import math
 import os
-import statistics
 import sys
-import time
 
 import numpy as np
+
+from geometry_erp import median_time  # noqa: E402  (bench/peers is on the path)
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "tools"))
+from sampling_msda import msda_from_grids  # noqa: E402  mmcv's algorithm, shared with the test oracle
 
 LEVELS = [  # voxels (x, y, z), D, points, value map (h, w)
     ((100, 100, 8), 64, 2, (64, 312)),
@@ -93,45 +98,6 @@ def write(directory):
         save(directory, f"dcn{stage}_weight", rng.standard_normal((channels, channels, 3, 3)) / math.sqrt(9 * channels))
 
 
-def median_time(fn, min_time=0.5, repetitions=5):
-    """Median over repetitions of the mean time of a loop lasting min_time."""
-    fn()
-    start = time.perf_counter()
-    fn()
-    once = max(time.perf_counter() - start, 1e-6)
-    loops = max(1, int(min_time / once))
-    samples = []
-    for _ in range(repetitions):
-        start = time.perf_counter()
-        for _ in range(loops):
-            fn()
-        samples.append((time.perf_counter() - start) / loops)
-    return statistics.median(samples)
-
-
-def msda_pytorch(value, shapes, loc, attn, channels_last):
-    """mmcv's multi_scale_deformable_attn_pytorch; channels_last keeps each
-    level map in NHWC memory instead of copying it to NCHW."""
-    import torch
-    import torch.nn.functional as F
-    bs, _, heads, dim = value.shape
-    _, queries, _, levels, points, _ = loc.shape
-    value_list = value.split([h * w for h, w in shapes], dim=1)
-    grids = 2 * loc - 1
-    sampled = []
-    for level, (h, w) in enumerate(shapes):
-        if channels_last:
-            v = value_list[level].view(bs, h, w, heads, dim).permute(0, 3, 4, 1, 2).reshape(bs * heads, dim, h, w)
-            v = v.contiguous(memory_format=torch.channels_last)
-        else:
-            v = value_list[level].flatten(2).transpose(1, 2).reshape(bs * heads, dim, h, w)
-        g = grids[:, :, :, level].transpose(1, 2).flatten(0, 1)
-        sampled.append(F.grid_sample(v, g, mode="bilinear", padding_mode="zeros", align_corners=False))
-    a = attn.transpose(1, 2).reshape(bs * heads, 1, queries, levels * points)
-    out = (torch.stack(sampled, dim=-2).flatten(-2) * a).sum(-1).view(bs, heads * dim, queries)
-    return out.transpose(1, 2).contiguous()
-
-
 def dcn_grid_sample(x, offset, mask, weight):
     """DCNv2 from grid_sample: every tap's samples (mmcv's rule is zero
     padding with bilinear weights), times the mask, then one matmul."""
@@ -167,7 +133,7 @@ def time_peers(directory, threads):
             attn = torch.from_numpy(load(directory, f"msda{level}_attn", (1, q, HEADS, 1, points)))
             for layout in (False, True):
                 results[f"msda/{level}/{'channels_last' if layout else 'contiguous'}"] = median_time(
-                    lambda: msda_pytorch(value, [(h, w)], loc, attn, layout))
+                    lambda: msda_from_grids(value, [(h, w)], 2 * loc - 1, attn, layout))
             grid = (2 * loc[:, :, 0, 0] - 1).contiguous()  # [1, Q, K, 2], head 0's points
             nchw = torch.from_numpy(load(directory, f"grid{level}_map", (1, dim, h, w)))
             nhwc = nchw.contiguous(memory_format=torch.channels_last)

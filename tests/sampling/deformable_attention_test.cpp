@@ -17,11 +17,6 @@ namespace {
 constexpr int oracle_seed = 11;
 
 template <class T>
-const oracle_result& msda_oracle() {
-  return cached_oracle("tools/sampling_msda.py", "--seed " + std::to_string(oracle_seed) + " --dtype " + dtype_flag<T>());
-}
-
-template <class T>
 struct msda_case {
   deformable_attention_shape shape;
   std::vector<attention_level> levels;
@@ -55,57 +50,36 @@ std::int64_t case_count(const oracle_result& r) { return oracle_values<std::int6
 
 }  // namespace
 
-TEMPLATE_TEST_CASE("deformable attention matches mmcv's PyTorch algorithm", "[msda]", float, double) {
+TEMPLATE_TEST_CASE("deformable attention matches mmcv's PyTorch algorithm and the tiled wrap reference", "[msda]",
+                   float, double) {
   using T = TestType;
   INFO("oracle seed " << oracle_seed << ", dtype " << dtype_flag<T>());
-  const auto& r = msda_oracle<T>();
-  double worst = 0;
+  const auto& r = sampler_oracle<T>("sampling_msda.py", oracle_seed);
+  double worst = 0, worst_wrap = 0;
   for (std::int64_t i = 0; i < case_count(r); ++i) {
     const std::string name = std::to_string(i);
     const auto c = load_case<T>(r, name);
     INFO("case " << name << ": heads " << c.shape.heads << ", dim " << c.shape.head_dim << ", points "
                  << c.shape.points << ", levels " << c.levels.size());
-    const auto ours = run(c, sampling_padding::zeros());
-    const auto ref = oracle_values<double>(r, name + ".out");
-    const auto cmp = compare_to_reference(ours, ref, oracle_values<double>(r, name + ".mag"));
-    INFO("worst element " << cmp.worst << ": ours " << ours[cmp.worst] << ", mmcv " << ref[cmp.worst]);
-    CHECK(cmp.compared == ref.size());
-    CHECK(cmp.max_error <= sampler_rtol<T>);
-    worst = std::max(worst, cmp.max_error);
+    {
+      INFO("zeros padding vs mmcv");
+      worst = std::max(worst, check_against(run(c, sampling_padding::zeros()), oracle_values<double>(r, name + ".out"),
+                                            oracle_values<double>(r, name + ".mag")));
+    }
+    INFO("wrap_x vs the five times tiled maps");
+    std::int64_t widest = 0;
+    for (const auto& l : c.levels) widest = std::max(widest, l.width);
+    const auto mag = with_tiling_shift<T>(oracle_values<double>(r, name + ".wrapmag"), c.value, widest);
+    worst_wrap = std::max(worst_wrap, check_against(run(c, sampling_padding::wrap_x()),
+                                                    oracle_values<double>(r, name + ".wrap"), mag));
   }
   WARN("deformable attention vs mmcv algorithm, " << dtype_flag<T>() << ": max |err| / magnitude = " << worst);
-}
-
-TEMPLATE_TEST_CASE("deformable attention wrap_x matches the tiled-map reference", "[msda][wrap]", float, double) {
-  using T = TestType;
-  INFO("oracle seed " << oracle_seed << ", dtype " << dtype_flag<T>());
-  const auto& r = msda_oracle<T>();
-  double worst = 0;
-  for (std::int64_t i = 0; i < case_count(r); ++i) {
-    const std::string name = std::to_string(i);
-    const auto c = load_case<T>(r, name);
-    INFO("case " << name);
-    const auto ours = run(c, sampling_padding::wrap_x());
-    const auto ref = oracle_values<double>(r, name + ".wrap");
-    // As in grid_sample_test: the float64 reference's own pixel coordinate is
-    // up to 4 ulp(5 W) off, times the difference of two taps.
-    auto mag = oracle_values<double>(r, name + ".wrapmag");
-    double max_abs = 0, widest = 0;
-    for (const T v : c.value) max_abs = std::max(max_abs, std::abs(static_cast<double>(v)));
-    for (const auto& l : c.levels) widest = std::max(widest, static_cast<double>(l.width));
-    const double shift = 4 * std::numeric_limits<double>::epsilon() * 5.0 * widest;
-    for (auto& m : mag) m += 2 * max_abs * shift / sampler_rtol<T>;
-    const auto cmp = compare_to_reference(ours, ref, mag);
-    INFO("worst element " << cmp.worst << ": ours " << ours[cmp.worst] << ", reference " << ref[cmp.worst]);
-    CHECK(cmp.max_error <= sampler_rtol<T>);
-    worst = std::max(worst, cmp.max_error);
-  }
-  WARN("deformable attention wrap_x vs tiled reference, " << dtype_flag<T>() << ": max error = " << worst);
+  WARN("deformable attention wrap_x vs tiled reference, " << dtype_flag<T>() << ": max error = " << worst_wrap);
 }
 
 TEMPLATE_TEST_CASE("deformable attention is bit-identical at 1 and 2 threads", "[msda][threads]", float, double) {
   using T = TestType;
-  const auto& r = msda_oracle<T>();
+  const auto& r = sampler_oracle<T>("sampling_msda.py", oracle_seed);
   thread_pool one(1), two(2);
   for (const char* name : {"0", "3"}) {
     const auto c = load_case<T>(r, name);

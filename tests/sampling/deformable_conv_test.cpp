@@ -16,11 +16,6 @@ namespace {
 
 constexpr int oracle_seed = 5;
 
-template <class T>
-const oracle_result& dcn_oracle() {
-  return cached_oracle("tools/sampling_dcn.py", "--seed " + std::to_string(oracle_seed) + " --dtype " + dtype_flag<T>());
-}
-
 // One oracle case moved to the channels-last layouts of deformable_conv2d.
 template <class T>
 struct dcn_case {
@@ -67,7 +62,7 @@ std::vector<T> run(const dcn_case<T>& c, thread_pool& pool = default_pool()) {
 TEMPLATE_TEST_CASE("deformable_conv2d matches torchvision and mmcv semantics", "[dcn]", float, double) {
   using T = TestType;
   INFO("oracle seed " << oracle_seed << ", dtype " << dtype_flag<T>());
-  const auto& r = dcn_oracle<T>();
+  const auto& r = sampler_oracle<T>("sampling_dcn.py", oracle_seed);
   double worst = 0;
   for (std::int64_t i = 0; i < oracle_values<std::int64_t>(r, "cases")[0]; ++i) {
     const std::string name = std::to_string(i);
@@ -79,18 +74,14 @@ TEMPLATE_TEST_CASE("deformable_conv2d matches torchvision and mmcv semantics", "
     CHECK(oracle_values<double>(r, name + ".mmcv_gap")[0] <= 1e-12);
     const auto ours = run(c);
     const auto ref = oracle_values<double>(r, name + ".out");
-    const auto cmp = compare_to_reference(ours, ref, oracle_values<double>(r, name + ".mag"));
-    INFO("worst element " << cmp.worst << ": ours " << ours[cmp.worst] << ", torchvision " << ref[cmp.worst]);
-    CHECK(cmp.compared == ref.size());
-    CHECK(cmp.max_error <= sampler_rtol<T>);
-    worst = std::max(worst, cmp.max_error);
+    worst = std::max(worst, check_against(ours, ref, oracle_values<double>(r, name + ".mag")));
   }
   WARN("deformable_conv2d vs torchvision, " << dtype_flag<T>() << ": max |err| / magnitude = " << worst);
 }
 
 TEMPLATE_TEST_CASE("deformable_conv2d is bit-identical at 1 and 2 threads", "[dcn][threads]", float, double) {
   using T = TestType;
-  const auto& r = dcn_oracle<T>();
+  const auto& r = sampler_oracle<T>("sampling_dcn.py", oracle_seed);
   thread_pool one(1), two(2);
   for (const char* name : {"0", "2"}) {
     const auto c = load_case<T>(r, name);

@@ -18,12 +18,6 @@ namespace {
 
 constexpr int oracle_seed = 7;
 
-template <class T>
-const oracle_result& grid_oracle() {
-  return cached_oracle("tools/sampling_grid_sample.py",
-                       "--seed " + std::to_string(oracle_seed) + " --dtype " + dtype_flag<T>());
-}
-
 struct grid_case {
   feature_map_shape shape;
   std::int64_t out_h = 0, out_w = 0;
@@ -64,7 +58,7 @@ sampling_padding padding_named(const std::string& name) {
 TEMPLATE_TEST_CASE("grid_sample matches torch grid_sample", "[grid_sample]", float, double) {
   using T = TestType;
   INFO("oracle seed " << oracle_seed << ", dtype " << dtype_flag<T>());
-  const auto& r = grid_oracle<T>();
+  const auto& r = sampler_oracle<T>("sampling_grid_sample.py", oracle_seed);
   std::vector<std::string> names;
   for (std::int64_t i = 0; i < oracle_values<std::int64_t>(r, "cases")[0]; ++i) names.push_back(std::to_string(i));
   names.push_back("nan");
@@ -86,11 +80,7 @@ TEMPLATE_TEST_CASE("grid_sample matches torch grid_sample", "[grid_sample]", flo
             // Nearest copies a value: it must be the very same value.
             const auto mag = mode == "nearest" ? std::vector<double>{}
                                                : oracle_values<double>(r, name + ".mag." + padding + "." + std::to_string(align));
-            const auto cmp = compare_to_reference(ours, ref, mag);
-            INFO("worst element " << cmp.worst << ": ours " << ours[cmp.worst] << ", torch " << ref[cmp.worst]);
-            CHECK(cmp.compared == ref.size());
-            CHECK(cmp.max_error <= sampler_rtol<T>);
-            worst = std::max(worst, cmp.max_error);
+            worst = std::max(worst, check_against(ours, ref, mag));
           }
   }
   WARN("grid_sample vs torch, " << dtype_flag<T>() << ": max |err| / magnitude = " << worst);
@@ -99,7 +89,7 @@ TEMPLATE_TEST_CASE("grid_sample matches torch grid_sample", "[grid_sample]", flo
 TEMPLATE_TEST_CASE("wrap_x matches torch on the horizontally tiled map", "[grid_sample][wrap]", float, double) {
   using T = TestType;
   INFO("oracle seed " << oracle_seed << ", dtype " << dtype_flag<T>());
-  const auto& r = grid_oracle<T>();
+  const auto& r = sampler_oracle<T>("sampling_grid_sample.py", oracle_seed);
   double worst = 0;
   for (std::int64_t i = 0; i < oracle_values<std::int64_t>(r, "cases")[0]; ++i) {
     const std::string name = std::to_string(i);
@@ -117,21 +107,13 @@ TEMPLATE_TEST_CASE("wrap_x matches torch on the horizontally tiled map", "[grid_
                                               sampling_padding::wrap_x(rule), align == 1, layout};
             const auto ours = run_grid_sample(input, c, grid, options);
             const auto ref = oracle_values<double>(r, name + ".wrap." + key);
-            // The float64 tiled reference moves the grid to the centre tile by
-            // a division, which puts its own pixel coordinate up to
-            // 4 ulp(5 W) away; that shifts a sample by at most that distance
-            // times the difference of two taps, so the bound gets that term.
-            auto mag = mode == "nearest"
-                           ? std::vector<double>{}
-                           : oracle_values<double>(r, name + ".wrapmag." + vertical + "." + std::to_string(align));
-            double max_abs = 0;
-            for (const T v : input) max_abs = std::max(max_abs, std::abs(static_cast<double>(v)));
-            const double shift = 4 * std::numeric_limits<double>::epsilon() * 5.0 * static_cast<double>(c.shape.width);
-            for (auto& m : mag) m += 2 * max_abs * shift / sampler_rtol<T>;
-            const auto cmp = compare_to_reference(ours, ref, mag);
-            INFO("worst element " << cmp.worst << ": ours " << ours[cmp.worst] << ", reference " << ref[cmp.worst]);
-            CHECK(cmp.max_error <= sampler_rtol<T>);
-            worst = std::max(worst, cmp.max_error);
+            const auto mag =
+                mode == "nearest"
+                    ? std::vector<double>{}
+                    : with_tiling_shift<T>(
+                          oracle_values<double>(r, name + ".wrapmag." + vertical + "." + std::to_string(align)), input,
+                          c.shape.width);
+            worst = std::max(worst, check_against(ours, ref, mag));
           }
   }
   WARN("grid_sample wrap_x vs tiled reference, " << dtype_flag<T>() << ": max error = " << worst);
@@ -263,7 +245,7 @@ TEST_CASE("grid_sample indexes maps beyond 2^31 elements with 64-bit offsets", "
 
 TEMPLATE_TEST_CASE("grid_sample is bit-identical at 1 and 2 threads", "[grid_sample][threads]", float, double) {
   using T = TestType;
-  const auto& r = grid_oracle<T>();
+  const auto& r = sampler_oracle<T>("sampling_grid_sample.py", oracle_seed);
   const auto c = case_shape(r, "4");
   const auto input = oracle_values<T>(r, "4.input");
   const auto grid = oracle_values<T>(r, "4.grid");

@@ -15,12 +15,6 @@ namespace {
 
 constexpr int oracle_seed = 3;
 
-template <class T>
-const oracle_result& gate_oracle() {
-  return cached_oracle("tools/sampling_region_gate.py",
-                       "--seed " + std::to_string(oracle_seed) + " --dtype " + dtype_flag<T>());
-}
-
 volume_extent extent_of(const oracle_result& r, const std::string& name) {
   const auto v = oracle_values<std::int64_t>(r, name);
   return {v[0], v[1], v[2]};
@@ -38,7 +32,7 @@ std::vector<double> magnitudes(const std::vector<double>& ref) {
 TEMPLATE_TEST_CASE("region gate and gated residual match PyTorch", "[region_gate]", float, double) {
   using T = TestType;
   INFO("oracle seed " << oracle_seed << ", dtype " << dtype_flag<T>());
-  const auto& r = gate_oracle<T>();
+  const auto& r = sampler_oracle<T>("sampling_region_gate.py", oracle_seed);
   double worst = 0;
   for (std::int64_t i = 0; i < oracle_values<std::int64_t>(r, "cases")[0]; ++i) {
     const std::string name = std::to_string(i);
@@ -50,19 +44,14 @@ TEMPLATE_TEST_CASE("region gate and gated residual match PyTorch", "[region_gate
 
     std::vector<T> pooled(regions), weights(regions), gate(voxels);
     region_average_pool<T>(scores, volume, region, pooled);
-    const auto pool_cmp = compare_to_reference(pooled, oracle_values<double>(r, name + ".pooled"),
-                                               oracle_values<double>(r, name + ".pooled_mag"));
-    CHECK(pool_cmp.max_error <= sampler_rtol<T>);
+    worst = std::max(worst, check_against(pooled, oracle_values<double>(r, name + ".pooled"),
+                                          oracle_values<double>(r, name + ".pooled_mag")));
 
     region_softmax_gate<T>(scores, volume, region, weights, gate);
     const auto weights_ref = oracle_values<double>(r, name + ".weights");
     const auto gate_ref = oracle_values<double>(r, name + ".gate");
-    const auto weight_cmp = compare_to_reference(weights, weights_ref, magnitudes(weights_ref));
-    const auto gate_cmp = compare_to_reference(gate, gate_ref, magnitudes(gate_ref));
-    INFO("worst weight " << weight_cmp.worst << ": ours " << weights[weight_cmp.worst] << ", torch "
-                         << weights_ref[weight_cmp.worst]);
-    CHECK(weight_cmp.max_error <= sampler_rtol<T>);
-    CHECK(gate_cmp.max_error <= sampler_rtol<T>);
+    worst = std::max(worst, check_against(weights, weights_ref, magnitudes(weights_ref)));
+    worst = std::max(worst, check_against(gate, gate_ref, magnitudes(gate_ref)));
 
     const auto features = oracle_values<T>(r, name + ".features");
     const auto residual = oracle_values<T>(r, name + ".residual");
@@ -80,11 +69,8 @@ TEMPLATE_TEST_CASE("region gate and gated residual match PyTorch", "[region_gate
       std::vector<T> out(in.size());
       gated_channel_residual<T>(in, gate, residual, layout, out);
       if (layout == channel_layout::channels_last) out = to_channels_first(out, 1, channels, static_cast<std::int64_t>(voxels));
-      const auto cmp = compare_to_reference(out, gated_ref, gated_mag);
-      CHECK(cmp.max_error <= sampler_rtol<T>);
-      worst = std::max(worst, cmp.max_error);
+      worst = std::max(worst, check_against(out, gated_ref, gated_mag));
     }
-    worst = std::max({worst, pool_cmp.max_error, weight_cmp.max_error, gate_cmp.max_error});
   }
   WARN("region gate vs torch, " << dtype_flag<T>() << ": max relative error = " << worst);
 }

@@ -10,6 +10,7 @@
 
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -41,6 +42,13 @@ inline const oracle_result& cached_oracle(const std::string& script, const std::
   return it->second;
 }
 
+// Returns: the arrays of tools/<script> --seed seed --dtype <T's>, run once
+// per process.
+template <class T>
+const oracle_result& sampler_oracle(const std::string& script, int seed) {
+  return cached_oracle("tools/" + script, "--seed " + std::to_string(seed) + " --dtype " + dtype_flag<T>());
+}
+
 inline const oracle_array& array_of(const oracle_result& r, const std::string& name) {
   const auto it = r.find(name);
   if (it == r.end()) throw std::runtime_error("oracle: no array named " + name);
@@ -53,23 +61,25 @@ std::vector<T> oracle_values(const oracle_result& r, const std::string& name) {
   return array_of(r, name).template as<T>();
 }
 
-// [N, C, P] → [N, P, C] and back.
+// [N, A, B] → [N, B, A]: to_channels_last(v, n, c, p) turns [N, C, P] into
+// [N, P, C]; to_channels_first(v, n, c, p) turns it back.
 template <class T>
-std::vector<T> to_channels_last(const std::vector<T>& v, std::int64_t n, std::int64_t c, std::int64_t p) {
+std::vector<T> transpose_inner(const std::vector<T>& v, std::int64_t n, std::int64_t a, std::int64_t b) {
   std::vector<T> out(v.size());
-  for (std::int64_t b = 0; b < n; ++b)
-    for (std::int64_t k = 0; k < c; ++k)
-      for (std::int64_t i = 0; i < p; ++i) out[(b * p + i) * c + k] = v[(b * c + k) * p + i];
+  for (std::int64_t k = 0; k < n; ++k)
+    for (std::int64_t i = 0; i < a; ++i)
+      for (std::int64_t j = 0; j < b; ++j) out[(k * b + j) * a + i] = v[(k * a + i) * b + j];
   return out;
 }
 
 template <class T>
+std::vector<T> to_channels_last(const std::vector<T>& v, std::int64_t n, std::int64_t c, std::int64_t p) {
+  return transpose_inner(v, n, c, p);
+}
+
+template <class T>
 std::vector<T> to_channels_first(const std::vector<T>& v, std::int64_t n, std::int64_t c, std::int64_t p) {
-  std::vector<T> out(v.size());
-  for (std::int64_t b = 0; b < n; ++b)
-    for (std::int64_t k = 0; k < c; ++k)
-      for (std::int64_t i = 0; i < p; ++i) out[(b * c + k) * p + i] = v[(b * p + i) * c + k];
-  return out;
+  return transpose_inner(v, n, p, c);
 }
 
 struct comparison {
@@ -106,6 +116,32 @@ comparison compare_to_reference(const std::vector<T>& ours, const std::vector<do
     ++c.compared;
   }
   return c;
+}
+
+// CHECKs ours against the reference (error measure above, bound
+// sampler_rtol<T>), reporting the worst element on failure.
+// Returns: the worst error, for the accuracy summary the tests print.
+template <class T>
+double check_against(const std::vector<T>& ours, const std::vector<double>& ref, const std::vector<double>& mag) {
+  const auto cmp = compare_to_reference(ours, ref, mag);
+  INFO("worst element " << cmp.worst << ": ours " << (cmp.worst < ours.size() ? double(ours[cmp.worst]) : 0.0)
+                        << ", reference " << (cmp.worst < ref.size() ? ref[cmp.worst] : 0.0));
+  CHECK(cmp.compared == ref.size());
+  CHECK(cmp.max_error <= sampler_rtol<T>);
+  return cmp.max_error;
+}
+
+// Returns: mag widened for a wrap reference computed on a map tiled five
+// times: moving the grid to the centre tile by a float64 division puts the
+// reference's own pixel coordinate up to 4 ulp(5 W) off, which shifts a
+// sample by at most that times the difference of two taps (≤ 2 max |input|).
+template <class T>
+std::vector<double> with_tiling_shift(std::vector<double> mag, const std::vector<T>& input, std::int64_t width) {
+  double max_abs = 0;
+  for (const T v : input) max_abs = std::max(max_abs, std::abs(static_cast<double>(v)));
+  const double shift = 4 * std::numeric_limits<double>::epsilon() * 5.0 * static_cast<double>(width);
+  for (auto& m : mag) m += 2 * max_abs * shift / sampler_rtol<T>;
+  return mag;
 }
 
 }  // namespace sphereocc::test
