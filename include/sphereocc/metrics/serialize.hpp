@@ -31,7 +31,7 @@
 #include <vector>
 
 #include "sphereocc/metrics/bev_accumulator.hpp"
-#include "sphereocc/metrics/detail/json.hpp"
+#include "sphereocc/detail/json.hpp"
 #include "sphereocc/metrics/occupancy_accumulator.hpp"
 
 namespace sphereocc {

@@ -16,7 +16,7 @@
 #include <string>
 #include <vector>
 
-#include "sphereocc/metrics/detail/json.hpp"
+#include "sphereocc/detail/json.hpp"
 
 namespace sphereocc::model {
 

@@ -1,4 +1,4 @@
-// A small JSON document model for the metrics files: the hostile-input
+// A small JSON document model (metrics files, model configs, scene files): the hostile-input
 // parser is io's (io/detail/json.hpp, serde_json's grammar, nesting below 128,
 // strings validated and unescaped); this header builds a document from it and
 // writes documents in a form that depends only on the document.
