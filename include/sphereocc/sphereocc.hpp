@@ -10,3 +10,4 @@
 #include "sphereocc/sampling.hpp"
 #include "sphereocc/sim.hpp"
 #include "sphereocc/taxonomy.hpp"
+#include "sphereocc/viz.hpp"

@@ -1,0 +1,8 @@
+// Pictures: an RGB8 canvas with text, class colours and legends, the ERP
+// image with LiDAR points, bird's-eye views of occupancy grids, the CSRR
+// gate map; written as PNG through io (link ZLIB::ZLIB).
+#pragma once
+
+#include "sphereocc/viz/canvas.hpp"
+#include "sphereocc/viz/font.hpp"
+#include "sphereocc/viz/palette.hpp"
