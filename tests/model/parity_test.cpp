@@ -36,10 +36,11 @@ rt::tensor permuted(const rt::tensor& t, const rt::shape& as, std::vector<std::s
 
 // A block of ours in the reference's layout: maps NCHW, volumes (C, X, Y, Z).
 rt::tensor reference_layout(const std::string& name, const rt::tensor& t, const model::config& c) {
+  const auto& s = t.shape();
+  if (name.rfind("csrr_gate", 0) == 0) return permuted(t, {s[1], s[2], s[3], 1}, {3, 2, 1, 0});  // [1][Z][Y][X][1]
   if (name.rfind("backbone", 0) == 0 || name.rfind("fpn", 0) == 0 || name.rfind("transfer", 0) == 0)
     return rt::channels_first(t);
   const bool query = name.rfind("lifting", 0) == 0 || name.rfind("csrr", 0) == 0 || name.rfind("ser", 0) == 0;
-  const auto& s = t.shape();
   if (query) {
     const auto& g = c.grid_levels[static_cast<std::size_t>(name.back() - '0')];
     return permuted(t, {g[2], g[1], g[0], s[1]}, {3, 2, 1, 0});
@@ -69,7 +70,7 @@ void check_parity(model::config c, const std::string& label) {
   rt::weight_store weights(weights_path);
   const model::config stored = model::network::config_of(weights);
   CHECK(stored.to_json() == c.to_json());
-  model::network net(stored, weights, {.dump_blocks = true});
+  model::network net(stored, weights, {.dump_blocks = true, .keep_gates = true});
 
   // Preprocessing: our BGR − mean from the RGB image equals the reference's input.
   const auto& image = r.at("image");
@@ -94,7 +95,7 @@ void check_parity(model::config c, const std::string& label) {
   };
   for (const auto& [name, ours] : result.blocks)
     if (r.count(name + ".f64")) compare(name, reference_layout(name, ours, c));
-  CHECK(compared == 3 + 3 + 3 + 9 + 7);  // backbone, fpn, transfer, lifting/csrr/ser, decoder
+  CHECK(compared == 3 + 3 + 3 + 9 + 3 + 7);  // backbone, fpn, transfer, lifting/csrr/ser, CSRR gates, decoder
   for (std::size_t s = 0; s < 4; ++s) compare("logits." + std::to_string(s), result.logits[s]);
   // Labels: the argmax of the float64 logits is the exact answer.
   const rt::tensor exact = from_oracle(r.at("logits.3.f64"));

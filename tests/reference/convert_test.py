@@ -50,7 +50,9 @@ class Convert(support.TempDirCase):
         torch.save(upstream_checkpoint(self.model), self.ckpt)
         code, out, err = self.run_main()
         self.assertEqual(code, 0, err)
-        back = store.load(self.out).state_dict()
+        loaded = store.load(self.out)
+        self.assertEqual(loaded.provenance, "converted from " + os.path.basename(self.ckpt))
+        back = loaded.state_dict()
         for k, v in self.model.state_dict().items():
             if k == "pts_bbox_head.occ.0.weight":
                 self.assertTrue(torch.equal(back[k], v.half().float()), k)

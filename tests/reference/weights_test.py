@@ -58,6 +58,7 @@ class RoundTrip(support.TempDirCase):
         store.save(self.path, m)
         back = store.load(self.path)
         self.assertEqual(back.config, m.config)
+        self.assertEqual(back.provenance, f"untrained: seeded initialisation (seed {support.SEED})")
         for k, v in m.state_dict().items():
             self.assertTrue(torch.equal(v, back.state_dict()[k]), k)
 

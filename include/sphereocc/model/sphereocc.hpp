@@ -40,13 +40,18 @@ class model_error : public std::runtime_error {
 struct run_result {
   std::array<rt::tensor, 4> logits;  // [C+1][X][Y][Z] per decoder stage, coarsest first
   std::vector<std::uint8_t> labels;  // [X][Y][Z] argmax of logits[3] (ties: the smaller class)
-  std::map<std::string, rt::tensor> blocks;  // with dump_blocks: the reference's dump names, runtime layouts
+  // With dump_blocks: the reference's dump names; with keep_gates:
+  // "csrr_gate.<level>". Runtime layouts.
+  std::map<std::string, rt::tensor> blocks;
 };
 
 struct options {
   // Keep every block boundary (backbone.c3, fpn.p0, transfer.v0, lifting.0,
   // csrr.0, ser.0, decoder.0, ...) as a graph output, for parity tests.
   bool dump_blocks = false;
+  // Keep the CSRR gain G = N · up(softmax(AvgPool_r(S))) of every level as
+  // the output "csrr_gate.<level>", [1][Z][Y][X][1], for the gate map.
+  bool keep_gates = false;
 };
 
 // The paper's stage of a node name: backbone, fpn, transfer, lifting.<l>,
@@ -86,6 +91,17 @@ class network {
     return config::from_json(it->second);
   }
 
+  // Returns: where the weights' values come from ("sphereocc_provenance",
+  // written by the reference: "untrained: seeded initialisation (seed N)" or
+  // "converted from <checkpoint>"), or "unknown" when the file does not say.
+  static std::string provenance_of(const rt::weight_store& weights) {
+    const auto it = weights.metadata().find("sphereocc_provenance");
+    return it == weights.metadata().end() ? "unknown" : it->second;
+  }
+  // Returns: whether the weights are known to be trained; the demo and the
+  // CLI say plainly when they are not.
+  static bool trained(const rt::weight_store& weights) { return provenance_of(weights).rfind("converted", 0) == 0; }
+
   const config& configuration() const { return config_; }
   const rt::graph& graph() const { return graph_; }
   rt::executor& executor() { return *executor_; }
@@ -111,9 +127,8 @@ class network {
         if (v[k * voxels + i] > v[best * voxels + i]) best = k;
       r.labels[static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(best);
     }
-    if (options_.dump_blocks)
-      for (auto& [name, t] : outputs)
-        if (name.rfind("logits.", 0) != 0) r.blocks.emplace(name, std::move(t));
+    for (auto& [name, t] : outputs)
+      if (name.rfind("logits.", 0) != 0) r.blocks.emplace(name, std::move(t));
     return r;
   }
 
@@ -398,6 +413,8 @@ class network {
         graph_.softmax(graph_.reshape(pooled, {1, regions}, p + ".regions.flat"), p + ".softmax"), ps, p + ".attention");
     const node_id gain = graph_.mul(graph_.upsample_nearest(attention, {region}, p + ".upsample"),
                                     values_constant({static_cast<float>(regions)}, {1}, p + ".count"), p + ".gain");
+    if (options_.keep_gates)
+      graph_.output(graph_.reshape(gain, graph_.at(gain).shape, p + ".gain.out"), "csrr_gate." + std::to_string(l));
     const node_id bias = graph_.mul(gain, vector_param(p + ".region_bias", d), p + ".gate");
     return graph_.reshape(graph_.add(volume, bias, p + ".residual"), {geo.voxels, d}, p + ".flat");
   }

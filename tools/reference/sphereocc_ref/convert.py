@@ -17,6 +17,7 @@ a dict holding one under "state_dict" or "model"; it is loaded with
 torch.load(weights_only=True) unless --trust-pickle is given.
 """
 import argparse
+import os
 import re
 import sys
 
@@ -96,6 +97,7 @@ def main(argv=None):
         tensors, dropped = convert(state_dict_of(checkpoint, args.checkpoint), config, args.checkpoint)
         model = SphereOcc(config)
         model.load_state_dict(tensors, strict=True)
+        model.provenance = "converted from " + os.path.basename(args.checkpoint)
         store.save(args.out, model)
     except ValueError as e:
         print(f"convert: {e}", file=sys.stderr)

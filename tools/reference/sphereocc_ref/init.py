@@ -42,6 +42,7 @@ def _fan_in(weight, transposed):
 def initialise(model, seed):
     """Draws every parameter and BN statistic of `model` from `seed` (see the module doc)."""
     g = torch.Generator().manual_seed(seed)
+    model.provenance = f"untrained: seeded initialisation (seed {seed})"
 
     def normal(t, std, mean=0.0):
         with torch.no_grad():

@@ -320,7 +320,8 @@ class CSRR(nn.Module):
         self.saliency = nn.Conv3d(d + config.csrr_dims, 1, k, padding=k // 2, device=device)
         self.region_bias = nn.Parameter(torch.empty(d, device=device))
 
-    def forward(self, volume, descriptor):
+    def forward(self, volume, descriptor, record=None):
+        """`record(gain)`, when given, sees G as (1, X, Y, Z)."""
         embed = F.relu(self.coord_embed(descriptor[None]))
         score = self.saliency(torch.cat([volume, embed], 1))
         regions = F.avg_pool3d(score, self.region, stride=self.region)
@@ -329,6 +330,8 @@ class CSRR(nn.Module):
         gain = count * attention
         for axis, r in zip((2, 3, 4), self.region):
             gain = gain.repeat_interleave(r, dim=axis)
+        if record:
+            record(gain[0])
         return volume + gain * self.region_bias[None, :, None, None, None]
 
 
@@ -436,7 +439,7 @@ class SphereOcc(nn.Module):
             volume = queries_to_volume(q, c.grid_levels[l])
             record(f"lifting.{l}", volume[0])
             if c.csrr:
-                volume = head.csrr[l](volume, g["csrr"])
+                volume = head.csrr[l](volume, g["csrr"], lambda gain: record(f"csrr_gate.{l}", gain))
                 record(f"csrr.{l}", volume[0])
             if c.ser:
                 descriptor = volume_to_queries(g["ser"][None])

@@ -2,7 +2,10 @@
 
 The file holds the model's state_dict (parameters and frozen-BN running
 statistics, float32) and "__metadata__": {"format": "sphereocc",
-"sphereocc_config": <Config JSON>}.
+"sphereocc_config": <Config JSON>, "sphereocc_provenance": <where the values
+come from>}. The provenance is `model.provenance`: init.initialise sets
+"untrained: seeded initialisation (seed N)", the converter "converted from
+<checkpoint>", load keeps the file's ("unknown" when it has none).
 """
 import torch
 
@@ -13,7 +16,8 @@ from .model import SphereOcc
 
 def save(path, model):
     """Writes `model`'s state_dict and config to `path`."""
-    weights.write(path, model.state_dict(), {"format": "sphereocc", "sphereocc_config": model.config.to_json()})
+    weights.write(path, model.state_dict(), {"format": "sphereocc", "sphereocc_config": model.config.to_json(),
+                                             "sphereocc_provenance": getattr(model, "provenance", "unknown")})
 
 
 def check_names(model, tensors, source):
@@ -47,4 +51,5 @@ def load(path, config=None):
         if v.dtype != torch.float32:
             raise weights.WeightsError(f"{path}: tensor '{k}' is {v.dtype}, expected float32")
     model.load_state_dict(tensors, strict=True)
+    model.provenance = metadata.get("sphereocc_provenance", "unknown")
     return model.eval()
