@@ -78,9 +78,23 @@ TEST_CASE("protocols", "[protocol]") {
   CHECK(o.free_label == 17);
   CHECK(o.num_classes() == 17);
   CHECK(o.class_names[16] == "vegetation");
+  // Occ3D's order, typed from its metric_util.py.
+  CHECK(o.class_names[1] == "barrier");
+  CHECK(o.class_names[4] == "car");
+  CHECK(o.class_names[7] == "pedestrian");
+  CHECK(o.class_names[10] == "truck");
+  CHECK(o.class_names[13] == "sidewalk");
   CHECK(protocol_by_name("occ3d") == o);
   CHECK(protocol_by_name("surroundocc", 3).num_labels == 4);
   CHECK_THROWS_WITH(protocol_by_name("semantickitti"), Catch::Contains("unknown protocol 'semantickitti'"));
   CHECK_THROWS_WITH(surroundocc_protocol(0), Catch::Contains("outside [1, 253]"));
   CHECK_THROWS(surroundocc_protocol(254));
+}
+
+TEST_CASE("unified labels map to the nearest Occ3D class", "[protocol]") {
+  // Independent table: Occ3D-nuScenes label ids (0 others … 16 vegetation, 17 free).
+  const std::uint8_t want[] = {17, 7, 4, 2, 15, 16, 1, 11, 13, 0};
+  for (std::uint8_t u = 0; u <= 9; ++u) CHECK(unified_to_occ3d(u) == want[u]);
+  CHECK(unified_to_occ3d(255) == 255);
+  for (int u : {10, 17, 254}) CHECK_THROWS_AS(unified_to_occ3d(static_cast<std::uint8_t>(u)), std::out_of_range);
 }

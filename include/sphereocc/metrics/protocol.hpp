@@ -42,12 +42,13 @@ struct protocol_spec {
   friend bool operator==(const protocol_spec&, const protocol_spec&) = default;
 };
 
-// Occ3D-nuScenes' class names, labels 0..16 (17 is free).
+// Occ3D-nuScenes' class names, labels 0..16 (17 is free), in Occ3D's order
+// (its metric_util.py class_names).
 inline const std::vector<std::string>& occ3d_class_names() {
   static const std::vector<std::string> names = {
-      "others",   "car",        "truck",   "trailer",           "bus",        "construction_vehicle",
-      "bicycle",  "motorcycle", "pedestrian", "traffic_cone",   "barrier",    "driveable_surface",
-      "other_flat", "sidewalk", "terrain", "manmade",           "vegetation"};
+      "others",     "barrier",    "bicycle",      "bus",     "car",   "construction_vehicle",
+      "motorcycle", "pedestrian", "traffic_cone", "trailer", "truck", "driveable_surface",
+      "other_flat", "sidewalk",   "terrain",      "manmade", "vegetation"};
   return names;
 }
 
@@ -76,6 +77,26 @@ inline protocol_spec protocol_by_name(std::string_view name, int num_classes = n
   if (name == "surroundocc") return surroundocc_protocol(num_classes);
   if (name == "occ3d") return occ3d_protocol();
   throw std::invalid_argument("unknown protocol '" + std::string(name) + "' (surroundocc or occ3d)");
+}
+
+// Returns: the occ3d label of a surroundocc label of the Spheriverse
+// classes, for evaluating Spheriverse volumes under the occ3d protocol (our
+// choice: each unified class goes to the nearest Occ3D-nuScenes class):
+// 0 empty → 17 free; Pedestrian → pedestrian, Vehicle → car, Bike → bicycle,
+// Building → manmade, Vegetation → vegetation, Pillar → barrier, Road →
+// driveable_surface, Surface → sidewalk, Others → others; 255 stays 255.
+// Throws std::out_of_range for any other label.
+inline std::uint8_t unified_to_occ3d(std::uint8_t label) {
+  static constexpr std::string_view nearest[num_unified_classes] = {
+      "pedestrian", "car", "bicycle", "manmade", "vegetation", "barrier", "driveable_surface", "sidewalk", "others"};
+  if (label == 0) return 17;
+  if (label == 255) return 255;
+  if (label > num_unified_classes)
+    throw std::out_of_range("unified_to_occ3d: label " + std::to_string(label) + " is not 0..9 or 255");
+  const auto& names = occ3d_class_names();
+  for (std::size_t i = 0; i < names.size(); ++i)
+    if (names[i] == nearest[label - 1]) return static_cast<std::uint8_t>(i);
+  throw std::logic_error("unified_to_occ3d: no Occ3D class " + std::string(nearest[label - 1]));
 }
 
 }  // namespace sphereocc
