@@ -32,23 +32,6 @@ using namespace sphereocc;
   std::exit(2);
 }
 
-io::image read_image(const std::string& path) {
-  const auto ext = path.size() >= 4 ? path.substr(path.size() - 4) : "";
-  if (ext == ".png" || ext == ".PNG") return io::read_png(path);
-  if (ext == ".ppm" || ext == ".PPM") return io::read_ppm(path);
-  throw std::runtime_error(path + ": not a .png or .ppm file");
-}
-
-// The RGB samples of an RGB or RGBA image.
-std::vector<std::uint8_t> rgb_of(const io::image& im, const std::string& path) {
-  if (im.channels == 3) return im.pixels;
-  if (im.channels != 4) throw std::runtime_error(path + ": needs an RGB or RGBA image, has " + std::to_string(im.channels) + " channels");
-  std::vector<std::uint8_t> rgb;
-  rgb.reserve(im.width * im.height * 3);
-  for (std::size_t p = 0; p < im.width * im.height; ++p) rgb.insert(rgb.end(), &im.pixels[p * 4], &im.pixels[p * 4 + 3]);
-  return rgb;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -82,8 +65,8 @@ int main(int argc, char** argv) {
     const auto config = model::network::config_of(weights);
     model::network net(config, weights, {}, pool);
     const auto t1 = clock::now();
-    const io::image im = read_image(args["--image"]);
-    const rt::tensor input = net.preprocess(rgb_of(im, args["--image"]), static_cast<std::int64_t>(im.width),
+    const io::image im = io::read_image(args["--image"]);
+    const rt::tensor input = net.preprocess(io::rgb_samples(im, args["--image"]), static_cast<std::int64_t>(im.width),
                                             static_cast<std::int64_t>(im.height), 3);
     const auto result = net.run(input);
     const auto t2 = clock::now();

@@ -11,4 +11,5 @@
 #include "sphereocc/io/png.hpp"
 #include "sphereocc/io/point_cloud.hpp"
 #include "sphereocc/io/ppm.hpp"
+#include "sphereocc/io/read_image.hpp"
 #include "sphereocc/io/safetensors.hpp"

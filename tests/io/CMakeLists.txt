@@ -10,6 +10,8 @@ sphereocc_add_test(safetensors_test safetensors_test.cpp)
 sphereocc_add_test(png_test png_test.cpp)
 target_link_libraries(io_png_test PRIVATE ZLIB::ZLIB)
 sphereocc_add_test(ppm_test ppm_test.cpp)
+sphereocc_add_test(read_image_test read_image_test.cpp)
+target_link_libraries(io_read_image_test PRIVATE ZLIB::ZLIB)
 # Every header compiles on its own and with the others (the umbrella).
 sphereocc_add_test(io_test io_test.cpp)
 target_link_libraries(io_io_test PRIVATE ZLIB::ZLIB)
