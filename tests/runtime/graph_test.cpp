@@ -132,9 +132,11 @@ TEST_CASE("reported memory is the memory a run allocates", "[runtime][executor]"
   const std::int64_t before = allocation_counter::current;
   executor e(g);
   const auto m = e.memory();
-  // The executor owns exactly the arena and the scratch (rounded to 64 bytes).
+  // The executor owns exactly the arena, the scratch and the packed weights
+  // (rounded to 64 bytes); the five convolutions share one packed weight.
+  CHECK(m.packed == 9 * 8 * kernels::packed_weights::width * 4);
   CHECK(allocation_counter::current - before ==
-        (m.arena + 63) / 64 * 64 + (m.scratch + 63) / 64 * 64 + (m.scratch == 0 ? 64 : 0));
+        (m.arena + 63) / 64 * 64 + (m.scratch + 63) / 64 * 64 + (m.packed + 63) / 64 * 64);
   tensor x = random_tensor({1, 6, 7, 8}, 4, "x");
   allocation_counter::reset_peak();
   const std::int64_t base = allocation_counter::current;

@@ -1,10 +1,13 @@
 // Runs a planned graph: one arena for the intermediates (allocated once, at
-// construction), one scratch buffer per thread, fresh output tensors per run.
-// A run allocates nothing else (no page faults on the hot path after the
-// first run touched the arena).
+// construction), one scratch buffer per thread, the weights of every conv,
+// conv-transpose and linear node packed for the microkernel (at construction
+// for constant weights, once per constant even when nodes share it; per run,
+// into storage reserved at construction, for weights fed as inputs), fresh
+// output tensors per run. A run allocates nothing else (no page faults on the
+// hot path after the first run touched the arena).
 //
-// Peak memory of a run = arena + outputs + threads × scratch, plus the
-// weights the graph's constants view (reported by memory_report()).
+// Peak memory of a run = arena + packed weights + outputs + threads ×
+// scratch, plus the weights the graph's constants view (memory()).
 // Results are bit-identical for the same inputs at any thread count: every
 // kernel splits work by the problem, not by the threads.
 #pragma once
@@ -37,7 +40,7 @@ struct node_profile {
 };
 
 struct memory_report {
-  std::int64_t arena = 0, outputs = 0, scratch = 0, constants = 0, unplanned = 0;
+  std::int64_t arena = 0, outputs = 0, scratch = 0, packed = 0, constants = 0, unplanned = 0;
 };
 
 class executor {
@@ -49,13 +52,14 @@ class executor {
     const std::size_t floats = pool.size() * static_cast<std::size_t>(plan_.scratch_floats_per_thread);
     scratch_storage_ = allocate_storage(floats * sizeof(float));
     scratch_ = {reinterpret_cast<float*>(scratch_storage_.get()), floats};
+    pack_all_weights();
   }
 
   const rt::plan& plan() const { return plan_; }
 
   memory_report memory() const {
-    memory_report m{plan_.arena_bytes, plan_.output_bytes,
-                    static_cast<std::int64_t>(scratch_.size_bytes()), 0, plan_.unplanned_bytes};
+    memory_report m{plan_.arena_bytes, plan_.output_bytes, static_cast<std::int64_t>(scratch_.size_bytes()),
+                    packed_bytes_, 0, plan_.unplanned_bytes};
     for (const auto& n : graph_.nodes())
       if (n.kind == op_kind::constant) m.constants += static_cast<std::int64_t>(n.value.bytes());
     return m;
@@ -98,6 +102,7 @@ class executor {
       if (plan_.root[i] != i) values[i] = values[plan_.root[i]].reshaped(n.shape);
       if (n.kind == op_kind::input || n.kind == op_kind::constant || n.kind == op_kind::reshape) continue;
       const auto start = std::chrono::steady_clock::now();
+      if (repack_[i]) repack(n, values[n.inputs[1]].data<float>(), packed_[i]);
       execute(n, values, values[i]);
       auto& prof = profile_[i];
       prof.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -182,27 +187,23 @@ class executor {
     const auto& x = v[n.inputs.empty() ? 0 : n.inputs[0]];
     switch (n.kind) {
       case op_kind::conv2d:
-      case op_kind::conv3d: {
-        const float* w = v[n.inputs[1]].data<float>();
-        if (n.kind == op_kind::conv2d)
-          kernels::conv<2>(conv_problem_of<2>(graph_, n), x.data<float>(), w, optional(v, n.inputs[2]),
-                           out.data<float>(), pool_, scratch_);
-        else
-          kernels::conv<3>(conv_problem_of<3>(graph_, n), x.data<float>(), w, optional(v, n.inputs[2]),
-                           out.data<float>(), pool_, scratch_);
+        kernels::conv<2>(conv_problem_of<2>(graph_, n), x.data<float>(), packed_[index(n)],
+                         optional(v, n.inputs[2]), out.data<float>(), pool_);
         break;
-      }
+      case op_kind::conv3d:
+        kernels::conv<3>(conv_problem_of<3>(graph_, n), x.data<float>(), packed_[index(n)],
+                         optional(v, n.inputs[2]), out.data<float>(), pool_);
+        break;
       case op_kind::conv_transpose3d: {
         const auto& s = x.shape();
         kernels::conv_transpose3d_k2s2(s[0], {s[1], s[2], s[3]}, s[4], out.shape().back(), x.data<float>(),
-                                       v[n.inputs[1]].data<float>(), optional(v, n.inputs[2]), out.data<float>(),
-                                       pool_, scratch_);
+                                       packed_[index(n)], optional(v, n.inputs[2]), out.data<float>(), pool_);
         break;
       }
       case op_kind::linear: {
         const auto& w = v[n.inputs[1]].shape();
-        kernels::linear(x.numel() / w[0], w[0], w[1], x.data<float>(), v[n.inputs[1]].data<float>(),
-                        optional(v, n.inputs[2]), out.data<float>(), pool_);
+        kernels::linear(x.numel() / w[0], w[0], w[1], x.data<float>(), packed_[index(n)], optional(v, n.inputs[2]),
+                        out.data<float>(), pool_);
         break;
       }
       case op_kind::layer_norm: {
@@ -296,11 +297,93 @@ class executor {
     }
   }
 
+  // The packed layout of a conv, conv-transpose or linear node's weight
+  // (blocks == 0 for other nodes).
+  kernels::packed_weights packed_layout(const node& n) const {
+    switch (n.kind) {
+      case op_kind::conv2d:
+        return kernels::conv_weight_layout(conv_problem_of<2>(graph_, n));
+      case op_kind::conv3d:
+        return kernels::conv_weight_layout(conv_problem_of<3>(graph_, n));
+      case op_kind::conv_transpose3d: {
+        const auto& w = graph_.at(n.inputs[1]).shape;  // [C_in][2][2][2][C_out]
+        return kernels::conv_transpose_weight_layout(w[0], w.back());
+      }
+      case op_kind::linear: {
+        const auto& w = graph_.at(n.inputs[1]).shape;  // [K][N]
+        return {nullptr, 1, w[0], w[1]};
+      }
+      default:
+        return {};
+    }
+  }
+
+  void repack(const node& n, const float* w, kernels::packed_weights& into) const {
+    float* dst = const_cast<float*>(into.data);
+    switch (n.kind) {
+      case op_kind::conv2d:
+        into = kernels::pack_conv_weights(conv_problem_of<2>(graph_, n), w, dst);
+        break;
+      case op_kind::conv3d:
+        into = kernels::pack_conv_weights(conv_problem_of<3>(graph_, n), w, dst);
+        break;
+      case op_kind::conv_transpose3d:
+        into = kernels::pack_conv_transpose_weights(into.depth, into.cols, w, dst);
+        break;
+      default:
+        into = kernels::pack_weights(w, 1, 0, into.cols, into.depth, into.cols, dst);
+        break;
+    }
+  }
+
+  // Reserves and fills the packed weights: one copy per constant weight and
+  // layout, one buffer per node whose weight is not a constant.
+  void pack_all_weights() {
+    const auto& nodes = graph_.nodes();
+    packed_.assign(nodes.size(), {});
+    repack_.assign(nodes.size(), false);
+    std::vector<std::int64_t> offset(nodes.size(), -1);
+    std::map<std::array<std::int64_t, 4>, std::int64_t> shared;  // (constant, blocks, depth, cols) → offset
+    std::int64_t floats = 0;
+    for (std::size_t i = 0; i < nodes.size(); ++i) {
+      const auto l = packed_layout(nodes[i]);
+      if (l.blocks == 0) continue;
+      packed_[i] = l;
+      const node_id w = nodes[i].inputs[1];
+      repack_[i] = graph_.at(w).kind != op_kind::constant;
+      if (!repack_[i]) {
+        const auto [it, fresh] = shared.try_emplace({w, l.blocks, l.depth, l.cols}, floats);
+        offset[i] = it->second;
+        if (!fresh) continue;
+      } else {
+        offset[i] = floats;
+      }
+      floats += (l.floats() + 15) / 16 * 16;
+    }
+    packed_bytes_ = floats * static_cast<std::int64_t>(sizeof(float));
+    if (floats == 0) return;
+    packed_storage_ = allocate_storage(static_cast<std::size_t>(packed_bytes_));
+    float* base = reinterpret_cast<float*>(packed_storage_.get());
+    std::vector<bool> done(static_cast<std::size_t>(floats / 16), false);
+    for (std::size_t i = 0; i < nodes.size(); ++i) {
+      if (offset[i] < 0) continue;
+      packed_[i].data = base + offset[i];
+      if (repack_[i] || done[static_cast<std::size_t>(offset[i] / 16)]) continue;
+      done[static_cast<std::size_t>(offset[i] / 16)] = true;
+      repack(nodes[i], graph_.at(nodes[i].inputs[1]).value.data<float>(), packed_[i]);
+    }
+  }
+
+  std::size_t index(const node& n) const { return static_cast<std::size_t>(&n - graph_.nodes().data()); }
+
   const graph& graph_;
   thread_pool& pool_;
   rt::plan plan_;
-  std::shared_ptr<std::byte> arena_, scratch_storage_;
+  std::shared_ptr<std::byte> arena_, scratch_storage_, packed_storage_;
   std::span<float> scratch_;
+  std::vector<kernels::packed_weights> packed_;
+  std::vector<bool> repack_;
+  std::int64_t packed_bytes_ = 0;
   std::vector<node_profile> profile_;
 };
 

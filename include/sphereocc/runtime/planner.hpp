@@ -62,20 +62,10 @@ kernels::conv_problem<R> conv_problem_of(const graph& g, const node& n) {
   return p;
 }
 
-// Floats of per-thread scratch node n needs while it runs.
-inline std::int64_t scratch_floats(const graph& g, const node& n) {
-  switch (n.kind) {
-    case op_kind::conv2d:
-      return conv_problem_of<2>(g, n).scratch_per_thread();
-    case op_kind::conv3d:
-      return conv_problem_of<3>(g, n).scratch_per_thread();
-    case op_kind::conv_transpose3d:
-      return kernels::conv_transpose_tile(n.shape.back()) * 8 * n.shape.back();
-    case op_kind::custom:
-      return std::get<custom_op>(n.attrs).scratch_floats_per_thread;
-    default:
-      return 0;
-  }
+// Floats of per-thread scratch node n needs while it runs (the convolution
+// kernels read their input in place and need none).
+inline std::int64_t scratch_floats(const graph&, const node& n) {
+  return n.kind == op_kind::custom ? std::get<custom_op>(n.attrs).scratch_floats_per_thread : 0;
 }
 
 inline bool may_run_in_place(const graph& g, const node& n) {

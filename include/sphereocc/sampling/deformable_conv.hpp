@@ -44,7 +44,7 @@
 #include "sphereocc/detail/parallel.hpp"
 #include "sphereocc/sampling/detail/checks.hpp"
 #include "sphereocc/sampling/detail/lanes.hpp"
-#include "sphereocc/sampling/detail/panel_gemm.hpp"
+#include "sphereocc/detail/panel_gemm.hpp"
 #include "sphereocc/sampling/detail/schedule.hpp"
 #include "sphereocc/sampling/detail/taps.hpp"
 #include "sphereocc/sampling/feature_map.hpp"

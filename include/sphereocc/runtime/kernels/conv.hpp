@@ -1,28 +1,34 @@
-// Convolutions over channels-last tensors as tiled implicit GEMM.
+// Convolutions and the k2 s2 transposed convolution over channels-last
+// tensors as implicit GEMM on the packed-panel microkernel
+// (detail/panel_gemm.hpp).
 //
 // Layouts: input [N][S0]..[S(R-1)][C_in], output [N][O0]..[O(R-1)][C_out],
 // weight [K0]..[K(R-1)][C_in / groups][C_out] (tap-major; PyTorch's
 // [C_out][C_in/g][K...] is converted at load), bias [C_out] or none.
 // O_d = (S_d + 2·pad_d − dil_d·(K_d − 1) − 1) / stride_d + 1, zero padding.
 //
-// Output pixels are processed in tiles of a fixed size (depending only on
-// the problem): each tile's input patches are gathered into a bounded
-// scratch buffer (tile × K·C_in/g floats per thread, at most ~4 MiB unless a
-// single row needs more) and multiplied by the weight matrix; a whole-volume
-// im2col is never built. 1×1 convolutions of stride 1 skip the gather.
+// The weights are packed once, before any run (pack_conv_weights; the
+// executor does it at construction), into panels of panel_width output
+// channels per group. Output pixels go in units of gemm_unit_rows() rows
+// (a function of the problem only), dealt to the threads in turn. Within a
+// unit the reduction over taps × C_in/g runs in depth chunks of whole taps
+// (or of 256 channels of one tap), and every register tile reads its A rows
+// in place: one pointer per output pixel and tap into the input, or to a row
+// of zeros where the tap falls in the padding. No patch is gathered and no
+// im2col buffer exists; the kernels need no scratch. The bias is the
+// accumulators' initial value, so the output is written once per chunk and
+// never zero-filled.
 #pragma once
 
 #include <algorithm>
 #include <array>
 #include <cstdint>
-#include <cstring>
 #include <span>
 #include <stdexcept>
 #include <string>
-#include <vector>
 
+#include "sphereocc/detail/panel_gemm.hpp"
 #include "sphereocc/detail/parallel.hpp"
-#include "sphereocc/runtime/kernels/gemm.hpp"
 
 namespace sphereocc::rt::kernels {
 
@@ -48,19 +54,6 @@ struct conv_problem {
     for (auto o : out()) p *= o;
     return p;
   }
-  bool pointwise() const {
-    for (std::size_t d = 0; d < R; ++d)
-      if (kernel[d] != 1 || stride[d] != 1 || padding[d] != 0) return false;
-    return groups == 1;
-  }
-  // Output pixels per tile: the gather buffer stays near 4 MiB, and a tile
-  // has at least 256 rows so that Eigen's packing of the weights is amortised.
-  std::int64_t tile() const {
-    const std::int64_t row = taps() * (c_in / groups);
-    return std::clamp<std::int64_t>((std::int64_t{1} << 22) / std::max<std::int64_t>(row, 1), 256, 8192);
-  }
-  // Floats of scratch one thread needs.
-  std::int64_t scratch_per_thread() const { return pointwise() ? 0 : tile() * taps() * (c_in / groups); }
 
   // Throws std::invalid_argument naming `what` for a problem without output
   // or with inconsistent channels.
@@ -76,187 +69,235 @@ struct conv_problem {
   }
 };
 
+// Weights in the microkernel's packed form (a view): `blocks` independent
+// depth × cols matrices — a convolution's groups, or the 8 output taps of a
+// transposed convolution — each as ceil(cols / width) panels
+// [panel][depth][width], zero-padded.
+struct packed_weights {
+  static constexpr std::int64_t width = sphereocc::detail::panel_width<float>;
+  const float* data = nullptr;
+  std::int64_t blocks = 0, depth = 0, cols = 0;
+
+  std::int64_t panels() const { return (cols + width - 1) / width; }
+  std::int64_t block_floats() const { return panels() * depth * width; }
+  std::int64_t floats() const { return blocks * block_floats(); }
+  // Returns: panel p of block b from row k0 on.
+  const float* panel(std::int64_t b, std::int64_t p, std::int64_t k0) const {
+    return data + b * block_floats() + (p * depth + k0) * width;
+  }
+};
+
+// Packs `blocks` matrices, element (k, j) of block b at
+// w[b · block_stride + k · row_stride + j], into dst (result.floats() floats).
+inline packed_weights pack_weights(const float* w, std::int64_t blocks, std::int64_t block_stride,
+                                   std::int64_t row_stride, std::int64_t depth, std::int64_t cols, float* dst) {
+  const packed_weights p{dst, blocks, depth, cols};
+  for (std::int64_t b = 0; b < blocks; ++b)
+    sphereocc::detail::pack_panels_strided(w + b * block_stride, row_stride, std::int64_t{1}, cols, depth,
+                                           std::int64_t{0}, p.panels(), dst + b * p.block_floats());
+  return p;
+}
+
+// The packed form of a convolution weight [K..][C_in/g][C_out]: one block
+// per group, taps × C_in/g deep, C_out/g wide.
+template <std::size_t R>
+packed_weights conv_weight_layout(const conv_problem<R>& p) {
+  return {nullptr, p.groups, p.taps() * (p.c_in / p.groups), p.c_out / p.groups};
+}
+template <std::size_t R>
+packed_weights pack_conv_weights(const conv_problem<R>& p, const float* w, float* dst) {
+  const auto l = conv_weight_layout(p);
+  return pack_weights(w, l.blocks, l.cols, p.c_out, l.depth, l.cols, dst);
+}
+
+// The packed form of a ConvTranspose3d k2 s2 weight [C_in][2][2][2][C_out]:
+// one block per output tap (a, b, c), C_in deep, C_out wide.
+inline packed_weights conv_transpose_weight_layout(std::int64_t c_in, std::int64_t c_out) {
+  return {nullptr, 8, c_in, c_out};
+}
+inline packed_weights pack_conv_transpose_weights(std::int64_t c_in, std::int64_t c_out, const float* w, float* dst) {
+  return pack_weights(w, 8, c_out, 8 * c_out, c_in, c_out, dst);
+}
+
 namespace detail {
-// The tile loop of the convolutions: per tile of output pixels and per
-// group, gather(begin, rows, g, col) fills col [rows][taps · C_in/g] with
-// the tile's patches, and out[tile][group's columns] += col · w_g. Tiles go
-// to the threads round-robin; their size depends on the problem only.
-template <std::size_t R, class Gather>
-void tiled_conv(const conv_problem<R>& p, std::int64_t scratch_per_thread, Gather&& gather, const float* w,
-                const float* bias, float* out, thread_pool& pool, std::span<float> scratch,
-                const float* pointwise_input = nullptr) {
-  const std::int64_t pixels = p.out_pixels(), cog = p.c_out / p.groups;
-  const std::int64_t row = p.taps() * (p.c_in / p.groups), tile = p.tile();
-  const std::int64_t tiles = (pixels + tile - 1) / tile;
-  const std::size_t threads = pool.size();
-  if (static_cast<std::int64_t>(scratch.size()) < static_cast<std::int64_t>(threads) * scratch_per_thread)
-    throw std::invalid_argument("conv: scratch buffer too small");
-  pool.parallel_for(threads, [&](std::size_t t0, std::size_t t1) {
-    for (std::size_t t = t0; t < t1; ++t) {
-      float* col = scratch.data() + t * static_cast<std::size_t>(scratch_per_thread);
-      for (std::int64_t tl = static_cast<std::int64_t>(t); tl < tiles; tl += static_cast<std::int64_t>(threads)) {
-        const std::int64_t begin = tl * tile, rows = std::min(tile, pixels - begin);
-        float* y = out + begin * p.c_out;
-        for (std::int64_t r = 0; r < rows; ++r) {
-          if (bias)
-            std::memcpy(y + r * p.c_out, bias, sizeof(float) * static_cast<std::size_t>(p.c_out));
-          else
-            std::memset(y + r * p.c_out, 0, sizeof(float) * static_cast<std::size_t>(p.c_out));
-        }
-        if (pointwise_input) {
-          gemm(rows, p.c_out, p.c_in, pointwise_input + begin * p.c_in, p.c_in, w, p.c_out, y, p.c_out, true);
-          continue;
-        }
-        for (std::int64_t g = 0; g < p.groups; ++g) {
-          gather(begin, rows, g, col);
-          // y[:, g·cog : (g+1)·cog] += col · w_g, w_g the rows of every tap for group g's columns.
-          gemm(rows, cog, row, col, row, w + g * cog, p.c_out, y + g * cog, p.c_out, true);
+
+inline constexpr std::int64_t mr = sphereocc::detail::tile_rows<float>;
+inline constexpr std::int64_t nr = sphereocc::detail::panel_width<float>;
+inline constexpr std::int64_t depth_block = sphereocc::detail::gemm_depth_block;
+// Panels that meet one tile of A while it is in L1: 8 · depth_block ·
+// panel_width floats (256 KiB) of weights stay in L2.
+inline constexpr std::int64_t panel_block = 8;
+// The A row of a tap that falls in the padding.
+inline constexpr float zero_row[depth_block] = {};
+
+// Returns: the rows of one unit of work: about 1/16 of the rows, whole
+// register tiles, at most 16 of them. It depends on the problem only.
+inline std::int64_t gemm_unit_rows(std::int64_t rows) {
+  return std::clamp(((rows + 15) / 16 + mr - 1) / mr * mr, mr, 16 * mr);
+}
+
+// The reduction of a block: `segments` segments (taps) of `seg_depth` each,
+// cut into chunks of whole segments (seg_depth ≤ depth_block) or into
+// depth_block-deep slices of one segment.
+struct chunking {
+  std::int64_t segments, seg_depth, per_chunk, slices;
+  chunking(std::int64_t segments_, std::int64_t seg_depth_)
+      : segments(segments_),
+        seg_depth(seg_depth_),
+        per_chunk(seg_depth_ == 0 ? depth_block : seg_depth_ <= depth_block ? depth_block / seg_depth_ : 1),
+        slices(seg_depth_ <= depth_block ? 1 : (seg_depth_ + depth_block - 1) / depth_block) {}
+  std::int64_t count() const { return (segments + per_chunk - 1) / per_chunk * slices; }
+  struct chunk {
+    std::int64_t first, count, offset, depth;  // segments [first, first + count), channels [offset, offset + depth)
+  };
+  chunk at(std::int64_t i) const {
+    const std::int64_t s = i / slices * per_chunk, slice = i % slices;
+    const std::int64_t offset = slice * depth_block;
+    return {s, std::min(per_chunk, segments - s), offset, std::min(seg_depth - offset, depth_block)};
+  }
+};
+
+// The tile loop of every product here: C rows [0, rows) in units of
+// gemm_unit_rows(rows), dealt to the threads in turn. Per unit, block, depth
+// chunk, block of panels and register tile, fill(row0, n, block, chunk,
+// table) sets table[s · mr + r] to the A row of row row0 + r for the
+// chunk's segment s (already advanced to the chunk's channel offset), and
+// c_row(row, block) is where row's output of the block starts.
+template <class Fill, class CRow>
+void tiled_gemm(std::int64_t rows, const chunking& ch, const packed_weights& w, const float* bias,
+                std::int64_t bias_block_stride, Fill&& fill, CRow&& c_row, thread_pool& pool) {
+  const std::int64_t unit = gemm_unit_rows(rows), units = (rows + unit - 1) / unit;
+  const std::int64_t panels = w.panels(), chunks = ch.count();
+  const auto threads = static_cast<std::int64_t>(pool.size());
+  pool.parallel_for(pool.size(), [&](std::size_t t0, std::size_t t1) {
+    std::array<const float*, depth_block * mr> table;
+    for (auto t = static_cast<std::int64_t>(t0); t < static_cast<std::int64_t>(t1); ++t)
+      for (std::int64_t u = t; u < units; u += threads) {
+        const std::int64_t u0 = u * unit, u1 = std::min(rows, u0 + unit);
+        for (std::int64_t b = 0; b < w.blocks; ++b) {
+          const float* block_bias = bias ? bias + b * bias_block_stride : nullptr;
+          for (std::int64_t ci = 0; ci < chunks; ++ci) {
+            const auto c = ch.at(ci);
+            const std::int64_t k0 = c.first * ch.seg_depth + c.offset;
+            for (std::int64_t p0 = 0; p0 < panels; p0 += panel_block)
+              for (std::int64_t r0 = u0; r0 < u1; r0 += mr) {
+                const std::int64_t n = std::min(mr, u1 - r0);
+                fill(r0, n, b, c, table.data());
+                float* base[mr];
+                float* out[mr];
+                for (std::int64_t r = 0; r < n; ++r) base[r] = c_row(r0 + r, b);
+                for (std::int64_t p = p0; p < std::min(panels, p0 + panel_block); ++p) {
+                  const std::int64_t cols = std::min(nr, w.cols - p * nr);
+                  for (std::int64_t r = 0; r < n; ++r) out[r] = base[r] + p * nr;
+                  alignas(64) float tail[nr] = {};
+                  const float* init = nullptr;
+                  if (ci == 0) {
+                    if (!block_bias) {
+                      init = sphereocc::detail::zero_row<float>;
+                    } else if (cols == nr) {
+                      init = block_bias + p * nr;
+                    } else {
+                      std::copy_n(block_bias + p * nr, cols, tail);
+                      init = tail;
+                    }
+                  }
+                  sphereocc::detail::gemm_tile_rows(n, table.data(), c.count, c.depth, w.panel(b, p, k0), out, cols,
+                                                    init);
+                }
+              }
+          }
         }
       }
-    }
   });
 }
 
-// Element strides of the input and the decomposition of output pixels and taps.
-template <std::size_t R>
-struct conv_indexing {
-  std::array<std::int64_t, R> in_stride{}, out_count{}, tap_count{};
-  std::int64_t image = 0, per_image = 0;
-
-  explicit conv_indexing(const conv_problem<R>& p) {
-    const auto o = p.out();
-    in_stride[R - 1] = p.c_in;
-    out_count[R - 1] = 1;
-    tap_count[R - 1] = 1;
-    for (std::size_t d = R - 1; d > 0; --d) {
-      in_stride[d - 1] = in_stride[d] * p.in[d];
-      out_count[d - 1] = out_count[d] * o[d];
-      tap_count[d - 1] = tap_count[d] * p.kernel[d];
-    }
-    image = in_stride[0] * p.in[0];
-    per_image = out_count[0] * o[0];
-  }
-  // Output pixel → batch index and the input coordinates of its tap 0.
-  std::int64_t origin(const conv_problem<R>& p, std::int64_t pix, std::array<std::int64_t, R>& at) const {
-    const std::int64_t n = pix / per_image;
-    pix -= n * per_image;
-    for (std::size_t d = 0; d < R; ++d) {
-      const std::int64_t od = pix / out_count[d];
-      pix -= od * out_count[d];
-      at[d] = od * p.stride[d] - p.padding[d];
-    }
-    return n;
-  }
-  // Tap k → its kernel coordinates.
-  std::array<std::int64_t, R> tap(std::int64_t k) const {
-    std::array<std::int64_t, R> t{};
-    for (std::size_t d = 0; d < R; ++d) {
-      t[d] = k / tap_count[d];
-      k -= t[d] * tap_count[d];
-    }
-    return t;
-  }
-};
 }  // namespace detail
 
-// out = conv(x, w) + bias. scratch must hold threads × scratch_per_thread()
-// floats. Precondition: validate() passed; the spans have the sizes of the
-// layouts above.
+// out = conv(x, w) + bias, w packed by pack_conv_weights(p, ...).
+// Precondition: validate() passed; the buffers have the sizes of the layouts
+// above. NaN and Inf propagate through the sums.
 template <std::size_t R>
-void conv(const conv_problem<R>& p, const float* x, const float* w, const float* bias, float* out,
-          thread_pool& pool, std::span<float> scratch) {
-  if (p.pointwise()) return detail::tiled_conv(p, 0, [](auto...) {}, w, bias, out, pool, scratch, x);
-  const detail::conv_indexing<R> ix(p);
-  const std::int64_t cig = p.c_in / p.groups, taps = p.taps(), row = taps * cig;
-  detail::tiled_conv(
-      p, p.scratch_per_thread(),
-      [&](std::int64_t begin, std::int64_t rows, std::int64_t g, float* col) {
-        for (std::int64_t r = 0; r < rows; ++r) {
-          std::array<std::int64_t, R> origin{};
-          const std::int64_t n = ix.origin(p, begin + r, origin);
-          float* dst = col + r * row;
-          for (std::int64_t k = 0; k < taps; ++k, dst += cig) {
-            const auto kd = ix.tap(k);
-            std::int64_t offset = n * ix.image + g * cig;
+void conv(const conv_problem<R>& p, const float* x, const packed_weights& w, const float* bias, float* out,
+          thread_pool& pool) {
+  const auto o = p.out();
+  const std::int64_t cig = p.c_in / p.groups, cog = p.c_out / p.groups;
+  std::array<std::int64_t, R> in_stride{}, tap_count{};
+  in_stride[R - 1] = p.c_in;
+  tap_count[R - 1] = 1;
+  for (std::size_t d = R - 1; d > 0; --d) {
+    in_stride[d - 1] = in_stride[d] * p.in[d];
+    tap_count[d - 1] = tap_count[d] * p.kernel[d];
+  }
+  const std::int64_t image = in_stride[0] * p.in[0];
+  const detail::chunking ch(p.taps(), cig);
+  detail::tiled_gemm(
+      p.out_pixels(), ch, w, bias, cog,
+      [&](std::int64_t row0, std::int64_t n, std::int64_t g, const detail::chunking::chunk& c, const float** table) {
+        // Output coordinates of row0, then stepped row by row.
+        std::array<std::int64_t, R> at{};
+        std::int64_t rest = row0;
+        for (std::size_t d = R; d-- > 0;) {
+          at[d] = rest % o[d];
+          rest /= o[d];
+        }
+        std::int64_t batch = rest;
+        for (std::int64_t r = 0; r < n; ++r) {
+          const float* pixel = x + batch * image + g * cig + c.offset;
+          for (std::int64_t s = 0; s < c.count; ++s) {
+            std::int64_t k = c.first + s, offset = 0;
             bool inside = true;
             for (std::size_t d = 0; d < R; ++d) {
-              const std::int64_t id = origin[d] + kd[d] * p.dilation[d];
+              const std::int64_t kd = k / tap_count[d];
+              k -= kd * tap_count[d];
+              const std::int64_t id = at[d] * p.stride[d] - p.padding[d] + kd * p.dilation[d];
               inside = inside && id >= 0 && id < p.in[d];
-              offset += id * ix.in_stride[d];
+              offset += id * in_stride[d];
             }
-            // A loop, not memcpy: the stem has 3 channels per tap.
-            if (inside)
-              for (std::int64_t ch = 0; ch < cig; ++ch) dst[ch] = x[offset + ch];
-            else
-              std::fill_n(dst, cig, 0.0f);
+            table[s * detail::mr + r] = inside ? pixel + offset : detail::zero_row;
+          }
+          for (std::size_t d = R; d-- > 0;) {
+            if (++at[d] < o[d]) break;
+            at[d] = 0;
+            if (d == 0) ++batch;
           }
         }
       },
-      w, bias, out, pool, scratch);
+      [&](std::int64_t row, std::int64_t g) { return out + row * p.c_out + g * cog; }, pool);
 }
 
 // ConvTranspose3d with kernel 2, stride 2, no padding: every input voxel
 // writes its own 2×2×2 output block. Layouts: x [N][D0][D1][D2][C_in],
-// w [C_in][2][2][2][C_out] (a C_in × 8·C_out matrix), out
-// [N][2·D0][2·D1][2·D2][C_out]. scratch: threads × tile × 8·C_out floats,
-// tile = conv_transpose_tile(c_out).
-inline std::int64_t conv_transpose_tile(std::int64_t c_out) {
-  return std::clamp<std::int64_t>((std::int64_t{1} << 19) / std::max<std::int64_t>(8 * c_out, 1), 64, 4096);
-}
-
+// w [C_in][2][2][2][C_out] packed by pack_conv_transpose_weights, out
+// [N][2·D0][2·D1][2·D2][C_out]. The product of each output tap is stored
+// straight into its strided output rows.
 inline void conv_transpose3d_k2s2(std::int64_t batch, std::array<std::int64_t, 3> in, std::int64_t c_in,
-                                  std::int64_t c_out, const float* x, const float* w, const float* bias,
-                                  float* out, thread_pool& pool, std::span<float> scratch) {
+                                  std::int64_t c_out, const float* x, const packed_weights& w, const float* bias,
+                                  float* out, thread_pool& pool) {
   const std::int64_t voxels = batch * in[0] * in[1] * in[2];
-  const std::int64_t tile = conv_transpose_tile(c_out), tiles = (voxels + tile - 1) / tile, cols = 8 * c_out;
-  const std::size_t threads = pool.size();
-  if (static_cast<std::int64_t>(scratch.size()) < static_cast<std::int64_t>(threads) * tile * cols)
-    throw std::invalid_argument("conv_transpose3d: scratch buffer too small");
-  pool.parallel_for(threads, [&](std::size_t t0, std::size_t t1) {
-    for (std::size_t t = t0; t < t1; ++t) {
-      float* buffer = scratch.data() + t * static_cast<std::size_t>(tile * cols);
-      for (std::int64_t tl = static_cast<std::int64_t>(t); tl < tiles; tl += static_cast<std::int64_t>(threads)) {
-        const std::int64_t begin = tl * tile, rows = std::min(tile, voxels - begin);
-        gemm(rows, cols, c_in, x + begin * c_in, c_in, w, cols, buffer, cols, false);
-        for (std::int64_t r = 0; r < rows; ++r) {
-          std::int64_t v = begin + r;
-          const std::int64_t k = v % in[2];
-          v /= in[2];
-          const std::int64_t j = v % in[1];
-          v /= in[1];
-          const std::int64_t i = v % in[0], n = v / in[0];
-          for (std::int64_t a = 0; a < 2; ++a)
-            for (std::int64_t b = 0; b < 2; ++b)
-              for (std::int64_t c = 0; c < 2; ++c) {
-                const std::int64_t o =
-                    (((n * 2 * in[0] + 2 * i + a) * 2 * in[1] + 2 * j + b) * 2 * in[2] + 2 * k + c) * c_out;
-                const float* src = buffer + r * cols + ((a * 2 + b) * 2 + c) * c_out;
-                for (std::int64_t ch = 0; ch < c_out; ++ch) out[o + ch] = src[ch] + (bias ? bias[ch] : 0.0f);
-              }
-        }
-      }
-    }
-  });
+  detail::tiled_gemm(
+      voxels, detail::chunking(1, c_in), w, bias, 0,
+      [&](std::int64_t row0, std::int64_t n, std::int64_t, const detail::chunking::chunk& c, const float** table) {
+        for (std::int64_t r = 0; r < n; ++r) table[r] = x + (row0 + r) * c_in + c.offset;
+      },
+      [&](std::int64_t v, std::int64_t tap) {
+        const std::int64_t k = v % in[2], j = v / in[2] % in[1], i = v / (in[2] * in[1]) % in[0];
+        const std::int64_t n = v / (in[2] * in[1] * in[0]);
+        const std::int64_t a = tap >> 2, b = (tap >> 1) & 1, cc = tap & 1;
+        return out + (((n * 2 * in[0] + 2 * i + a) * 2 * in[1] + 2 * j + b) * 2 * in[2] + 2 * k + cc) * c_out;
+      },
+      pool);
 }
 
-// y[rows × n] = x[rows × k] · w[k × n] + bias, rows split in fixed tiles.
-inline void linear(std::int64_t rows, std::int64_t k, std::int64_t n, const float* x, const float* w,
+// y[rows × n] = x[rows × k] · w[k × n] + bias, w packed by
+// pack_weights(w, 1, 0, n, k, n, dst).
+inline void linear(std::int64_t rows, std::int64_t k, std::int64_t n, const float* x, const packed_weights& w,
                    const float* bias, float* y, thread_pool& pool) {
-  constexpr std::int64_t tile = 512;
-  const std::int64_t tiles = (rows + tile - 1) / tile;
-  pool.parallel_for(static_cast<std::size_t>(tiles), [&](std::size_t t0, std::size_t t1) {
-    for (auto t = static_cast<std::int64_t>(t0); t < static_cast<std::int64_t>(t1); ++t) {
-      const std::int64_t begin = t * tile, m = std::min(tile, rows - begin);
-      float* out = y + begin * n;
-      for (std::int64_t r = 0; r < m; ++r) {
-        if (bias)
-          std::memcpy(out + r * n, bias, sizeof(float) * static_cast<std::size_t>(n));
-        else
-          std::memset(out + r * n, 0, sizeof(float) * static_cast<std::size_t>(n));
-      }
-      gemm(m, n, k, x + begin * k, k, w, n, out, n, true);
-    }
-  });
+  detail::tiled_gemm(
+      rows, detail::chunking(1, k), w, bias, 0,
+      [&](std::int64_t row0, std::int64_t m, std::int64_t, const detail::chunking::chunk& c, const float** table) {
+        for (std::int64_t r = 0; r < m; ++r) table[r] = x + (row0 + r) * k + c.offset;
+      },
+      [&](std::int64_t row, std::int64_t) { return y + row * n; }, pool);
 }
 
 }  // namespace sphereocc::rt::kernels
