@@ -26,11 +26,11 @@ TEST_CASE("label colours are the paper's; 0 and 255 have their own") {
   }
 }
 
-TEST_CASE("the legend lists exactly the labels asked, in order, swatch and name per row") {
+TEST_CASE("the class legend lists exactly the labels asked, in order, swatch and name per row") {
   const std::vector<std::vector<int>> cases{{1}, {7, 2, 9}, {0, 4, 255}, {1, 2, 3, 4, 5, 6, 7, 8, 9}};
   for (const auto& labels : cases) {
     for (const std::int64_t s : {1, 2}) {
-      const auto l = viz::legend(labels, s);
+      const auto l = viz::class_legend(labels, s);
       const auto n = static_cast<std::int64_t>(labels.size());
       INFO(n << " labels, scale " << s);
       REQUIRE(l.height() == (11 * n - 3) * s);
@@ -63,9 +63,16 @@ TEST_CASE("the legend lists exactly the labels asked, in order, swatch and name 
       CHECK(found == labels);
     }
   }
-  require_invalid([] { viz::legend({}); }, "no labels");
+  require_invalid([] { viz::class_legend({}); }, "no labels");
+  require_invalid([] { viz::legend({}); }, "no entries");
   const std::vector<int> bad{3, 12};
-  require_invalid([&] { viz::legend(bad); }, "label 12");
+  require_invalid([&] { viz::class_legend(bad); }, "label 12");
+  // Entries of any colour and name.
+  const std::vector<viz::legend_entry> entries{{{1, 2, 3}, "one"}, {{4, 5, 6}, "two"}};
+  const auto l = viz::legend(entries, 1);
+  CHECK(l.at(0, 0) == rgb8{1, 2, 3});
+  CHECK(l.at(6, 17) == rgb8{4, 5, 6});
+  CHECK(sphereocc::test::contains_at(l, viz::text_canvas("two"), 11, 11));
 }
 
 TEST_CASE("the colour map runs through its anchors, clamps, and marks NaN") {

@@ -15,6 +15,7 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "sphereocc/taxonomy/semantic_hierarchy.hpp"
 #include "sphereocc/viz/canvas.hpp"
@@ -58,27 +59,42 @@ inline std::string_view label_name(int label) {
 // The nine unified classes, the legend's default.
 inline constexpr std::array<int, 9> all_classes{1, 2, 3, 4, 5, 6, 7, 8, 9};
 
-// Legend geometry at text scale s: one row per label, rows legend_row·s
+// Legend geometry at text scale s: one row per entry, rows legend_row·s
 // apart; a 7s × 7s swatch (the capitals' height) at x = 0 and the name at
 // x = 11s, both at the row's top.
 inline constexpr std::int64_t legend_row = 11, legend_text_x = 11;
 
-// Returns: the legend of `labels`, in the order given (repeats are drawn
-// again): (11s + the longest name's width) × ((11·n − 3)·s) pixels.
-// Throws std::invalid_argument when labels is empty, a label is unknown
-// (see label_colour), or scale is outside [1, 64].
-inline canvas legend(std::span<const int> labels, std::int64_t scale = 1) {
-  if (labels.empty()) throw std::invalid_argument("viz::legend: no labels to list");
+struct legend_entry {
+  rgb8 colour;
+  std::string_view name;
+};
+
+// Returns: the legend of `entries`, in the order given:
+// (11s + the longest name's width) × ((11·n − 3)·s) pixels.
+// Throws std::invalid_argument when entries is empty or scale is outside [1, 64].
+inline canvas legend(std::span<const legend_entry> entries, std::int64_t scale = 1) {
+  if (entries.empty()) throw std::invalid_argument("viz::legend: no entries to list");
   std::int64_t text_width = 0;
-  for (const int l : labels) text_width = std::max(text_width, measure_text(label_name(l), scale).width);
-  const auto n = static_cast<std::int64_t>(labels.size());
+  for (const auto& e : entries) text_width = std::max(text_width, measure_text(e.name, scale).width);
+  const auto n = static_cast<std::int64_t>(entries.size());
   canvas out(legend_text_x * scale + text_width, (legend_row * n - 3) * scale);
   for (std::int64_t r = 0; r < n; ++r) {
-    const int l = labels[static_cast<std::size_t>(r)];
-    out.fill_rect(0, r * legend_row * scale, cap_height * scale, cap_height * scale, label_colour(l));
-    draw_text(out, legend_text_x * scale, r * legend_row * scale, label_name(l), colours::text, scale);
+    const auto& e = entries[static_cast<std::size_t>(r)];
+    out.fill_rect(0, r * legend_row * scale, cap_height * scale, cap_height * scale, e.colour);
+    draw_text(out, legend_text_x * scale, r * legend_row * scale, e.name, colours::text, scale);
   }
   return out;
+}
+
+// Returns: the legend of labels (label_colour, label_name), in the order
+// given (repeats are listed again).
+// Throws std::invalid_argument when labels is empty, a label is unknown
+// (see label_colour), or scale is outside [1, 64].
+inline canvas class_legend(std::span<const int> labels, std::int64_t scale = 1) {
+  if (labels.empty()) throw std::invalid_argument("viz::class_legend: no labels to list");
+  std::vector<legend_entry> entries;
+  for (const int l : labels) entries.push_back({label_colour(l), label_name(l)});
+  return legend(entries, scale);
 }
 
 // Returns: the colour map at t: t clamped into [0, 1], 0 the darkest anchor,
