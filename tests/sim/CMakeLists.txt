@@ -1,0 +1,5 @@
+sphereocc_add_test(random_test random_test.cpp)
+sphereocc_add_test(scene_test scene_test.cpp)
+sphereocc_add_test(raycast_test raycast_test.cpp)
+sphereocc_add_test(render_test render_test.cpp)
+sphereocc_add_test(sweep_test sweep_test.cpp)
