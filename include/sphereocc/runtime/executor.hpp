@@ -2,9 +2,10 @@
 // construction), one scratch buffer per thread, the weights of every conv,
 // conv-transpose and linear node packed for the microkernel (at construction
 // for constant weights, once per constant even when nodes share it; per run,
-// into storage reserved at construction, for weights fed as inputs), fresh
-// output tensors per run. A run allocates nothing else (no page faults on the
-// hot path after the first run touched the arena).
+// into storage reserved at construction, for weights fed as inputs), and the
+// outputs: a run hands out the previous run's output storage again when the
+// caller no longer holds any of it, else fresh storage. A run allocates
+// nothing else, so repeated runs fault no new pages in.
 //
 // Peak memory of a run = arena + packed weights + outputs + threads ×
 // scratch, plus the weights the graph's constants view (memory()).
@@ -47,7 +48,7 @@ class executor {
  public:
   // Plans g and allocates the arena and scratch. The graph must outlive the executor.
   explicit executor(const graph& g, thread_pool& pool = default_pool())
-      : graph_(g), pool_(pool), plan_(make_plan(g)), profile_(g.nodes().size()) {
+      : graph_(g), pool_(pool), plan_(make_plan(g)), output_storage_(g.nodes().size()), profile_(g.nodes().size()) {
     arena_ = allocate_storage(static_cast<std::size_t>(plan_.arena_bytes));
     const std::size_t floats = pool.size() * static_cast<std::size_t>(plan_.scratch_floats_per_thread);
     scratch_storage_ = allocate_storage(floats * sizeof(float));
@@ -96,7 +97,12 @@ class executor {
           if (plan_.root[i] == i) values[i] = tensor::view(n.type, n.shape, arena_.get() + plan_.offset[i], n.name);
           break;
         case storage::output:
-          if (plan_.root[i] == i) values[i] = tensor::empty(n.type, n.shape, n.name);
+          if (plan_.root[i] == i) {
+            auto& kept = output_storage_[i];
+            if (!kept || kept.use_count() > 1)
+              kept = allocate_storage(static_cast<std::size_t>(n.shape.numel()) * dtype_size(n.type));
+            values[i] = tensor::view(n.type, n.shape, kept.get(), n.name, kept);
+          }
           break;
       }
       if (plan_.root[i] != i) values[i] = values[plan_.root[i]].reshaped(n.shape);
@@ -381,6 +387,7 @@ class executor {
   rt::plan plan_;
   std::shared_ptr<std::byte> arena_, scratch_storage_, packed_storage_;
   std::span<float> scratch_;
+  std::vector<std::shared_ptr<std::byte>> output_storage_;  // per output root, see the header
   std::vector<kernels::packed_weights> packed_;
   std::vector<bool> repack_;
   std::int64_t packed_bytes_ = 0;
