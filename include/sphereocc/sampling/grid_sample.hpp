@@ -22,6 +22,7 @@
 #include <cmath>
 #include <concepts>
 #include <cstdint>
+#include <limits>
 #include <span>
 
 #include "sphereocc/detail/parallel.hpp"
@@ -56,11 +57,13 @@ struct grid_axis {
   T pixel(T g) const { return align_corners ? (g + 1) * scale : std::fma(g + 1, scale, T(-0.5)); }
 };
 
-// Points per block of the channels-first kernel: its taps (13–17 KiB) stay on
+// Points per block of the channels-first kernel: its taps (8–16 KiB) stay on
 // the stack and in L1 while every channel plane is swept.
 inline constexpr std::int64_t grid_block = 256;
 
-template <edge_rule RX, edge_rule RY, std::floating_point T>
+// Offset is the tap offset type: tap_offset_t<T> (as many lanes as a batch of
+// T, so the sweep gathers) when the plane fits it, else std::int64_t.
+template <edge_rule RX, edge_rule RY, class Offset, std::floating_point T>
 void grid_sample_channels_first(const T* input, const feature_map_shape& s, const T* grid, std::int64_t points,
                                 T* output, const grid_sample_options& o, thread_pool& pool) {
   const grid_axis<T> ax(s.width, o.align_corners), ay(s.height, o.align_corners);
@@ -68,14 +71,12 @@ void grid_sample_channels_first(const T* input, const feature_map_shape& s, cons
   const std::int64_t blocks_per_map = (points + grid_block - 1) / grid_block;
   const bool nearest = o.mode == interpolation::nearest;
   struct scratch {
-    std::int64_t offset[4][grid_block];
-    T weight[4][grid_block];
-    bool valid[4][grid_block];
+    alignas(64) Offset offset[4][grid_block];  // −1: the tap reads nothing
+    alignas(64) T weight[4][grid_block];
   };
   for_each_unit(pool, s.batch * blocks_per_map, [](std::int64_t) { return scratch{}; }, [&](scratch& w, std::int64_t b) {
     auto& offset = w.offset;
     auto& weight = w.weight;
-    auto& valid = w.valid;
     const std::int64_t n = b / blocks_per_map, p0 = (b % blocks_per_map) * grid_block;
     const std::int64_t m = std::min(grid_block, points - p0);
     const T* g = grid + (n * points + p0) * 2;
@@ -83,37 +84,24 @@ void grid_sample_channels_first(const T* input, const feature_map_shape& s, cons
       const T x = ax.pixel(g[2 * j]), y = ay.pixel(g[2 * j + 1]);
       if (nearest) {
         const auto tap = nearest_corner<RX, RY>(x, y, s.width, s.height, 1, s.width, o.align_corners);
-        offset[0][j] = tap.offset;
-        valid[0][j] = tap.valid;
+        offset[0][j] = tap.valid ? static_cast<Offset>(tap.offset) : Offset(-1);
       } else {
         const auto taps = bilinear_corners<RX, RY>(x, y, s.width, s.height, 1, s.width, o.align_corners);
         for (int t = 0; t < 4; ++t) {
-          offset[t][j] = taps.offset[t];
+          offset[t][j] = taps.valid[t] ? static_cast<Offset>(taps.offset[t]) : Offset(-1);
           weight[t][j] = taps.weight[t];
-          valid[t][j] = taps.valid[t];
         }
       }
     }
+    const Offset* const offsets[4] = {offset[0], offset[1], offset[2], offset[3]};
+    const T* const weights[4] = {weight[0], weight[1], weight[2], weight[3]};
     for (std::int64_t c = 0; c < s.channels; ++c) {
       const T* in = input + (n * s.channels + c) * plane;
       T* out = output + (n * s.channels + c) * points + p0;
-      if (nearest) {
-        for (std::int64_t j = 0; j < m; ++j) {
-          const T v = in[offset[0][j]];
-          out[j] = valid[0][j] ? v : T(0);
-        }
-        continue;
-      }
-      for (std::int64_t j = 0; j < m; ++j) {
-        // Unconditional loads (offset 0 when invalid) then a select: the
-        // loop vectorises into gathers and blends.
-        T v[4];
-        for (int t = 0; t < 4; ++t) {
-          const T loaded = in[offset[t][j]];
-          v[t] = valid[t][j] ? loaded : T(0);
-        }
-        out[j] = ((v[0] * weight[0][j] + v[1] * weight[1][j]) + v[2] * weight[2][j]) + v[3] * weight[3][j];
-      }
+      if (nearest)
+        gather_nearest(out, in, offsets[0], m);
+      else
+        gather_bilinear(out, in, offsets, weights, m);
     }
   });
 }
@@ -178,10 +166,15 @@ void grid_sample(std::span<const T> input, const feature_map_shape& shape, std::
     return;
   }
   detail::dispatch_padding(options.padding, [&]<edge_rule RX, edge_rule RY>() {
-    if (options.layout == channel_layout::channels_first)
-      detail::grid_sample_channels_first<RX, RY>(input.data(), shape, grid.data(), points, output.data(), options,
-                                                 pool);
-    else
+    if (options.layout == channel_layout::channels_first) {
+      using narrow = detail::tap_offset_t<T>;
+      if (shape.height * shape.width <= std::numeric_limits<narrow>::max())
+        detail::grid_sample_channels_first<RX, RY, narrow>(input.data(), shape, grid.data(), points, output.data(),
+                                                           options, pool);
+      else
+        detail::grid_sample_channels_first<RX, RY, std::int64_t>(input.data(), shape, grid.data(), points,
+                                                                 output.data(), options, pool);
+    } else
       detail::grid_sample_channels_last<RX, RY>(input.data(), shape, grid.data(), points, output.data(), options,
                                                 pool);
   });

@@ -16,14 +16,10 @@
 #include <vector>
 
 #include "sphereocc/detail/simd.hpp"
+#include "sphereocc/sampling/detail/lanes.hpp"
 #include "sphereocc/sampling/detail/taps.hpp"
 
 namespace sphereocc::detail {
-
-// Offsets of the fast path: as wide as T, so that a batch of offsets has as
-// many lanes as a batch of T (the path is taken only when they fit).
-template <class T>
-using tap_offset_t = std::conditional_t<sizeof(T) == 4, std::int32_t, std::int64_t>;
 
 // Per-slot constants of the level a slot samples, structure of arrays. Slot
 // s = (m · L + l) · P + p of a query; base is the element offset of head m's

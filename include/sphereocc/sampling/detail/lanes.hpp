@@ -1,6 +1,8 @@
-// Vector loops over a contiguous run of channels, the inner loops of the
-// channels-last samplers: one xsimd batch expression each, with a scalar tail
-// (and only the scalar loop when SPHEREOCC_HAS_SIMD is 0).
+// Vector loops of the samplers: over a contiguous run of channels (the inner
+// loops of the channels-last samplers) or over the points of one channel
+// plane (channels-first grid_sample, gathering). One xsimd batch expression
+// each, with a scalar tail (and only the scalar loop when SPHEREOCC_HAS_SIMD
+// is 0).
 #pragma once
 
 #include <array>
@@ -12,6 +14,93 @@
 #include "sphereocc/detail/simd.hpp"
 
 namespace sphereocc::detail {
+
+// Offsets of the gathering loops: as wide as T, so that a batch of offsets has
+// as many lanes as a batch of T (callers take them only where offsets fit).
+template <class T>
+using tap_offset_t = std::conditional_t<sizeof(T) == 4, std::int32_t, std::int64_t>;
+
+#if SPHEREOCC_HAS_SIMD
+// Returns: base[index[i]] in lane i. The hardware gather where the default
+// architecture has one: xsimd 8.1's batch::gather misses its own AVX2 and
+// AVX-512 overloads (their template parameters do not take its explicit
+// arguments) and inserts lane by lane, which measured 10× slower than the
+// scalar loop here.
+template <class T>
+inline xsimd::batch<T> gather_lanes(const T* base, const xsimd::batch<tap_offset_t<T>>& index) {
+  static_assert(sizeof(T) == 4 || sizeof(T) == 8);
+#if XSIMD_WITH_AVX512F
+  if constexpr (sizeof(T) == 4)
+    return _mm512_i32gather_ps(index, base, 4);
+  else
+    return _mm512_i64gather_pd(index, base, 8);
+#elif XSIMD_WITH_AVX2
+  if constexpr (sizeof(T) == 4)
+    return _mm256_i32gather_ps(base, index, 4);
+  else
+    return _mm256_i64gather_pd(base, index, 8);
+#else
+  return xsimd::batch<T>::gather(base, index);
+#endif
+}
+#endif
+
+// out[j] = ((v0·w0 + v1·w1) + v2·w2) + v3·w3 for j < n, where v_t =
+// plane[offset[t][j]], or 0 where offset[t][j] < 0 (such a tap is never read,
+// so NaN or Inf cannot leak from it). The order and association are
+// blend_taps', lane by lane and in the scalar tail alike. Offsets of type
+// tap_offset_t<T> gather a batch of points at once.
+template <class T, class Offset>
+inline void gather_bilinear(T* out, const T* plane, const Offset* const offset[4], const T* const weight[4],
+                            std::int64_t n) {
+  std::int64_t j = 0;
+#if SPHEREOCC_HAS_SIMD
+  if constexpr (std::is_same_v<Offset, tap_offset_t<T>>) {
+    using batch = xsimd::batch<T>;
+    using ibatch = xsimd::batch<Offset>;
+    static_assert(batch::size == ibatch::size);
+    constexpr auto width = static_cast<std::int64_t>(batch::size);
+    const ibatch first(0);
+    const batch zero(T(0));
+    for (; j + width <= n; j += width) {
+      batch v[4];
+      for (int t = 0; t < 4; ++t) {
+        const ibatch i = ibatch::load_unaligned(offset[t] + j);
+        const auto read = xsimd::bool_cast(i >= first);
+        v[t] = xsimd::select(read, gather_lanes(plane, xsimd::max(i, first)), zero);
+      }
+      const batch w0 = batch::load_unaligned(weight[0] + j), w1 = batch::load_unaligned(weight[1] + j);
+      const batch w2 = batch::load_unaligned(weight[2] + j), w3 = batch::load_unaligned(weight[3] + j);
+      (((v[0] * w0 + v[1] * w1) + v[2] * w2) + v[3] * w3).store_unaligned(out + j);
+    }
+  }
+#endif
+  for (; j < n; ++j) {
+    T v[4];
+    for (int t = 0; t < 4; ++t) v[t] = offset[t][j] >= 0 ? plane[offset[t][j]] : T(0);
+    out[j] = ((v[0] * weight[0][j] + v[1] * weight[1][j]) + v[2] * weight[2][j]) + v[3] * weight[3][j];
+  }
+}
+
+// out[j] = plane[offset[j]], or 0 where offset[j] < 0 (never read), j < n.
+template <class T, class Offset>
+inline void gather_nearest(T* out, const T* plane, const Offset* offset, std::int64_t n) {
+  std::int64_t j = 0;
+#if SPHEREOCC_HAS_SIMD
+  if constexpr (std::is_same_v<Offset, tap_offset_t<T>>) {
+    using batch = xsimd::batch<T>;
+    using ibatch = xsimd::batch<Offset>;
+    constexpr auto width = static_cast<std::int64_t>(batch::size);
+    const ibatch first(0);
+    for (; j + width <= n; j += width) {
+      const ibatch i = ibatch::load_unaligned(offset + j);
+      xsimd::select(xsimd::bool_cast(i >= first), gather_lanes(plane, xsimd::max(i, first)), batch(T(0)))
+          .store_unaligned(out + j);
+    }
+  }
+#endif
+  for (; j < n; ++j) out[j] = offset[j] >= 0 ? plane[offset[j]] : T(0);
+}
 
 // out[c] = (((v0·w0 + v1·w1) + v2·w2) + v3·w3) · scale for c < n, where
 // v_t = rows[t][c] if valid[t], else 0 (the four bilinear taps in PyTorch's
