@@ -1,0 +1,177 @@
+// One simulated frame: a generated scene, its ERP image, a LiDAR sweep, the
+// SurroundOcc-format ground truth voxelised from the sweep, and the files
+// that hold them.
+//
+// Frames: the scene's (sim/scene.hpp): LiDAR and camera at the origin, the
+// ground sensor_height below. The ground truth uses SPEC §3's default grid
+// (occupancy_grid: 200 × 200 × 16 voxels of 0.5 m over [−50, 50]² × [−5, 3])
+// and grid/voxelize.hpp's vote (most frequent label, ties to the smaller id).
+//
+// Files written by write_frame into a directory (created if missing; existing
+// files of these names are replaced, each through a temporary file):
+//   image.png     the ERP image, 8-bit RGB, camera.height × camera.width
+//   classes.png   the class of every pixel, 8-bit grey, 0 = sky or masked
+//   points.bin    the sweep, float32 little-endian x, y, z, intensity (KITTI)
+//   points.label  one uint32 little-endian unified class id per point, in the
+//                 order of points.bin (SemanticKITTI's layout; upper 16 bits 0)
+//   gt.npy        int64 (N, 4) rows [i, j, k, label] of the occupied voxels,
+//                 voxel indices, dense order (SurroundOcc's GT; no row has
+//                 label 0, its "ignore", since every point has a class)
+//   scene.json    seed, category, camera, LiDAR, grid, counts and file names
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "sphereocc/detail/json.hpp"
+#include "sphereocc/detail/parallel.hpp"
+#include "sphereocc/geometry/erp.hpp"
+#include "sphereocc/geometry/fov.hpp"
+#include "sphereocc/grid/sparse.hpp"
+#include "sphereocc/grid/voxel_grid.hpp"
+#include "sphereocc/grid/voxelize.hpp"
+#include "sphereocc/io/detail/file.hpp"
+#include "sphereocc/io/error.hpp"
+#include "sphereocc/io/image.hpp"
+#include "sphereocc/io/npy.hpp"
+#include "sphereocc/io/png.hpp"
+#include "sphereocc/io/point_cloud.hpp"
+#include "sphereocc/sim/raycast.hpp"
+#include "sphereocc/sim/render.hpp"
+#include "sphereocc/sim/scene.hpp"
+#include "sphereocc/sim/sweep.hpp"
+#include "sphereocc/taxonomy/scene_taxonomy.hpp"
+
+namespace sphereocc::sim {
+
+// The "format" member of scene.json, and its version.
+inline constexpr std::string_view frame_json_format = "sphereocc-sim-frame";
+inline constexpr int frame_json_version = 1;
+
+struct frame_options {
+  std::uint64_t seed = 0;
+  scene_kind kind = scene_kind::urban;
+  scene_options scene{};
+  erp_camera camera = erp_camera::spheriverse();
+  render_options render{};
+  lidar_options lidar{};
+};
+
+struct frame {
+  synthetic_scene scene;
+  rendering view;
+  lidar_sweep sweep;
+  voxelization ground_truth;          // dense [x][y][z] labels and the point counts
+  std::vector<std::int64_t> gt_rows;  // SurroundOcc sparse rows [i, j, k, label], 4 per voxel
+};
+
+// Returns: the frame of `options`: the same options give the same frame,
+// whatever the pool's thread count.
+// Throws std::invalid_argument as generate_scene, render_erp and simulate_lidar.
+inline frame simulate_frame(const frame_options& options, thread_pool& pool = default_pool()) {
+  frame f;
+  f.scene = generate_scene(options.seed, options.kind, options.scene);
+  const raycaster rc(f.scene);
+  f.view = render_erp(rc, options.camera, options.render, pool);
+  f.sweep = simulate_lidar(rc, options.lidar, pool);
+  const occupancy_grid grid;
+  f.ground_truth = voxelize(grid, std::span<const float>(f.sweep.points), 4, std::span<const std::uint8_t>(f.sweep.labels),
+                            {}, pool);
+  f.gt_rows = dense_to_sparse(grid, f.ground_truth.labels);
+  return f;
+}
+
+namespace detail {
+inline sphereocc::detail::json_array json_triple(double a, double b, double c) { return {a, b, c}; }
+
+inline sphereocc::detail::json_value frame_json(const frame& f, const frame_options& o) {
+  using sphereocc::detail::json_array;
+  using sphereocc::detail::json_object;
+  using sphereocc::detail::json_value;
+  const occupancy_grid grid;
+  const auto& cat = scene_category_by_id(scene_kind_category(o.kind));
+  json_object camera{{"model", "erp"},
+                     {"width", o.camera.width},
+                     {"height", o.camera.height},
+                     {"phi_min", o.camera.phi_min},
+                     {"phi_max", o.camera.phi_max},
+                     {"origin", json_triple(0, 0, 0)},
+                     {"pixel_centres", "(j + 0.5, i + 0.5)"}};
+  if (o.render.fov)
+    camera.emplace_back("fov", json_object{{"horizontal_deg", o.render.fov->horizontal_deg},
+                                           {"vertical_deg", o.render.fov->vertical_deg}});
+  else
+    camera.emplace_back("fov", json_value());
+  const auto& p = o.lidar.pattern;
+  json_object lidar{{"origin", json_triple(0, 0, 0)},
+                    {"beams", p.beams},
+                    {"min_elevation_deg", p.min_elevation_deg},
+                    {"max_elevation_deg", p.max_elevation_deg},
+                    {"azimuth_step_deg", p.azimuth_step_deg},
+                    {"min_range", o.lidar.min_range},
+                    {"max_range", o.lidar.max_range},
+                    {"rays", f.sweep.total_rays},
+                    {"points", f.sweep.size()},
+                    {"misses", f.sweep.misses}};
+  json_object grid_json{{"extents", json_array{grid.extent(0), grid.extent(1), grid.extent(2)}},
+                        {"min", json_triple(grid.range().min[0], grid.range().min[1], grid.range().min[2])},
+                        {"max", json_triple(grid.range().max[0], grid.range().max[1], grid.range().max[2])},
+                        {"voxel_size", json_triple(grid.voxel_size()[0], grid.voxel_size()[1], grid.voxel_size()[2])},
+                        {"occupied_voxels", f.gt_rows.size() / 4},
+                        {"points_in_grid", f.ground_truth.in_grid},
+                        {"points_outside", f.ground_truth.outside}};
+  json_array class_list;
+  for (const auto& c : unified_classes)
+    class_list.push_back(json_object{{"id", c.id},
+                                     {"name", std::string(c.name)},
+                                     {"colour", json_array{int{c.colour.r}, int{c.colour.g}, int{c.colour.b}}}});
+  return json_object{
+      {"format", std::string(frame_json_format)},
+      {"version", frame_json_version},
+      {"seed", o.seed},
+      {"category", std::string(scene_kind_name(o.kind))},
+      {"category_id", cat.id},
+      {"category_name", std::string(cat.name)},
+      {"frame", "LiDAR: x forward, y left, z up, metres; camera and LiDAR at the origin"},
+      {"sensor_height", o.scene.sensor_height},
+      {"ground_z", f.scene.ground_z},
+      {"primitives", f.scene.primitives.size()},
+      {"camera", camera},
+      {"lidar", lidar},
+      {"grid", grid_json},
+      {"classes", class_list},
+      {"files", json_object{{"image", "image.png"},
+                            {"classes", "classes.png"},
+                            {"points", "points.bin"},
+                            {"labels", "points.label"},
+                            {"ground_truth", "gt.npy"}}}};
+}
+}  // namespace detail
+
+// Writes the files of the header into `dir`.
+// Throws io::io_error naming the file or directory that cannot be written.
+inline void write_frame(const std::filesystem::path& dir, const frame& f, const frame_options& options) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec || !std::filesystem::is_directory(dir))
+    throw io::io_error(dir.string(), "cannot create the output directory" + (ec ? ": " + ec.message() : std::string()));
+  io::write_png(dir / "image.png", f.view.image);
+  io::write_png(dir / "classes.png",
+                io::image{f.view.image.width, f.view.image.height, 1, f.view.classes});
+  io::write_point_cloud_bin(dir / "points.bin", io::point_cloud{f.sweep.points, io::kitti_floats_per_point});
+  const std::vector<std::uint32_t> labels(f.sweep.labels.begin(), f.sweep.labels.end());
+  const std::array<std::span<const std::byte>, 1> label_bytes{std::as_bytes(std::span(labels))};
+  io::detail::write_file(dir / "points.label", label_bytes);
+  const std::array<std::int64_t, 2> shape{static_cast<std::int64_t>(f.gt_rows.size() / 4), 4};
+  io::write_npy(dir / "gt.npy", std::span<const std::int64_t>(shape), std::span<const std::int64_t>(f.gt_rows));
+  const std::string text = sphereocc::detail::json_text(detail::frame_json(f, options));
+  const std::array<std::span<const std::byte>, 1> json_bytes{std::as_bytes(std::span(text))};
+  io::detail::write_file(dir / "scene.json", json_bytes);
+}
+
+}  // namespace sphereocc::sim
