@@ -6,3 +6,6 @@
 #include "sphereocc/viz/canvas.hpp"
 #include "sphereocc/viz/font.hpp"
 #include "sphereocc/viz/palette.hpp"
+#include "sphereocc/viz/bev.hpp"
+#include "sphereocc/viz/erp_overlay.hpp"
+#include "sphereocc/viz/gate_map.hpp"

@@ -91,10 +91,10 @@ TEST_CASE("a canvas from an io::image: grey replicated, alpha dropped") {
   CHECK(rgba.at(0, 0) == rgb8{1, 2, 3});
 }
 
-TEST_CASE("stack places parts with the gap between them, centred across") {
+TEST_CASE("stack places parts with the gap between them, centred or at the start across") {
   const auto a = random_canvas(5, 3, 1), b = random_canvas(2, 8, 2), c = random_canvas(4, 4, 3);
   const std::array parts{a, b, c};
-  const auto h = viz::hstack(parts, 3, black);
+  const auto h = viz::stack(parts, viz::axis::horizontal, 3, viz::alignment::centre, black);
   CHECK(h.width() == 5 + 2 + 4 + 2 * 3);
   CHECK(h.height() == 8);
   CHECK(sphereocc::test::contains_at(h, a, 0, (8 - 3) / 2));
@@ -103,12 +103,21 @@ TEST_CASE("stack places parts with the gap between them, centred across") {
   CHECK(h.at(5, 0) == black);  // the gap
   CHECK(h.at(7, 0) == black);
 
-  const auto v = viz::vstack(parts, 0, black);
+  const auto v = viz::stack(parts, viz::axis::vertical, 0, viz::alignment::centre, black);
   CHECK(v.width() == 5);
   CHECK(v.height() == 3 + 8 + 4);
   CHECK(sphereocc::test::contains_at(v, a, 0, 0));
   CHECK(sphereocc::test::contains_at(v, b, 1, 3));
   CHECK(sphereocc::test::contains_at(v, c, 0, 11));
+
+  // Aligned at the start: top edges (horizontal), left edges (vertical).
+  const auto ht = viz::hstack(parts, 3, viz::alignment::start);
+  CHECK(sphereocc::test::contains_at(ht, a, 0, 0));
+  CHECK(sphereocc::test::contains_at(ht, c, 13, 0));
+  CHECK(ht.at(0, 7) == viz::colours::background);
+  const auto vt = viz::vstack(parts, 1, viz::alignment::start);
+  CHECK(sphereocc::test::contains_at(vt, b, 0, 4));
+  CHECK(vt.at(4, 4) == viz::colours::background);
 
   const auto p = viz::pad(a, 2, blue);
   CHECK(p.width() == 9);

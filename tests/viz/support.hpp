@@ -56,3 +56,14 @@ inline std::ostream& operator<<(std::ostream& os, const rgb8& c) {
   return os << "rgb(" << int(c.r) << ", " << int(c.g) << ", " << int(c.b) << ")";
 }
 }  // namespace sphereocc
+
+namespace sphereocc::test {
+// Returns: the first offset (x, y), row by row, at which `part` appears in
+// `whole`, or (-1, -1).
+inline std::pair<std::int64_t, std::int64_t> find_in(const viz::canvas& whole, const viz::canvas& part) {
+  for (std::int64_t y = 0; y + part.height() <= whole.height(); ++y)
+    for (std::int64_t x = 0; x + part.width() <= whole.width(); ++x)
+      if (contains_at(whole, part, x, y)) return {x, y};
+  return {-1, -1};
+}
+}  // namespace sphereocc::test

@@ -133,15 +133,17 @@ class canvas {
 };
 
 enum class axis { horizontal, vertical };
+// Where a part sits across the stacking direction: at the top or left edge, or centred.
+enum class alignment { start, centre };
 
 // Returns: the parts side by side (horizontal: left to right) or one above
 // the other (vertical: top to bottom), `gap` pixels of background between
-// neighbours and none around; each part is centred across the stacking
-// direction at offset floor((size − part size) / 2).
+// neighbours and none around; across the stacking direction each part is at
+// offset 0 (start) or floor((size − part size) / 2) (centre).
 // Throws std::invalid_argument when parts is empty, gap < 0, or the result
 // would exceed max_canvas_dimension.
 inline canvas stack(std::span<const canvas> parts, axis direction, std::int64_t gap = 8,
-                    rgb8 background = colours::background) {
+                    alignment align = alignment::centre, rgb8 background = colours::background) {
   if (parts.empty()) throw std::invalid_argument("viz::stack: no canvases to stack");
   if (gap < 0) throw std::invalid_argument("viz::stack: negative gap " + std::to_string(gap));
   const bool across = direction == axis::horizontal;
@@ -156,22 +158,23 @@ inline canvas stack(std::span<const canvas> parts, axis direction, std::int64_t 
   canvas out(across ? along : thick, across ? thick : along, background);
   std::int64_t at = 0;
   for (const canvas& p : parts) {
+    const std::int64_t offset = align == alignment::start ? 0 : (thick - (across ? p.height() : p.width())) / 2;
     if (across) {
-      out.draw(p, at, (thick - p.height()) / 2);
+      out.draw(p, at, offset);
       at += p.width() + gap;
     } else {
-      out.draw(p, (thick - p.width()) / 2, at);
+      out.draw(p, offset, at);
       at += p.height() + gap;
     }
   }
   return out;
 }
 
-inline canvas hstack(std::span<const canvas> parts, std::int64_t gap = 8, rgb8 background = colours::background) {
-  return stack(parts, axis::horizontal, gap, background);
+inline canvas hstack(std::span<const canvas> parts, std::int64_t gap = 8, alignment align = alignment::centre) {
+  return stack(parts, axis::horizontal, gap, align);
 }
-inline canvas vstack(std::span<const canvas> parts, std::int64_t gap = 8, rgb8 background = colours::background) {
-  return stack(parts, axis::vertical, gap, background);
+inline canvas vstack(std::span<const canvas> parts, std::int64_t gap = 8, alignment align = alignment::centre) {
+  return stack(parts, axis::vertical, gap, align);
 }
 
 // Returns: c with a border of `margin` pixels of `background` on every side.
