@@ -46,6 +46,7 @@
 #include <sphereocc/io/npy.hpp>
 #include <sphereocc/io/npz.hpp>
 #include <sphereocc/io/occ3d.hpp>
+#include <sphereocc/metrics/report.hpp>
 #include <sphereocc/metrics/serialize.hpp>
 
 namespace {
@@ -299,44 +300,6 @@ class progress_bar {
   std::chrono::steady_clock::time_point last_{};
 };
 
-std::string percent(double fraction) {
-  if (std::isnan(fraction)) return "   -  ";
-  char buffer[32];
-  std::snprintf(buffer, sizeof buffer, "%6.2f", 100 * fraction);
-  return buffer;
-}
-
-// Prints the paper-style table: per-class IoU, mIoU, GeoIoU, then partitions.
-void print_report(const occupancy_accumulator& acc, const std::string& title) {
-  const protocol_spec& p = acc.protocol();
-  const iou_figures all = evaluate_iou(acc.counts().overall, p);
-  std::printf("%s: %s protocol, %lld frames\n\n", title.c_str(), std::string(protocol_name(p.kind)).c_str(),
-              static_cast<long long>(acc.frames()));
-  std::printf("%-24s %7s\n", "class", "IoU %");
-  for (std::size_t c = 0; c < all.iou.size(); ++c)
-    std::printf("%-24s %7s\n", p.class_names[c].c_str(), percent(all.iou[c]).c_str());
-  std::printf("%-24s %7s\n%-24s %7s\n", "mIoU", percent(all.miou).c_str(), "GeoIoU", percent(all.geo_iou).c_str());
-  auto section = [&](const char* heading, const std::vector<named_matrix>& entries) {
-    if (entries.empty()) return;
-    std::printf("\n%-24s %7s %7s %7s\n", heading, "frames", "mIoU", "GeoIoU");
-    for (const auto& e : entries) {
-      const iou_figures f = evaluate_iou(e.confusion, p);
-      std::printf("%-24s %7lld %7s %7s\n", e.name.c_str(), static_cast<long long>(e.frames), percent(f.miou).c_str(),
-                  percent(f.geo_iou).c_str());
-    }
-  };
-  section("azimuth (deg)", acc.counts().azimuth);
-  section("vertical (layers)", acc.counts().vertical);
-  section("reduced FoV (region)", acc.counts().fov);
-  std::vector<named_matrix> categories, scenes;
-  for (auto& c : acc.scene_categories())
-    if (c.frames > 0) categories.push_back(std::move(c));
-  for (const auto& s : acc.counts().scenes)
-    if (s.frames > 0) scenes.push_back(s);
-  section("scene (major)", categories);
-  section("scene (fine)", scenes);
-}
-
 // Writes text to path through a temporary file, so that a failed run leaves
 // no half-written report.
 void write_file(const std::string& path, const std::string& text) {
@@ -406,7 +369,7 @@ int evaluate(const options& o) {
   std::string title = "sphereocc-eval";
   if (o.shards > 1) title += " (shard " + std::to_string(o.shard) + "/" + std::to_string(o.shards) + ")";
   if (!o.json.empty()) write_file(o.json, to_json(accs[0]));
-  print_report(accs[0], title);
+  std::fputs(report_text(accs[0], title).c_str(), stdout);
   return 0;
 }
 
@@ -434,7 +397,7 @@ int merge(int argc, char** argv) {
     }
   }
   write_file(out, to_json(total));
-  print_report(total, "sphereocc-eval merge of " + std::to_string(inputs.size()) + " reports");
+  std::fputs(report_text(total, "sphereocc-eval merge of " + std::to_string(inputs.size()) + " reports").c_str(), stdout);
   return 0;
 }
 

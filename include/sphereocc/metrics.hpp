@@ -7,4 +7,5 @@
 #include "sphereocc/metrics/occupancy_accumulator.hpp"
 #include "sphereocc/metrics/partitions.hpp"
 #include "sphereocc/metrics/protocol.hpp"
+#include "sphereocc/metrics/report.hpp"
 #include "sphereocc/metrics/serialize.hpp"
