@@ -70,3 +70,26 @@ TEST_CASE("point cloud files of the wrong size or record are rejected") {
   require_io_error([&] { io::write_point_cloud_bin(dir / "w.bin", broken); }, (dir / "w.bin").string(),
                    "7 values are not whole points of 4 floats");
 }
+
+TEST_CASE("SemanticKITTI .label files: semantic label in the lower 16 bits") {
+  sphereocc::test::scratch_dir dir;
+  // Hand-made little-endian uint32s: 0x00050009 (instance 5, label 9), 0x0000ffff, 0x12340001.
+  const auto made = dir / "made.label";
+  sphereocc::test::write_bytes(made, sphereocc::test::to_bytes(std::string("\x09\x00\x05\x00\xff\xff\x00\x00\x01\x00\x34\x12", 12)));
+  CHECK(io::read_point_labels(made) == std::vector<std::uint16_t>{9, 0xffff, 1});
+
+  const std::vector<std::uint8_t> labels{0, 1, 9, 255};
+  const auto written = dir / "w.label";
+  io::write_point_labels(written, labels);
+  CHECK(sphereocc::test::file_bytes(written) ==
+        sphereocc::test::to_bytes(std::string("\0\0\0\0\x01\0\0\0\x09\0\0\0\xff\0\0\0", 16)));
+  CHECK(io::read_point_labels(written) == std::vector<std::uint16_t>{0, 1, 9, 255});
+
+  const auto empty = dir / "empty.label";
+  io::write_point_labels(empty, {});
+  CHECK(io::read_point_labels(empty).empty());
+  const auto odd = dir / "odd.label";
+  sphereocc::test::write_bytes(odd, std::vector<std::byte>(6));
+  require_io_error([&] { (void)io::read_point_labels(odd); }, odd.string(), "size 6 bytes is not a multiple of the 4-byte label");
+  require_io_error([&] { (void)io::read_point_labels(dir / "none.label"); }, (dir / "none.label").string(), "cannot open");
+}

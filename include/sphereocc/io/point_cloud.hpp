@@ -5,10 +5,15 @@
 // (x, y, z, intensity, ring index). Coordinates in the sensor frame, metres.
 // Values are not checked: NaN and Inf are returned as stored (the geometry
 // functions define what they do with them).
+//
+// Per-point labels as SemanticKITTI .label files: no header; one
+// little-endian uint32 per point, in the order of the points: the lower 16
+// bits are the semantic label, the upper 16 the instance id.
 #pragma once
 
 #include <array>
 #include <cstddef>
+#include <cstdint>
 #include <cstring>
 #include <filesystem>
 #include <span>
@@ -67,6 +72,30 @@ inline void write_point_cloud_bin(const std::filesystem::path& path, const point
                                       std::to_string(cloud.floats_per_point) + " floats");
   }
   const std::array<std::span<const std::byte>, 1> pieces{std::as_bytes(std::span(cloud.values))};
+  detail::write_file(path, pieces);
+}
+
+// Reads a SemanticKITTI .label file; an empty file holds 0 labels.
+// Returns: the semantic label (lower 16 bits) of every point; instance ids
+// are dropped.
+// Throws: io_error naming the file when it cannot be read or its size is not
+// a multiple of 4 bytes.
+inline std::vector<std::uint16_t> read_point_labels(const std::filesystem::path& path) {
+  const detail::mapped_file file(path);
+  const auto bytes = file.bytes();
+  if (bytes.size() % sizeof(std::uint32_t) != 0)
+    throw io_error(path.string(), "size " + std::to_string(bytes.size()) + " bytes is not a multiple of the 4-byte label");
+  std::vector<std::uint32_t> raw(bytes.size() / sizeof(std::uint32_t));
+  if (!bytes.empty()) std::memcpy(raw.data(), bytes.data(), bytes.size());
+  return {raw.begin(), raw.end()};  // the conversion keeps the lower 16 bits
+}
+
+// Writes semantic labels as a SemanticKITTI .label file, instance ids 0
+// (through a temporary file, renamed).
+// Throws: io_error naming the file when it cannot be written.
+inline void write_point_labels(const std::filesystem::path& path, std::span<const std::uint8_t> labels) {
+  const std::vector<std::uint32_t> raw(labels.begin(), labels.end());
+  const std::array<std::span<const std::byte>, 1> pieces{std::as_bytes(std::span(raw))};
   detail::write_file(path, pieces);
 }
 
