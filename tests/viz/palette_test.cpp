@@ -75,6 +75,13 @@ TEST_CASE("the class legend lists exactly the labels asked, in order, swatch and
   CHECK(sphereocc::test::contains_at(l, viz::text_canvas("two"), 11, 11));
 }
 
+TEST_CASE("scale_colour darkens by a clamped factor") {
+  CHECK(viz::scale_colour({200, 101, 3}, 0.5) == rgb8{100, 51, 2});  // rounded half away from zero
+  CHECK(viz::scale_colour({200, 101, 3}, 2.0) == rgb8{200, 101, 3});
+  CHECK(viz::scale_colour({200, 101, 3}, -1.0) == rgb8{0, 0, 0});
+  CHECK(viz::scale_colour({200, 101, 3}, std::nan("")) == rgb8{0, 0, 0});
+}
+
 TEST_CASE("the colour map runs through its anchors, clamps, and marks NaN") {
   CHECK(viz::colour_map(0.0) == rgb8{68, 1, 84});
   CHECK(viz::colour_map(1.0) == rgb8{253, 231, 37});

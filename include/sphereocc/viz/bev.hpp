@@ -129,9 +129,7 @@ inline canvas bev(std::span<const std::uint8_t> labels, const voxel_grid<>& grid
     const rgb8 colour = label_colour(top.label[static_cast<std::size_t>(c)]);
     const std::int64_t k = top.height[static_cast<std::size_t>(c)];
     if (!options.height_shade || k < 0) return colour;
-    const double f = 0.55 + 0.45 * static_cast<double>(k) / top_k;
-    const auto shade = [f](std::uint8_t v) { return static_cast<std::uint8_t>(std::lround(f * v)); };
-    return rgb8{shade(colour.r), shade(colour.g), shade(colour.b)};
+    return scale_colour(colour, 0.55 + 0.45 * static_cast<double>(k) / top_k);
   });
 }
 

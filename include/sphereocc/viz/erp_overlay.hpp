@@ -116,11 +116,7 @@ inline erp_overlay overlay_points(const canvas& erp, const erp_camera& camera, s
   for (const dot& d : dots) {
     const int label = labels.empty() ? 0 : labels[d.point];
     rgb8 c = label == empty_label ? colours::unlabelled : label_colour(label);
-    if (options.depth_shade) {
-      const double f = 1 - 0.6 * std::min(d.range / options.shade_range, 1.0);
-      const auto shade = [f](std::uint8_t v) { return static_cast<std::uint8_t>(std::lround(f * v)); };
-      c = {shade(c.r), shade(c.g), shade(c.b)};
-    }
+    if (options.depth_shade) c = scale_colour(c, 1 - 0.6 * std::min(d.range / options.shade_range, 1.0));
     for (std::int64_t dy = -r; dy <= r; ++dy)
       for (std::int64_t dx = -r; dx <= r; ++dx) out.image.set(((d.column + dx) % w + w) % w, d.row + dy, c);
   }

@@ -40,6 +40,17 @@
 
 namespace sphereocc::viz {
 
+namespace detail {
+// The bins of the header comment; the heat map's polar layout uses the same ones.
+inline std::int64_t azimuth_bin(double theta, std::int64_t bins) {
+  const auto a = static_cast<std::int64_t>(std::floor((theta + std::numbers::pi) / (2 * std::numbers::pi) * static_cast<double>(bins)));
+  return a >= bins ? 0 : a;  // θ = π is θ = −π
+}
+inline std::int64_t range_bin(double rho, double max_range, std::int64_t bins) {
+  return static_cast<std::int64_t>(std::floor(rho / max_range * static_cast<double>(bins)));
+}
+}  // namespace detail
+
 struct gate_binning {
   std::int64_t azimuth_bins = 72;  // 5° each
   std::int64_t range_bins = 40;
@@ -94,15 +105,12 @@ inline gate_bins bin_gate(std::span<const float> gate, const voxel_grid<>& grid,
       if (finite == 0) continue;
       const auto centre = grid.voxel_centre({i, j, 0});
       const double rho = std::hypot(centre[0], centre[1]);
-      const auto rb = static_cast<std::int64_t>(std::floor(rho / out.max_range * static_cast<double>(out.range_bins)));
+      const std::int64_t rb = detail::range_bin(rho, out.max_range, out.range_bins);
       if (rb >= out.range_bins) {
         ++out.beyond;
         continue;
       }
-      const double theta = std::atan2(centre[1], centre[0]);
-      auto ab = static_cast<std::int64_t>(
-          std::floor((theta + std::numbers::pi) / (2 * std::numbers::pi) * static_cast<double>(out.azimuth_bins)));
-      if (ab >= out.azimuth_bins) ab = 0;  // θ = π is θ = −π
+      const std::int64_t ab = detail::azimuth_bin(std::atan2(centre[1], centre[0]), out.azimuth_bins);
       const auto b = static_cast<std::size_t>(rb * out.azimuth_bins + ab);
       sum[b] += column_sum / static_cast<double>(finite);
       ++out.columns[b];
@@ -177,11 +185,8 @@ inline canvas gate_heatmap(const gate_bins& bins, const gate_map_options& option
       // Pixel centre → (x, y): up is +x, left is +y.
       const double x = (static_cast<double>(radius - py) - 0.5) * metres_per_pixel;
       const double y = (static_cast<double>(radius - px) - 0.5) * metres_per_pixel;
-      const auto r = static_cast<std::int64_t>(std::floor(std::hypot(x, y) / bins.max_range * static_cast<double>(r_n)));
-      if (r >= r_n) continue;
-      auto a = static_cast<std::int64_t>(
-          std::floor((std::atan2(y, x) + std::numbers::pi) / (2 * std::numbers::pi) * static_cast<double>(a_n)));
-      out.set(px, py, colour(a >= a_n ? 0 : a, r));
+      const std::int64_t r = detail::range_bin(std::hypot(x, y), bins.max_range, r_n);
+      if (r < r_n) out.set(px, py, colour(detail::azimuth_bin(std::atan2(y, x), a_n), r));
     }
   return out;
 }

@@ -56,6 +56,14 @@ inline std::string_view label_name(int label) {
   return unified_class_by_id(label).name;
 }
 
+// Returns: c darkened by f: every channel times f, rounded; f is clamped
+// into [0, 1] and NaN taken as 0 (black). The shading of depth and height.
+inline rgb8 scale_colour(rgb8 c, double f) {
+  f = std::isnan(f) ? 0.0 : std::clamp(f, 0.0, 1.0);
+  const auto scale = [f](std::uint8_t v) { return static_cast<std::uint8_t>(std::lround(f * v)); };
+  return {scale(c.r), scale(c.g), scale(c.b)};
+}
+
 // The nine unified classes, the legend's default.
 inline constexpr std::array<int, 9> all_classes{1, 2, 3, 4, 5, 6, 7, 8, 9};
 
