@@ -87,16 +87,13 @@ int main(int argc, char** argv) {
       io::write_npy<float>(args["--logits"], logits_shape, l.values<float>());
     }
 
-    std::map<std::string, double> stages;
-    const auto& nodes = net.graph().nodes();
-    for (std::size_t i = 0; i < nodes.size(); ++i) stages[model::stage_of(nodes[i].name)] += net.executor().profile()[i].seconds;
     std::printf("sphereocc-run: %s -> %s (%lld x %lld x %lld voxels), %zu threads\n", args["--image"].c_str(),
                 args["--out"].c_str(), static_cast<long long>(out[0]), static_cast<long long>(out[1]),
                 static_cast<long long>(out[2]), threads);
     std::printf("  weights: %s%s\n", model::network::provenance_of(weights).c_str(),
                 model::network::trained(weights) ? "" : " -- not known to be trained: the labels are no prediction");
     std::printf("  load and plan  %9.1f ms\n", std::chrono::duration<double>(t1 - t0).count() * 1e3);
-    for (const auto& [stage, s] : stages) std::printf("  %-14s %9.1f ms\n", stage.c_str(), s * 1e3);
+    for (const auto& [stage, s] : net.stage_seconds()) std::printf("  %-14s %9.1f ms\n", stage.c_str(), s * 1e3);
     std::printf("  forward total  %9.1f ms\n", std::chrono::duration<double>(t2 - t1).count() * 1e3);
     if (profile) std::printf("\n%s", net.executor().profile_table().c_str());
   } catch (const std::exception& e) {

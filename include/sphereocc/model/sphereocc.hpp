@@ -103,6 +103,18 @@ class network {
   static bool trained(const rt::weight_store& weights) { return provenance_of(weights).rfind("converted", 0) == 0; }
 
   const config& configuration() const { return config_; }
+
+  // Returns: the mean seconds per run of each stage (stage_of) over the runs
+  // the executor's profile holds; empty before the first run.
+  std::map<std::string, double> stage_seconds() const {
+    std::map<std::string, double> stages;
+    const auto& nodes = graph_.nodes();
+    for (std::size_t i = 0; i < nodes.size(); ++i) {
+      const auto& p = executor_->profile()[i];
+      if (p.runs) stages[stage_of(nodes[i].name)] += p.seconds / static_cast<double>(p.runs);
+    }
+    return stages;
+  }
   const rt::graph& graph() const { return graph_; }
   rt::executor& executor() { return *executor_; }
 

@@ -1,0 +1,297 @@
+// sphereocc-demo: the whole system on one 360° frame made on the spot (or
+// given): a synthetic scene's ERP image and LiDAR sweep, the ground truth
+// voxelised from the sweep, SphereOcc's prediction, both metric protocols,
+// and the pictures.
+//
+//   sphereocc-demo --weights W.safetensors --out DIR [--seed N] [--category C] [--threads N]
+//   sphereocc-demo --weights W.safetensors --out DIR --image pano.png
+//                  [--points sweep.bin [--labels sweep.label]] [--threads N]
+//
+// The network's configuration comes from the weights file; the scene is
+// rendered at its input size and camera. Given inputs replace the scene: the
+// image must have the network's size, the points are KITTI float32 records
+// (x, y, z, intensity) in the camera's frame, the labels SemanticKITTI
+// uint32s holding Spheriverse classes (0 unlabelled, 1..9, 255 ignore).
+// Without labels there is no ground truth and no evaluation.
+//
+// Ground truth: the labelled points voxelised on the network's output grid
+// (majority vote, unlabelled points ignored). Evaluation: the surroundocc
+// protocol, and the occ3d protocol through unified_to_occ3d with the voxels
+// in the camera's field of view as the camera mask (docs/metrics.md).
+// Files in DIR: scene/ (sim/frame.hpp's files, synthetic scenes only),
+// pred.npy (dense uint8 labels), report.txt, overlay.png, bev.png,
+// csrr_gate.png (when the network has CSRR).
+// Weights that are not known to be trained (model::network::trained) are
+// announced as such: their prediction and metrics show the pipeline, not
+// SphereOcc's accuracy.
+// Usage errors print the problem and the usage and exit 2; other errors print
+// one line and exit 1.
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <map>
+#include <numbers>
+#include <string>
+#include <vector>
+
+#include <sphereocc/grid/voxelize.hpp>
+#include <sphereocc/io.hpp>
+#include <sphereocc/metrics/partitions.hpp>
+#include <sphereocc/metrics/report.hpp>
+#include <sphereocc/model/sphereocc.hpp>
+#include <sphereocc/sim/frame.hpp>
+#include <sphereocc/viz.hpp>
+
+namespace {
+
+using namespace sphereocc;
+namespace fs = std::filesystem;
+
+constexpr const char* usage_text =
+    "usage: sphereocc-demo --weights W.safetensors --out DIR [--seed N] [--category C] [--threads N]\n"
+    "       sphereocc-demo --weights W.safetensors --out DIR --image pano.(png|ppm)\n"
+    "                      [--points sweep.bin [--labels sweep.label]] [--threads N]\n"
+    "categories: urban, expressway, functional, structural, rural\n";
+
+[[noreturn]] void usage(const std::string& problem) {
+  std::fprintf(stderr, "sphereocc-demo: %s\n%s", problem.c_str(), usage_text);
+  std::exit(2);
+}
+
+struct options {
+  std::map<std::string, std::string> values;
+  std::uint64_t seed = 1;
+  sim::scene_kind category = sim::scene_kind::urban;
+  std::size_t threads = default_thread_count();
+
+  bool has(const char* key) const { return values.count(key) > 0; }
+  const std::string& operator[](const char* key) const { return values.at(key); }
+};
+
+std::uint64_t parse_unsigned(const std::string& text, const char* what) {
+  char* end = nullptr;
+  errno = 0;
+  const unsigned long long v = std::strtoull(text.c_str(), &end, 10);
+  if (text.empty() || text[0] == '-' || *end != '\0' || errno == ERANGE)
+    usage(std::string(what) + " needs a non-negative whole number, got '" + text + "'");
+  return v;
+}
+
+options parse_options(int argc, char** argv) {
+  options o;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--help" || a == "-h") {
+      std::fputs(usage_text, stdout);
+      std::exit(0);
+    }
+    static const char* known[] = {"--weights", "--out", "--seed", "--category", "--image", "--points", "--labels",
+                                  "--threads"};
+    if (std::find(std::begin(known), std::end(known), a) == std::end(known)) usage("unknown argument " + a);
+    if (i + 1 >= argc) usage(a + " needs a value");
+    o.values[a] = argv[++i];
+  }
+  for (const char* required : {"--weights", "--out"})
+    if (!o.has(required)) usage(std::string(required) + " is required");
+  if (o.has("--points") && !o.has("--image")) usage("--points goes with --image");
+  if (o.has("--labels") && !o.has("--points")) usage("--labels goes with --points");
+  if (o.has("--image") && (o.has("--seed") || o.has("--category")))
+    usage("--seed and --category choose a synthetic scene; they do not go with --image");
+  if (o.has("--seed")) o.seed = parse_unsigned(o["--seed"], "--seed");
+  if (o.has("--category")) {
+    const auto kind = sim::scene_kind_by_name(o["--category"]);
+    if (!kind) usage("unknown category '" + o["--category"] + "'");
+    o.category = *kind;
+  }
+  if (o.has("--threads")) {
+    o.threads = static_cast<std::size_t>(parse_unsigned(o["--threads"], "--threads"));
+    if (o.threads == 0) usage("--threads needs at least 1");
+  }
+  return o;
+}
+
+// Per-stage progress lines: "[k/n] what ... 1.23 s".
+class progress {
+ public:
+  explicit progress(int steps) : steps_(steps) {}
+  void start(const std::string& what) {
+    std::printf("[%d/%d] %s ...\n", ++step_, steps_, what.c_str());
+    std::fflush(stdout);
+    t0_ = std::chrono::steady_clock::now();
+  }
+  void done(const std::string& summary) const {
+    std::printf("      %s (%.2f s)\n", summary.c_str(),
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count());
+    std::fflush(stdout);
+  }
+
+ private:
+  int steps_, step_ = 0;
+  std::chrono::steady_clock::time_point t0_;
+};
+
+// The demo's inputs, from the simulator or from files.
+struct inputs {
+  io::image image;
+  std::vector<float> points;          // 4 floats per point
+  std::vector<std::uint8_t> labels;   // one per point, or empty
+  std::string description;
+};
+
+inputs simulated(const options& o, const erp_camera& camera, thread_pool& pool, const fs::path& dir) {
+  sim::frame_options fo;
+  fo.seed = o.seed;
+  fo.kind = o.category;
+  fo.camera = camera;
+  sim::frame f = sim::simulate_frame(fo, pool);
+  sim::write_frame(dir, f, fo);
+  inputs in{std::move(f.view.image), std::move(f.sweep.points), std::move(f.sweep.labels), {}};
+  in.description = std::string(sim::scene_kind_name(o.category)) + " scene, seed " + std::to_string(o.seed) + ": " +
+                   std::to_string(f.scene.primitives.size()) + " objects, " + std::to_string(in.labels.size()) +
+                   " LiDAR points; files in " + dir.string() + "/";
+  return in;
+}
+
+inputs from_files(const options& o) {
+  inputs in;
+  in.image = io::read_image(o["--image"]);
+  in.image.pixels = io::rgb_samples(in.image, o["--image"]);
+  in.image.channels = 3;
+  in.description = o["--image"];
+  if (o.has("--points")) {
+    in.points = io::read_point_cloud_bin(o["--points"], io::kitti_floats_per_point).values;
+    in.description += ", " + std::to_string(in.points.size() / 4) + " points from " + o["--points"];
+  }
+  if (o.has("--labels")) {
+    const auto raw = io::read_point_labels(o["--labels"]);
+    if (raw.size() != in.points.size() / 4)
+      throw io::io_error(o["--labels"], std::to_string(raw.size()) + " labels for " +
+                                            std::to_string(in.points.size() / 4) + " points");
+    for (std::size_t i = 0; i < raw.size(); ++i) {
+      if (raw[i] > num_unified_classes && raw[i] != 255)
+        throw io::io_error(o["--labels"], "label " + std::to_string(raw[i]) + " of point " + std::to_string(i) +
+                                              " is not a Spheriverse class (0 unlabelled, 1..9, 255 ignore)");
+      in.labels.push_back(static_cast<std::uint8_t>(raw[i] == 0 ? 255 : raw[i]));
+    }
+  }
+  return in;
+}
+
+voxel_grid<> output_grid(const model::config& c) {
+  const auto& r = c.point_cloud_range;
+  return voxel_grid<>(c.output_size(), grid_range{{r[0], r[1], r[2]}, {r[3], r[4], r[5]}});
+}
+
+// The CSRR gate of level 0 as a float volume [x][y][z] over that level's grid.
+std::vector<float> gate_volume(const rt::tensor& gate, const voxel_grid<>& grid) {
+  const std::int64_t nx = grid.extent(0), ny = grid.extent(1), nz = grid.extent(2);
+  const float* g = gate.data<float>();  // [1][Z][Y][X][1]
+  std::vector<float> out(static_cast<std::size_t>(grid.size()));
+  for (std::int64_t x = 0; x < nx; ++x)
+    for (std::int64_t y = 0; y < ny; ++y)
+      for (std::int64_t z = 0; z < nz; ++z) out[static_cast<std::size_t>((x * ny + y) * nz + z)] = g[(z * ny + y) * nx + x];
+  return out;
+}
+
+int run(const options& o) {
+  const fs::path out = o["--out"];
+  fs::create_directories(out);
+  thread_pool pool(o.threads);
+  progress step(5);
+  std::printf("sphereocc demo: SphereOcc on a 360-degree frame, %zu threads\n\n", o.threads);
+
+  step.start("loading SphereOcc from " + o["--weights"]);
+  rt::weight_store weights(o["--weights"]);
+  const model::config config = model::network::config_of(weights);
+  model::network net(config, weights, {.keep_gates = config.csrr}, pool);
+  const bool trained = model::network::trained(weights);
+  const auto grid = output_grid(config);
+  step.done("ResNet-" + std::to_string(config.depth) + ", input " + std::to_string(config.image_width) + "x" +
+            std::to_string(config.image_height) + ", output " + std::to_string(grid.extent(0)) + "x" +
+            std::to_string(grid.extent(1)) + "x" + std::to_string(grid.extent(2)) + "; weights: " +
+            model::network::provenance_of(weights));
+  if (!trained)
+    std::printf("      NOTE: these weights are not known to be trained. What follows shows the pipeline working;\n"
+                "      the prediction and its metrics say nothing about SphereOcc's accuracy.\n");
+
+  const erp_camera camera{config.image_width, config.image_height, config.phi_min, config.phi_max};
+  step.start(o.has("--image") ? "reading the inputs" : "generating a synthetic scene, its ERP image and LiDAR sweep");
+  const inputs in = o.has("--image") ? from_files(o) : simulated(o, camera, pool, out / "scene");
+  step.done(in.description);
+
+  step.start("running SphereOcc");
+  const rt::tensor input = net.preprocess(in.image.pixels, static_cast<std::int64_t>(in.image.width),
+                                          static_cast<std::int64_t>(in.image.height), 3);
+  const model::run_result result = net.run(input);
+  const std::int64_t shape[] = {grid.extent(0), grid.extent(1), grid.extent(2)};
+  io::write_npy<std::uint8_t>(out / "pred.npy", shape, result.labels);
+  std::string stages;
+  for (const auto& [stage, seconds] : net.stage_seconds())
+    stages += (stages.empty() ? "" : ", ") + stage + " " + std::to_string(static_cast<int>(seconds * 1e3)) + " ms";
+  step.done(stages + "; labels in " + (out / "pred.npy").string());
+
+  std::vector<std::uint8_t> gt;
+  step.start("evaluating against the ground truth voxelised from the LiDAR labels");
+  if (in.labels.empty()) {
+    step.done("no labelled points: no ground truth, no evaluation");
+  } else {
+    gt = voxelize(grid, std::span<const float>(in.points), 4, std::span<const std::uint8_t>(in.labels), {}, pool).labels;
+    occupancy_accumulator surroundocc(surroundocc_protocol(), grid);
+    surroundocc.add({gt, result.labels});
+    std::vector<std::uint8_t> gt3(gt.size()), pred3(gt.size());
+    std::transform(gt.begin(), gt.end(), gt3.begin(), unified_to_occ3d);
+    std::transform(result.labels.begin(), result.labels.end(), pred3.begin(), unified_to_occ3d);
+    const auto mask = fov_region(grid, camera, reduced_fov{360, camera.vertical_fov() * 180 / std::numbers::pi});
+    occupancy_accumulator occ3d(occ3d_protocol(), grid);
+    occ3d.add({gt3, pred3, mask});
+    const std::string title = trained ? "SphereOcc" : "SphereOcc with UNTRAINED weights";
+    const std::string report = report_text(surroundocc, title) + "\n" + report_text(occ3d, title);
+    const std::array<std::span<const std::byte>, 1> bytes{std::as_bytes(std::span(report))};
+    io::detail::write_file(out / "report.txt", bytes);
+    const auto occupied = static_cast<std::size_t>(std::count_if(gt.begin(), gt.end(), [](auto l) { return l != 0; }));
+    step.done(std::to_string(occupied) + " occupied GT voxels; report in " + (out / "report.txt").string());
+    std::printf("\n%s\n", report.c_str());
+  }
+
+  step.start("drawing the pictures");
+  std::vector<std::string> written;
+  if (!in.points.empty()) {
+    const auto overlay = viz::overlay_points(viz::canvas(in.image), camera, in.points, 4, in.labels,
+                                             {.radius = 1, .depth_shade = true});
+    viz::write_png(out / "overlay.png", overlay.image);
+    written.push_back("overlay.png (the ERP image with the LiDAR points by class)");
+  }
+  const std::string pred_title = trained ? "prediction" : "prediction (untrained weights)";
+  std::vector<viz::bev_panel> panels;
+  if (!gt.empty()) panels.push_back({gt, "ground truth"});
+  panels.push_back({result.labels, pred_title});
+  viz::write_png(out / "bev.png", viz::bev_figure(panels, grid, {.agreement = panels.size() == 2}));
+  written.push_back(gt.empty() ? "bev.png (bird's-eye view of the prediction)"
+                               : "bev.png (bird's-eye views: ground truth, prediction, agreement)");
+  if (config.csrr) {
+    const auto& g = config.grid_levels[0];
+    const voxel_grid<> level({g[0], g[1], g[2]}, grid.range());
+    const auto bins = viz::bin_gate(gate_volume(result.blocks.at("csrr_gate.0"), level), level);
+    viz::write_png(out / "csrr_gate.png", viz::gate_map(bins, {.layout = viz::gate_layout::polar}));
+    written.push_back("csrr_gate.png (CSRR gate of level 0 by azimuth and range, mean over height)");
+  }
+  step.done("in " + out.string() + "/");
+  for (const auto& w : written) std::printf("        %s\n", w.c_str());
+  if (!trained)
+    std::printf("\nThe weights were untrained: the prediction above is a randomly initialised network's output.\n"
+                "Convert a trained checkpoint with tools/reference/sphereocc_ref/convert.py for real predictions.\n");
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const options o = parse_options(argc, argv);
+  try {
+    return run(o);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "sphereocc-demo: %s\n", e.what());
+    return 1;
+  }
+}
