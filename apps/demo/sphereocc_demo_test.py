@@ -1,0 +1,149 @@
+"""End-to-end test of sphereocc-demo: usage: sphereocc_demo_test.py SPHEREOCC_DEMO.
+
+Writes the reference's tiny weights (untrained, seeded), runs the demo on a
+synthetic scene and checks:
+  - its progress lines, its untrained-weights notice and its files;
+  - the reported mIoU and GeoIoU of both protocols against numpy
+    re-implementations (tools/metrics_oracle.py) applied to a ground truth
+    voxelised here (tools/grid_oracle.py) from the demo's own points.bin and
+    points.label, with an independently typed unified-to-Occ3D table and
+    camera mask;
+  - that feeding the scene's files back through --image/--points/--labels
+    gives the same prediction and report byte for byte;
+  - that bad inputs exit 1 naming the problem and bad usage exits 2.
+Exits 1 on failure.
+"""
+import os
+import re
+import subprocess
+import sys
+import tempfile
+
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.join(HERE, "..", "..")
+sys.path.insert(0, os.path.join(ROOT, "tools"))
+import grid_oracle  # noqa: E402
+import metrics_oracle  # noqa: E402
+
+DEMO = sys.argv[1]
+FAILURES = []
+# Occ3D ids of empty and unified classes 1..9 (pedestrian, car, bicycle, manmade,
+# vegetation, barrier, driveable_surface, sidewalk, others), typed from Occ3D's list.
+OCC3D_OF_UNIFIED = np.array([17, 7, 4, 2, 15, 16, 1, 11, 13, 0], dtype=np.uint8)
+
+
+def check(condition, what):
+    if not condition:
+        FAILURES.append(what)
+        print("FAILED:", what)
+
+
+def run(*args, code=0, contains=None):
+    r = subprocess.run([DEMO, *args], capture_output=True, text=True)
+    check(r.returncode == code, f"exit code {r.returncode}, expected {code}: {args}\n{r.stdout}\n{r.stderr}")
+    if contains is not None:
+        check(contains in r.stderr, f"stderr lacks {contains!r}: {r.stderr}")
+    return r
+
+
+def figures(report, protocol):
+    """mIoU and GeoIoU of a protocol's section of the report, in percent (NaN for '-')."""
+    section = report[report.index(f"{protocol} protocol"):]
+    out = []
+    for name in ("mIoU", "GeoIoU"):
+        value = re.search(rf"^{name} +(\S+)$", section, re.M).group(1)
+        out.append(float("nan") if value == "-" else float(value))
+    return out
+
+
+def near(got, want):
+    return (np.isnan(got) and np.isnan(want)) or abs(got - 100 * want) <= 0.0051
+
+
+def write_ppm(path, width, height):
+    with open(path, "wb") as f:
+        f.write(b"P6\n%d %d\n255\n" % (width, height) + bytes(width * height * 3))
+
+
+def main():
+    with tempfile.TemporaryDirectory() as tmp:
+        weights = os.path.join(tmp, "tiny.safetensors")
+        subprocess.run([sys.executable, os.path.join(ROOT, "tools/reference/sphereocc_ref/run.py"), "--config", "tiny",
+                        "--seed", "7", "--write-weights", weights], check=True, capture_output=True)
+        first = os.path.join(tmp, "first")
+        r = run("--weights", weights, "--out", first, "--seed", "3", "--category", "rural", "--threads", "2")
+        for step in range(1, 6):
+            check(f"[{step}/5]" in r.stdout, f"progress line [{step}/5] missing")
+        check("not known to be trained" in r.stdout and "UNTRAINED" in r.stdout, "untrained weights not announced")
+        scene = os.path.join(first, "scene")
+        for name in ("image.png", "classes.png", "points.bin", "points.label", "gt.npy", "scene.json"):
+            check(os.path.isfile(os.path.join(scene, name)), f"scene/{name} missing")
+        for name in ("pred.npy", "report.txt", "overlay.png", "bev.png", "csrr_gate.png"):
+            check(os.path.isfile(os.path.join(first, name)), f"{name} missing")
+
+        # The tiny configuration's output grid and camera (tools/reference config.py tiny()).
+        extents, lo, hi = (40, 40, 8), [-20.0, -20.0, -5.0], [20.0, 20.0, 3.0]
+        phi_min, phi_max = -0.5, np.pi / 2
+        points = np.fromfile(os.path.join(scene, "points.bin"), dtype="<f4").reshape(-1, 4)
+        labels = np.fromfile(os.path.join(scene, "points.label"), dtype="<u4").astype(np.uint8)
+        gt = grid_oracle.voxelize(points[:, :3], labels, extents, lo, hi)[0].reshape(-1)
+        pred = np.load(os.path.join(first, "pred.npy"))
+        check(pred.shape == extents and pred.dtype == np.uint8, f"pred.npy is {pred.dtype}{pred.shape}")
+        pred = pred.reshape(-1)
+        report = open(os.path.join(first, "report.txt")).read()
+        check(report.strip() in r.stdout, "the printed report differs from report.txt")
+
+        scores = metrics_oracle.surroundocc_scores(pred, gt, 10)
+        _, _, miou, geo = metrics_oracle.surroundocc_figures([scores])
+        got = figures(report, "surroundocc")
+        print(f"surroundocc: report {got}, numpy {100 * miou:.4f}, {100 * geo:.4f}")
+        check(near(got[0], miou) and near(got[1], geo), f"surroundocc: report {got}, numpy {100 * miou}, {100 * geo}")
+
+        voxel = (np.asarray(hi) - np.asarray(lo)) / np.asarray(extents)
+        axes = [lo[a] + (np.arange(extents[a]) + 0.5) * voxel[a] for a in range(3)]
+        x, y, z = np.meshgrid(*axes, indexing="ij")
+        elevation = np.arctan2(z, np.hypot(x, y)).reshape(-1)
+        mask = (elevation >= phi_min) & (elevation <= phi_max)
+        hist = metrics_oracle.occ3d_hist(OCC3D_OF_UNIFIED[pred], OCC3D_OF_UNIFIED[gt], mask)
+        _, miou3, _, geo3 = metrics_oracle.occ3d_figures(hist)
+        got = figures(report, "occ3d")
+        print(f"occ3d: report {got}, numpy {100 * miou3:.4f}, {100 * geo3:.4f}")
+        check(near(got[0], miou3) and near(got[1], geo3), f"occ3d: report {got}, numpy {100 * miou3}, {100 * geo3}")
+
+        second = os.path.join(tmp, "second")
+        run("--weights", weights, "--out", second, "--image", os.path.join(scene, "image.png"),
+            "--points", os.path.join(scene, "points.bin"), "--labels", os.path.join(scene, "points.label"))
+        for name in ("pred.npy", "report.txt"):
+            same = open(os.path.join(first, name), "rb").read() == open(os.path.join(second, name), "rb").read()
+            check(same, f"{name} differs between the synthetic run and the same scene read from its files")
+
+        bad = os.path.join(tmp, "bad")
+        os.makedirs(bad)
+        small = os.path.join(bad, "small.ppm")
+        write_ppm(small, 10, 10)
+        run("--weights", weights, "--out", bad, "--image", small, code=1, contains="the network needs 256x64")
+        few = os.path.join(bad, "few.label")
+        np.array([1, 2], dtype="<u4").tofile(few)
+        image, cloud = os.path.join(scene, "image.png"), os.path.join(scene, "points.bin")
+        run("--weights", weights, "--out", bad, "--image", image, "--points", cloud, "--labels", few, code=1,
+            contains="2 labels for")
+        wrong = os.path.join(bad, "wrong.label")
+        np.full(len(points), 12, dtype="<u4").tofile(wrong)
+        run("--weights", weights, "--out", bad, "--image", image, "--points", cloud, "--labels", wrong, code=1,
+            contains="label 12 of point 0 is not a Spheriverse class")
+        run("--weights", os.path.join(bad, "none.safetensors"), "--out", bad, code=1, contains="none.safetensors")
+        run("--weights", weights, "--out", bad, "--labels", few, code=2, contains="--labels goes with --points")
+        run("--weights", weights, "--out", bad, "--category", "lunar", code=2, contains="unknown category 'lunar'")
+        run("--weights", weights, "--out", bad, "--seed", "-1", code=2, contains="--seed needs")
+        run("--weights", weights, code=2, contains="--out is required")
+        run("--weights", weights, "--out", bad, "--image", image, "--seed", "2", code=2, contains="do not go with")
+    if FAILURES:
+        print(f"{len(FAILURES)} failures")
+        sys.exit(1)
+    print("all checks passed")
+
+
+if __name__ == "__main__":
+    main()
