@@ -9,6 +9,8 @@
 // hit is nearer than min_range or farther than max_range.
 #pragma once
 
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <stdexcept>
 #include <string>
@@ -53,22 +55,39 @@ inline lidar_sweep simulate_lidar(const raycaster& rc, const lidar_options& opti
     throw std::invalid_argument("simulate_lidar: need 0 <= min_range < max_range, got [" +
                                 std::to_string(options.min_range) + ", " + std::to_string(options.max_range) + "]");
   const auto directions = options.pattern.directions();
-  std::vector<ray_hit> hits(directions.size());
-  rc.cast_all({0, 0, 0}, directions, hits, options.max_range, pool);
-  lidar_sweep out;
-  out.total_rays = directions.size();
+  const std::size_t n = directions.size();
   double reflectivity[256] = {};
   for (const auto& c : unified_classes) reflectivity[c.id] = class_reflectivity(c.id);
-  for (std::size_t r = 0; r < hits.size(); ++r) {
-    const ray_hit& h = hits[r];
-    if (!h.hit() || h.distance < options.min_range) continue;
-    const auto& d = directions[r];
-    const double cosine = std::abs(h.normal.x * d.x + h.normal.y * d.y + h.normal.z * d.z);
-    out.points.insert(out.points.end(), {static_cast<float>(h.distance * d.x), static_cast<float>(h.distance * d.y),
-                                         static_cast<float>(h.distance * d.z),
-                                         static_cast<float>(reflectivity[h.label] * cosine)});
-    out.labels.push_back(h.label);
-    out.rays.push_back(static_cast<std::uint32_t>(r));
+  // Every ray's point (or label 0) in place, in parallel; then compacted in
+  // ray order.
+  std::vector<float> all(4 * n);
+  std::vector<std::uint8_t> label(n, 0);
+  constexpr std::size_t block = 256;
+  raycaster::round_robin(pool, (n + block - 1) / block, [&](std::size_t b) {
+    for (std::size_t r = b * block, end = std::min(n, r + block); r < end; ++r) {
+      const auto& d = directions[r];
+      const ray_hit h = rc.cast({0, 0, 0}, d, options.max_range);
+      if (!h.hit() || h.distance < options.min_range) continue;
+      const double cosine = std::abs(h.normal.x * d.x + h.normal.y * d.y + h.normal.z * d.z);
+      float* q = &all[4 * r];
+      q[0] = static_cast<float>(h.distance * d.x);
+      q[1] = static_cast<float>(h.distance * d.y);
+      q[2] = static_cast<float>(h.distance * d.z);
+      q[3] = static_cast<float>(reflectivity[h.label] * cosine);
+      label[r] = h.label;
+    }
+  });
+  lidar_sweep out;
+  out.total_rays = n;
+  const auto hits = static_cast<std::size_t>(std::count_if(label.begin(), label.end(), [](std::uint8_t l) { return l != 0; }));
+  out.points.resize(4 * hits);
+  out.labels.resize(hits);
+  out.rays.resize(hits);
+  for (std::size_t r = 0, p = 0; r < n; ++r) {
+    if (!label[r]) continue;
+    std::copy_n(&all[4 * r], 4, &out.points[4 * p]);
+    out.labels[p] = label[r];
+    out.rays[p++] = static_cast<std::uint32_t>(r);
   }
   out.misses = out.total_rays - out.labels.size();
   return out;

@@ -1,0 +1,1 @@
+sphereocc_add_benchmark(sim sim_bench.cpp)
