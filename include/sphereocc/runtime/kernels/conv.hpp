@@ -10,7 +10,8 @@
 // The weights are packed once, before any run (pack_conv_weights; the
 // executor does it at construction), into panels of panel_width output
 // channels per group. Output pixels go in units of gemm_unit_rows() rows
-// (a function of the problem only), dealt to the threads in turn. Within a
+// (a function of the problem only), each thread taking one contiguous run of
+// units (neighbouring pixels share input rows in its caches). Within a
 // unit the reduction over taps × C_in/g runs in depth chunks of whole taps
 // (or of 256 channels of one tap), and every register tile reads its A rows
 // in place: one pointer per output pixel and tap into the input, or to a row
@@ -158,7 +159,7 @@ struct chunking {
 };
 
 // The tile loop of every product here: C rows [0, rows) in units of
-// gemm_unit_rows(rows), dealt to the threads in turn. Per unit, block, depth
+// gemm_unit_rows(rows), contiguous runs of units per thread. Per unit, block, depth
 // chunk, block of panels and register tile, fill(row0, n, block, chunk,
 // table) sets table[s · mr + r] to the A row of row row0 + r for the
 // chunk's segment s (already advanced to the chunk's channel offset), and
@@ -168,11 +169,9 @@ void tiled_gemm(std::int64_t rows, const chunking& ch, const packed_weights& w, 
                 std::int64_t bias_block_stride, Fill&& fill, CRow&& c_row, thread_pool& pool) {
   const std::int64_t unit = gemm_unit_rows(rows), units = (rows + unit - 1) / unit;
   const std::int64_t panels = w.panels(), chunks = ch.count();
-  const auto threads = static_cast<std::int64_t>(pool.size());
-  pool.parallel_for(pool.size(), [&](std::size_t t0, std::size_t t1) {
+  pool.parallel_for(static_cast<std::size_t>(units), [&](std::size_t first, std::size_t last) {
     std::array<const float*, depth_block * mr> table;
-    for (auto t = static_cast<std::int64_t>(t0); t < static_cast<std::int64_t>(t1); ++t)
-      for (std::int64_t u = t; u < units; u += threads) {
+    for (auto u = static_cast<std::int64_t>(first); u < static_cast<std::int64_t>(last); ++u) {
         const std::int64_t u0 = u * unit, u1 = std::min(rows, u0 + unit);
         for (std::int64_t b = 0; b < w.blocks; ++b) {
           const float* block_bias = bias ? bias + b * bias_block_stride : nullptr;
