@@ -2,7 +2,10 @@
 // sphereocc-run does it, at 1 and 2 threads. Counters: time per stage (ms,
 // mean over the iterations) and the process's peak resident memory (MiB).
 //
-//   bench_model_forward --weights=W.safetensors --image=pano.ppm [benchmark flags]
+//   bench_model_forward --weights=W.safetensors --image=pano.ppm [--profile] [benchmark flags]
+//
+// --profile prints the runtime's per-node table (mean over the iterations)
+// after each benchmark.
 //
 // bench/model/run.sh makes the weights and image with the PyTorch reference
 // and runs its forward (tools/reference/bench_forward.py) in the same run.
@@ -23,6 +26,7 @@ namespace {
 using namespace sphereocc;
 
 std::string weights_path, image_path;
+bool print_profile = false;
 
 void BM_sphereocc_forward(benchmark::State& state) {
   thread_pool pool(static_cast<std::size_t>(state.range(0)));
@@ -45,6 +49,7 @@ void BM_sphereocc_forward(benchmark::State& state) {
   getrusage(RUSAGE_SELF, &usage);
   state.counters["peak_rss_MiB"] = static_cast<double>(usage.ru_maxrss) / 1024.0;
   state.counters["threads"] = static_cast<double>(state.range(0));
+  if (print_profile) std::printf("%s\n", net.executor().profile_table().c_str());
 }
 
 }  // namespace
@@ -54,10 +59,12 @@ int main(int argc, char** argv) {
   for (int i = 1; i < argc; ++i) {
     if (std::strncmp(argv[i], "--weights=", 10) == 0) weights_path = argv[i] + 10;
     else if (std::strncmp(argv[i], "--image=", 8) == 0) image_path = argv[i] + 8;
+    else if (std::strcmp(argv[i], "--profile") == 0) print_profile = true;
     else rest.push_back(argv[i]);
   }
   if (weights_path.empty() || image_path.empty()) {
-    std::fprintf(stderr, "usage: %s --weights=W.safetensors --image=pano.(png|ppm) [benchmark flags]\n", argv[0]);
+    std::fprintf(stderr, "usage: %s --weights=W.safetensors --image=pano.(png|ppm) [--profile] [benchmark flags]\n",
+                 argv[0]);
     return 2;
   }
   int n = static_cast<int>(rest.size());

@@ -1,0 +1,242 @@
+// The packed-panel convolution kernels (runtime/kernels/conv.hpp) against a
+// naive loop in double, on shapes chosen to hit every edge of the tiling:
+// output channels that fill no panel or leave a tail, pixel counts that leave
+// a partial register tile, depth chunks that split a tap's channels (C_in/g >
+// 256) or group several taps, groups, stride 2, dilation, padding wider than
+// the kernel's reach, and inputs of 1 pixel. Built twice: with SIMD and with
+// SPHEREOCC_NO_SIMD (the scalar fallback), each against the same oracle.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <cstring>
+#include <random>
+#include <vector>
+
+#include "sphereocc/runtime/kernels/conv.hpp"
+
+using namespace sphereocc;
+using namespace sphereocc::rt::kernels;
+
+namespace {
+
+constexpr std::uint32_t seed = 20261216;
+
+std::vector<float> random_values(std::size_t n, std::mt19937& rng) {
+  std::normal_distribution<float> d(0.0f, 1.0f);
+  std::vector<float> v(n);
+  for (auto& x : v) x = d(rng);
+  return v;
+}
+
+// max |got − want| / max(1, max |want|).
+double scaled_error(const std::vector<float>& got, const std::vector<double>& want) {
+  REQUIRE(got.size() == want.size());
+  double scale = 1, worst = 0;
+  for (double w : want) scale = std::max(scale, std::abs(w));
+  for (std::size_t i = 0; i < want.size(); ++i) worst = std::max(worst, std::abs(got[i] - want[i]));
+  return worst / scale;
+}
+
+// The convolution by its definition (layouts of conv.hpp), in double.
+template <std::size_t R>
+std::vector<double> naive_conv(const conv_problem<R>& p, const std::vector<float>& x, const std::vector<float>& w,
+                               const std::vector<float>& bias) {
+  const auto o = p.out();
+  const std::int64_t cig = p.c_in / p.groups, cog = p.c_out / p.groups, taps = p.taps();
+  std::vector<double> y(static_cast<std::size_t>(p.out_pixels() * p.c_out));
+  for (std::int64_t pix = 0; pix < p.out_pixels(); ++pix) {
+    std::array<std::int64_t, R> at{};
+    std::int64_t rest = pix;
+    for (std::size_t d = R; d-- > 0;) {
+      at[d] = rest % o[d];
+      rest /= o[d];
+    }
+    const std::int64_t n = rest;
+    for (std::int64_t co = 0; co < p.c_out; ++co) {
+      const std::int64_t g = co / cog;
+      double sum = bias.empty() ? 0.0 : bias[static_cast<std::size_t>(co)];
+      for (std::int64_t t = 0; t < taps; ++t) {
+        std::int64_t k = t, offset = n, inside = 1;
+        std::array<std::int64_t, R> kd{};
+        for (std::size_t d = R; d-- > 0;) {
+          kd[d] = k % p.kernel[d];
+          k /= p.kernel[d];
+        }
+        for (std::size_t d = 0; d < R; ++d) {
+          const std::int64_t id = at[d] * p.stride[d] - p.padding[d] + kd[d] * p.dilation[d];
+          inside &= id >= 0 && id < p.in[d];
+          offset = offset * p.in[d] + id;
+        }
+        if (!inside) continue;
+        for (std::int64_t c = 0; c < cig; ++c)
+          sum += static_cast<double>(x[static_cast<std::size_t>(offset * p.c_in + g * cig + c)]) *
+                 w[static_cast<std::size_t>((t * cig + c) * p.c_out + co)];
+      }
+      y[static_cast<std::size_t>(pix * p.c_out + co)] = sum;
+    }
+  }
+  return y;
+}
+
+template <std::size_t R>
+void check_conv(const conv_problem<R>& p, bool with_bias, std::mt19937& rng) {
+  p.validate("test");
+  const auto x = random_values(static_cast<std::size_t>(p.batch * p.c_in * [&] {
+                                 std::int64_t s = 1;
+                                 for (auto v : p.in) s *= v;
+                                 return s;
+                               }()),
+                               rng);
+  const auto w = random_values(static_cast<std::size_t>(p.taps() * (p.c_in / p.groups) * p.c_out), rng);
+  const auto bias = with_bias ? random_values(static_cast<std::size_t>(p.c_out), rng) : std::vector<float>{};
+  std::vector<float> packed(static_cast<std::size_t>(conv_weight_layout(p).floats()));
+  const auto pw = pack_conv_weights(p, w.data(), packed.data());
+  const auto want = naive_conv(p, x, w, bias);
+  std::vector<float> first;
+  for (std::size_t threads : {1u, 2u}) {
+    thread_pool pool(threads);
+    std::vector<float> y(want.size(), NAN);
+    conv(p, x.data(), pw, with_bias ? bias.data() : nullptr, y.data(), pool);
+    INFO(threads << " threads");
+    CHECK(scaled_error(y, want) <= 1e-5);
+    if (threads == 1)
+      first = y;
+    else
+      CHECK(std::memcmp(first.data(), y.data(), y.size() * sizeof(float)) == 0);
+  }
+}
+
+}  // namespace
+
+TEST_CASE("conv2d kernel matches the definition at every tiling edge", "[runtime][kernels]") {
+  std::mt19937 rng(seed);
+  // batch, {H, W}, {kH, kW}, stride, padding, dilation, C_in, C_out, groups
+  struct shape2 {
+    std::int64_t batch, h, w, kh, kw, stride, pad, dil, c_in, c_out, groups;
+  };
+  const shape2 shapes[] = {
+      {1, 7, 9, 3, 3, 1, 1, 1, 5, 1, 1},        // one output channel, rows not a multiple of the tile
+      {2, 6, 5, 3, 3, 2, 1, 1, 8, 33, 1},       // a panel and a 1-column tail, stride 2, batch 2
+      {1, 5, 6, 3, 3, 1, 2, 2, 6, 64, 1},       // dilation 2, two full panels
+      {1, 9, 8, 3, 3, 1, 1, 1, 300, 40, 1},     // C_in > 256: a tap's channels split into two chunks
+      {1, 6, 7, 3, 3, 2, 1, 1, 33, 45, 3},      // groups of 11 → 15, stride 2
+      {1, 11, 13, 7, 7, 2, 3, 1, 3, 19, 1},     // the stem's shape: 3 channels per tap, many taps per chunk
+      {1, 4, 5, 1, 1, 1, 0, 1, 70, 300, 1},     // 1×1, more than 8 panels (two panel blocks)
+      {1, 1, 1, 3, 3, 1, 1, 1, 4, 5, 1},        // one pixel: every tap but the centre in the padding
+      {1, 3, 4, 3, 3, 1, 4, 1, 2, 3, 1},        // padding wider than the reach: rows of only zeros
+      {1, 5, 5, 2, 3, 1, 0, 1, 128, 37, 1},     // taps × C_in = 768: three whole-tap chunks
+  };
+  for (const auto& s : shapes) {
+    conv_problem<2> p;
+    p.batch = s.batch;
+    p.in = {s.h, s.w};
+    p.kernel = {s.kh, s.kw};
+    p.stride = {s.stride, s.stride};
+    p.padding = {s.pad, s.pad};
+    p.dilation = {s.dil, s.dil};
+    p.c_in = s.c_in;
+    p.c_out = s.c_out;
+    p.groups = s.groups;
+    for (bool bias : {false, true}) {
+      INFO("seed " << seed << ", " << s.batch << "x" << s.h << "x" << s.w << " k" << s.kh << "x" << s.kw << " s"
+                   << s.stride << " p" << s.pad << " d" << s.dil << " " << s.c_in << "->" << s.c_out << " g"
+                   << s.groups << (bias ? " bias" : ""));
+      check_conv(p, bias, rng);
+    }
+  }
+}
+
+TEST_CASE("conv3d kernel matches the definition", "[runtime][kernels]") {
+  std::mt19937 rng(seed + 1);
+  conv_problem<3> p;
+  p.in = {3, 5, 7};
+  p.kernel = {3, 3, 3};
+  p.stride = {1, 2, 1};
+  p.padding = {1, 1, 1};
+  p.dilation = {1, 1, 2};
+  p.c_in = 20;
+  p.c_out = 37;
+  INFO("seed " << seed + 1);
+  check_conv(p, true, rng);
+}
+
+TEST_CASE("conv-transpose3d k2 s2 kernel matches the definition", "[runtime][kernels]") {
+  std::mt19937 rng(seed + 2);
+  for (auto [c_in, c_out] : {std::pair<std::int64_t, std::int64_t>{70, 37}, {5, 64}, {300, 3}}) {
+    const std::array<std::int64_t, 3> in{2, 3, 5};
+    const std::int64_t voxels = in[0] * in[1] * in[2];
+    const auto x = random_values(static_cast<std::size_t>(voxels * c_in), rng);
+    const auto w = random_values(static_cast<std::size_t>(c_in * 8 * c_out), rng);
+    const auto bias = random_values(static_cast<std::size_t>(c_out), rng);
+    std::vector<double> want(static_cast<std::size_t>(8 * voxels * c_out));
+    for (std::int64_t i = 0; i < 2 * in[0]; ++i)
+      for (std::int64_t j = 0; j < 2 * in[1]; ++j)
+        for (std::int64_t k = 0; k < 2 * in[2]; ++k)
+          for (std::int64_t co = 0; co < c_out; ++co) {
+            const std::int64_t v = (i / 2 * in[1] + j / 2) * in[2] + k / 2, tap = (i % 2 * 2 + j % 2) * 2 + k % 2;
+            double sum = bias[static_cast<std::size_t>(co)];
+            for (std::int64_t ci = 0; ci < c_in; ++ci)
+              sum += static_cast<double>(x[static_cast<std::size_t>(v * c_in + ci)]) *
+                     w[static_cast<std::size_t>((ci * 8 + tap) * c_out + co)];
+            want[static_cast<std::size_t>(((i * 2 * in[1] + j) * 2 * in[2] + k) * c_out + co)] = sum;
+          }
+    std::vector<float> packed(static_cast<std::size_t>(conv_transpose_weight_layout(c_in, c_out).floats()));
+    const auto pw = pack_conv_transpose_weights(c_in, c_out, w.data(), packed.data());
+    std::vector<float> y(want.size(), NAN);
+    conv_transpose3d_k2s2(1, in, c_in, c_out, x.data(), pw, bias.data(), y.data(), default_pool());
+    INFO("seed " << seed + 2 << ", " << c_in << " -> " << c_out);
+    CHECK(scaled_error(y, want) <= 1e-5);
+  }
+}
+
+TEST_CASE("linear kernel matches the definition; empty shapes write what they should", "[runtime][kernels]") {
+  std::mt19937 rng(seed + 3);
+  for (auto [rows, k, n] : {std::tuple<std::int64_t, std::int64_t, std::int64_t>{100, 300, 45}, {13, 1, 1}, {7, 0, 5},
+                            {0, 4, 3}}) {
+    const auto x = random_values(static_cast<std::size_t>(rows * k), rng);
+    const auto w = random_values(static_cast<std::size_t>(k * n), rng);
+    const auto bias = random_values(static_cast<std::size_t>(n), rng);
+    std::vector<double> want(static_cast<std::size_t>(rows * n));
+    for (std::int64_t r = 0; r < rows; ++r)
+      for (std::int64_t j = 0; j < n; ++j) {
+        double sum = bias[static_cast<std::size_t>(j)];
+        for (std::int64_t i = 0; i < k; ++i)
+          sum += static_cast<double>(x[static_cast<std::size_t>(r * k + i)]) * w[static_cast<std::size_t>(i * n + j)];
+        want[static_cast<std::size_t>(r * n + j)] = sum;
+      }
+    std::vector<float> packed(static_cast<std::size_t>(packed_weights{nullptr, 1, k, n}.floats()));
+    const auto pw = pack_weights(w.data(), 1, 0, n, k, n, packed.data());
+    std::vector<float> y(want.size(), NAN);
+    linear(rows, k, n, x.data(), pw, bias.data(), y.data(), default_pool());
+    INFO("seed " << seed + 3 << ", " << rows << " x " << k << " -> " << n);
+    CHECK(scaled_error(y, want) <= 1e-5);  // K = 0: the bias alone
+  }
+}
+
+TEST_CASE("NaN and Inf propagate through the convolution", "[runtime][kernels]") {
+  conv_problem<2> p;
+  p.in = {4, 4};
+  p.kernel = {3, 3};
+  p.stride = {1, 1};
+  p.padding = {1, 1};
+  p.dilation = {1, 1};
+  p.c_in = 2;
+  p.c_out = 3;
+  std::vector<float> x(32, 1.0f), w(54, 0.5f), packed(static_cast<std::size_t>(conv_weight_layout(p).floats()));
+  x[0] = NAN;                  // pixel (0, 0), channel 0
+  x[2 * (3 * 4 + 3)] = INFINITY;  // pixel (3, 3), channel 0
+  const auto pw = pack_conv_weights(p, w.data(), packed.data());
+  std::vector<float> y(48);
+  conv(p, x.data(), pw, nullptr, y.data(), default_pool());
+  for (std::int64_t i = 0; i < 4; ++i)
+    for (std::int64_t j = 0; j < 4; ++j) {
+      const bool nan = i <= 1 && j <= 1, inf = i >= 2 && j >= 2;
+      for (std::int64_t c = 0; c < 3; ++c) {
+        const float v = y[static_cast<std::size_t>((i * 4 + j) * 3 + c)];
+        INFO("pixel " << i << ", " << j);
+        CHECK(std::isnan(v) == nan);
+        CHECK(std::isinf(v) == inf);
+        if (!nan && !inf) CHECK(std::isfinite(v));
+      }
+    }
+}
