@@ -62,6 +62,20 @@ TEST_CASE("drawing outside the canvas is clipped; reading outside throws") {
   CHECK_THROWS_AS(c.at(0, -1), std::out_of_range);
 }
 
+TEST_CASE("draw copies a canvas, clipped on every side") {
+  const auto src = random_canvas(5, 4, 9);
+  for (const auto& [x, y] : {std::pair{-2, -1}, std::pair{3, 2}, std::pair{-6, 0}, std::pair{0, 7}, std::pair{1, 1}}) {
+    viz::canvas c(6, 6, black);
+    c.draw(src, x, y);
+    INFO("offset (" << x << ", " << y << ")");
+    for (std::int64_t py = 0; py < 6; ++py)
+      for (std::int64_t px = 0; px < 6; ++px) {
+        const bool inside = px - x >= 0 && px - x < 5 && py - y >= 0 && py - y < 4;
+        CHECK(c.at(px, py) == (inside ? src.at(px - x, py - y) : black));
+      }
+  }
+}
+
 TEST_CASE("blend mixes linearly with alpha clamped; NaN alpha leaves the pixel") {
   viz::canvas c(1, 1, {100, 0, 200});
   c.blend(0, 0, {200, 255, 0}, 0.25);
@@ -89,6 +103,9 @@ TEST_CASE("a canvas from an io::image: grey replicated, alpha dropped") {
   CHECK(grey.at(1, 0) == rgb8{20, 20, 20});
   const viz::canvas rgba(sphereocc::io::image{1, 1, 4, {1, 2, 3, 4}});
   CHECK(rgba.at(0, 0) == rgb8{1, 2, 3});
+  const viz::canvas rgb(sphereocc::io::image{2, 1, 3, {1, 2, 3, 4, 5, 6}});
+  CHECK(rgb.at(1, 0) == rgb8{4, 5, 6});
+  CHECK(rgb.image().pixels == std::vector<std::uint8_t>{1, 2, 3, 4, 5, 6});
 }
 
 TEST_CASE("stack places parts with the gap between them, centred or at the start across") {

@@ -67,6 +67,10 @@ class canvas {
     }
     *this = canvas(static_cast<std::int64_t>(im.width), static_cast<std::int64_t>(im.height));
     const std::size_t c = im.channels, n = im.width * im.height;
+    if (c == 3) {
+      image_.pixels = im.pixels;
+      return;
+    }
     for (std::size_t p = 0; p < n; ++p)
       for (std::size_t k = 0; k < 3; ++k) image_.pixels[3 * p + k] = im.pixels[c * p + (c >= 3 ? k : 0)];
   }
@@ -112,13 +116,17 @@ class canvas {
     const std::int64_t x1 = std::min(x + std::max<std::int64_t>(w, 0), width());
     const std::int64_t y1 = std::min(y + std::max<std::int64_t>(h, 0), height());
     for (std::int64_t yy = y0; yy < y1; ++yy)
-      for (std::int64_t xx = x0; xx < x1; ++xx) set(xx, yy, c);
+      for (auto* p = &image_.pixels[offset(x0, yy)], *end = p + 3 * (x1 - x0); p != end; p += 3)
+        p[0] = c.r, p[1] = c.g, p[2] = c.b;
   }
 
   // Copies `src` with its top-left pixel at (x, y), clipped to this canvas.
   void draw(const canvas& src, std::int64_t x, std::int64_t y) {
-    for (std::int64_t sy = 0; sy < src.height(); ++sy)
-      for (std::int64_t sx = 0; sx < src.width(); ++sx) set(x + sx, y + sy, src.at(sx, sy));
+    const std::int64_t x0 = std::max<std::int64_t>(x, 0), x1 = std::min(x + src.width(), width());
+    const std::int64_t y0 = std::max<std::int64_t>(y, 0), y1 = std::min(y + src.height(), height());
+    if (x0 >= x1) return;
+    for (std::int64_t yy = y0; yy < y1; ++yy)
+      std::copy_n(&src.image_.pixels[src.offset(x0 - x, yy - y)], 3 * (x1 - x0), &image_.pixels[offset(x0, yy)]);
   }
 
   // The pixels as an RGB io::image, for io::write_png and io::encode_png.
