@@ -34,6 +34,7 @@
 #include <cstdint>
 #include <numbers>
 #include <optional>
+#include <span>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -394,6 +395,31 @@ class scene_builder {
 // Returns: a point on a random side: +1 or −1 times uniform(lo, hi).
 inline double either_side(rng& r, double lo, double hi) { return r.sign() * r.uniform(lo, hi); }
 
+// Traffic along x: n ∈ [lo, hi] vehicles in random lanes (lane centres y,
+// ± jitter), at x ∈ [−reach, reach], heading +x in lanes with y > split and
+// −x in the others; a share big_share of them of type `big`, then van_share
+// of the rest vans, the others cars.
+struct traffic {
+  std::span<const double> lanes;
+  int lo, hi;
+  double reach, jitter, split;
+  scene_builder::vehicle_type big;
+  double big_share, van_share;
+};
+
+inline void add_traffic(scene_builder& b, const traffic& t) {
+  rng& r = b.random();
+  for (int n = r.between(t.lo, t.hi), i = 0; i < n; ++i)
+    b.attempt([&] {
+      const double y = t.lanes[static_cast<std::size_t>(r.between(0, static_cast<int>(t.lanes.size()) - 1))] +
+                       r.uniform(-t.jitter, t.jitter);
+      const auto type = r.chance(t.big_share)   ? t.big
+                        : r.chance(t.van_share) ? scene_builder::vehicle_type::van
+                                                : scene_builder::vehicle_type::car;
+      return b.vehicle(r.uniform(-t.reach, t.reach), y, y > t.split ? 1.0 : -1.0, 0, type);
+    });
+}
+
 // The urban core: a crossroads of a 14 m road and a 12 m cross street,
 // sidewalks with curbs, rows of buildings, street trees and lights, bollards
 // at the corners, traffic in the lanes, people on the sidewalks.
@@ -425,14 +451,7 @@ inline void build_urban(scene_builder& b) {
       for (int k = 0; k < 3; ++k) b.post(cross + corner * (7.5 + 1.5 * k), side * 7.6, 0.1, 0.9);
   }
   const double lanes[] = {-5.25, -1.75, 1.75, 5.25};
-  for (int n = r.between(8, 14), i = 0; i < n; ++i)
-    b.attempt([&] {
-      const double y = lanes[r.between(0, 3)] + r.uniform(-0.2, 0.2);
-      const auto type = r.chance(0.12) ? scene_builder::vehicle_type::bus
-                        : r.chance(0.15) ? scene_builder::vehicle_type::van
-                                         : scene_builder::vehicle_type::car;
-      return b.vehicle(r.uniform(-55, 55), y, y > 0 ? 1.0 : -1.0, 0, type);
-    });
+  add_traffic(b, {lanes, 8, 14, 55, 0.2, 0, scene_builder::vehicle_type::bus, 0.12, 0.15});
   for (int n = r.between(1, 3), i = 0; i < n; ++i)
     b.attempt([&] {
       const double side = r.sign();
@@ -465,14 +484,7 @@ inline void build_expressway(scene_builder& b) {
     b.box(classes::pole_barrier, x, -3.5, 9.7, 9.9, 0.12, 1.6);
   }
   const double lanes[] = {3.75, 7.5, 0.0, -6.25, -9.75, -13.25};
-  for (int n = r.between(10, 18), i = 0; i < n; ++i)
-    b.attempt([&] {
-      const double y = lanes[r.between(0, 5)] + r.uniform(-0.25, 0.25);
-      const auto type = r.chance(0.3) ? scene_builder::vehicle_type::truck
-                        : r.chance(0.15) ? scene_builder::vehicle_type::van
-                                         : scene_builder::vehicle_type::car;
-      return b.vehicle(r.uniform(-60, 60), y, y >= -1 ? 1.0 : -1.0, 0, type);
-    });
+  add_traffic(b, {lanes, 10, 18, 60, 0.25, -1, scene_builder::vehicle_type::truck, 0.3, 0.15});
   for (int n = r.between(2, 5), i = 0; i < n; ++i)
     b.attempt([&] { return b.building(r.uniform(-45, 45), r.sign() * r.uniform(33, 46), r.uniform(4, 10), r.uniform(4, 8), r.uniform(6, 15), 1,
                r.uniform(-0.3, 0.3)); });
@@ -563,12 +575,7 @@ inline void build_structural(scene_builder& b) {
   }
   for (const double y : {-8.3, 8.3}) b.barrier(classes::pole_barrier, -65, y, 65, y, 0.25, 0, 0.8);
   const double lanes[] = {-5.25, -1.75, 1.75, 5.25};
-  for (int n = r.between(8, 12), i = 0; i < n; ++i)
-    b.attempt([&] {
-      const double y = lanes[r.between(0, 3)] + r.uniform(-0.2, 0.2);
-      return b.vehicle(r.uniform(-55, 55), y, y > 0 ? 1.0 : -1.0, 0,
-                       r.chance(0.15) ? scene_builder::vehicle_type::truck : scene_builder::vehicle_type::car);
-    });
+  add_traffic(b, {lanes, 8, 12, 55, 0.2, 0, scene_builder::vehicle_type::truck, 0.15, 0});
   for (int n = r.between(1, 3), i = 0; i < n; ++i) b.attempt([&] { return b.pedestrian(r.uniform(-45, 45), either_side(r, 8.9, 10.8)); });
   for (int n = r.between(0, 1), i = 0; i < n; ++i) b.attempt([&] { return b.cyclist(r.uniform(-40, 40), 7.2, 1, 0); });
   for (double x = -50 + r.uniform(0, 10); x < 50; x += 25) b.street_light(x, -side * 9.2, 0, side, 7);
