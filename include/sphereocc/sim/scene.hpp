@@ -19,13 +19,18 @@
 // point takes the label of the last patch containing it, else ground_label.
 //
 // Generation: every number comes from sim::rng (xoshiro256** seeded by
-// splitmix64) through exact or IEEE-rounded arithmetic (+ − × ÷ only; no
-// libm), so a seed and a category give the same primitives on every platform.
+// splitmix64, the same bits everywhere) through + − × ÷ only, no libm, so a
+// seed and a category give the same scene with every standard library and
+// every build that evaluates the arithmetic as written. Compilers may fuse
+// a · b + c into one rounding where the target has FMA (GCC and Clang do by
+// default; -ffp-contract=off stops GCC's scalar fusion but not all of its
+// vectoriser's): such a build can differ in the last bit of a coordinate, and
+// rarely in which objects pass the placement test.
 // Objects are placed with rejection: an object's footprint (a rectangle on
 // the ground) must keep options.clearance metres from the sensor and must not
 // overlap the footprints placed before it; an object that fails 8 random
-// positions is skipped, so the counts in docs/sim.md are upper bounds. See docs/sim.md for
-// the contents of each category.
+// positions is skipped, so the counts in docs/sim.md are upper bounds. See
+// docs/sim.md for the contents of each category.
 #pragma once
 
 #include <algorithm>
@@ -603,7 +608,7 @@ inline void build_rural(scene_builder& b) {
   const auto at = [&](double along, double across) {
     return std::array<double, 2>{along * c - across * s, along * s + across * c};
   };
-  const auto [hc, hs] = std::array<double, 2>{c, s};
+  const double hc = c, hs = s;
   for (int n = r.between(2, 5), i = 0; i < n; ++i)
     b.attempt([&] {
       const auto p = at(r.uniform(-40, 40), r.sign() * r.uniform(12, 30));
