@@ -133,6 +133,14 @@ TEST_CASE("points off the image, outside a reduced FoV or not finite are skipped
   // Extra floats per point (KITTI's reflectance) are ignored.
   const std::vector<float> kitti{10, 0, 0, 0.9f, 0, 10, 0, 0.1f};
   CHECK(viz::overlay_points(image, camera, kitti, 4, {}).drawn == 2);
+  // Fading darkens the image only, not the points.
+  const viz::canvas grey(camera.width, camera.height, {200, 100, 51});
+  const std::uint8_t vehicle = 2;
+  const std::vector<float> one{10, 0, 0};
+  const auto faded = viz::overlay_points(grey, camera, one, 3, std::span(&vehicle, 1), {.radius = 0, .fade = 0.5});
+  const auto e = sphereocc::xyz_to_erp(camera, 10.0, 0.0, 0.0);
+  CHECK(faded.image.at(0, 0) == rgb8{100, 50, 26});
+  CHECK(faded.image.at(static_cast<std::int64_t>(e.u), static_cast<std::int64_t>(e.v)) == viz::label_colour(2));
   // No points: the image unchanged.
   const auto none = viz::overlay_points(image, camera, {}, 3, {});
   CHECK(none.drawn == 0);
@@ -156,4 +164,6 @@ TEST_CASE("mismatched or malformed input is rejected with a clear message") {
   require_invalid([&] { viz::overlay_points(image, camera, p, 3, {}, {.radius = -1}); }, "radius -1");
   require_invalid([&] { viz::overlay_points(image, camera, p, 3, {}, {.depth_shade = true, .shade_range = 0}); },
                   "shade_range");
+  require_invalid([&] { viz::overlay_points(image, camera, p, 3, {}, {.fade = 1.5}); }, "fade 1.5");
+  require_invalid([&] { viz::overlay_points(image, camera, p, 3, {}, {.fade = std::nan("")}); }, "fade nan");
 }

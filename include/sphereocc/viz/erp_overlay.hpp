@@ -39,6 +39,10 @@ struct erp_overlay_options {
   // When set, points outside this reduced field of view (geometry/fov.hpp's
   // fov_keeps) are skipped as well.
   std::optional<reduced_fov> fov = std::nullopt;
+  // Darkens the image under the points, each pixel × (1 − fade), 0 ≤ fade ≤ 1:
+  // points of a class-albedo render (sim/render.hpp) share their surface's
+  // colour and stand out only on a faded image (0.5 reads well).
+  double fade = 0.0;
 };
 
 struct erp_overlay {
@@ -82,8 +86,13 @@ inline erp_overlay overlay_points(const canvas& erp, const erp_camera& camera, s
     throw std::invalid_argument(what + "radius " + std::to_string(options.radius) + " is not in [0, 64]");
   if (options.depth_shade && !(std::isfinite(options.shade_range) && options.shade_range > 0))
     throw std::invalid_argument(what + "shade_range must be positive and finite");
+  if (!(options.fade >= 0 && options.fade <= 1))
+    throw std::invalid_argument(what + "fade " + std::to_string(options.fade) + " is not in [0, 1]");
 
   erp_overlay out{erp};
+  if (options.fade > 0)
+    for (std::int64_t y = 0; y < erp.height(); ++y)
+      for (std::int64_t x = 0; x < erp.width(); ++x) out.image.set(x, y, scale_colour(erp.at(x, y), 1 - options.fade));
   const erp_projector<double> projector(camera);
   struct dot {
     double range;
