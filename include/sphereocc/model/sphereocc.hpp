@@ -55,7 +55,7 @@ struct options {
 };
 
 // The paper's stage of a node name: backbone, fpn, transfer, lifting.<l>,
-// csrr, ser, decoder (deblocks and heads).
+// csrr, ser, decoder (deblocks, heads and the logits' layout change), other.
 inline std::string stage_of(const std::string& node) {
   auto starts = [&](const char* p) { return node.rfind(p, 0) == 0; };
   if (starts("img_backbone")) return "backbone";
@@ -64,7 +64,7 @@ inline std::string stage_of(const std::string& node) {
   if (starts("pts_bbox_head.transformer.")) return "lifting." + node.substr(26, node.find('.', 26) - 26);
   if (starts("pts_bbox_head.csrr")) return "csrr";
   if (starts("pts_bbox_head.ser")) return "ser";
-  if (starts("pts_bbox_head.deblocks") || starts("pts_bbox_head.occ")) return "decoder";
+  if (starts("pts_bbox_head.deblocks") || starts("pts_bbox_head.occ") || starts("logits")) return "decoder";
   return "other";
 }
 
