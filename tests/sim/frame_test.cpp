@@ -1,5 +1,6 @@
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -65,13 +66,9 @@ TEST_CASE("write_frame's files read back through the io readers", "[frame]") {
   const io::point_cloud cloud = io::read_point_cloud_bin(d / "points.bin", 4);
   REQUIRE(cloud.size() == f.sweep.size());
   CHECK(std::memcmp(cloud.values.data(), f.sweep.points.data(), 4 * f.sweep.points.size()) == 0);
-  const std::string labels = bytes_of(d / "points.label");
-  REQUIRE(labels.size() == 4 * f.sweep.size());
-  for (std::size_t p = 0; p < f.sweep.size(); ++p) {
-    std::uint32_t l;
-    std::memcpy(&l, labels.data() + 4 * p, 4);
-    REQUIRE(l == f.sweep.labels[p]);
-  }
+  CHECK(bytes_of(d / "points.label").size() == 4 * f.sweep.size());  // uint32, instance ids 0
+  const auto labels = io::read_point_labels(d / "points.label");
+  CHECK(std::equal(labels.begin(), labels.end(), f.sweep.labels.begin(), f.sweep.labels.end()));
 
   const io::npy_array gt = io::read_npy(d / "gt.npy");
   REQUIRE(gt.type == io::dtype::i8);

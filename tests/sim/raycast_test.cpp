@@ -174,7 +174,8 @@ TEST_CASE("tangent and grazing rays: hit at the touching point, miss just outsid
 TEST_CASE("degenerate rays miss; max_distance bounds hits", "[raycast]") {
   const synthetic_scene s = generate_scene(3, scene_kind::urban);
   const raycaster rc(s);
-  for (const xyz<double> d : {xyz<double>{nan_d, 0, -1}, {0, inf, -1}, {0, 0, -inf}, {0, 0, 0}}) {
+  for (const xyz<double> d : {xyz<double>{nan_d, 0, -1}, {0, nan_d, -1}, {0, 0, nan_d}, {0, inf, -1}, {-inf, 0, -1},
+                              {0, 0, -inf}, {0, 0, 0}}) {
     const ray_hit h = rc.cast({0, 0, 0}, d);
     CHECK_FALSE(h.hit());
     CHECK(h.distance == inf);
@@ -183,6 +184,11 @@ TEST_CASE("degenerate rays miss; max_distance bounds hits", "[raycast]") {
   }
   CHECK_FALSE(rc.cast({nan_d, 0, 0}, {0, 0, -1}).hit());
   CHECK_FALSE(rc.cast({0, inf, 0}, {0, 0, -1}).hit());
+  // Huge finite origins: no conversion out of range, hits far away or none.
+  for (const xyz<double> o : {xyz<double>{1e300, 0, 0}, {-1e300, 1e300, 5}, {0, 0, 1e300}, {1e20, 3, 0.5}}) {
+    const ray_hit h = rc.cast(o, {-o.x, -o.y, -o.z - 1});
+    CHECK((!h.hit() || h.distance > 1e19));
+  }
   // Tiny and huge directions are directions.
   const ray_hit down = rc.cast({0, 0, 0}, {0, 0, -1});
   CHECK(down.distance == Approx(1.8).epsilon(1e-15));

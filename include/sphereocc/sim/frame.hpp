@@ -164,9 +164,7 @@ inline void write_frame(const std::filesystem::path& dir, const frame& f, const 
   io::write_png(dir / "classes.png",
                 io::image{f.view.image.width, f.view.image.height, 1, f.view.classes});
   io::write_point_cloud_bin(dir / "points.bin", io::point_cloud{f.sweep.points, io::kitti_floats_per_point});
-  const std::vector<std::uint32_t> labels(f.sweep.labels.begin(), f.sweep.labels.end());
-  const std::array<std::span<const std::byte>, 1> label_bytes{std::as_bytes(std::span(labels))};
-  io::detail::write_file(dir / "points.label", label_bytes);
+  io::write_point_labels(dir / "points.label", f.sweep.labels);
   const std::array<std::int64_t, 2> shape{static_cast<std::int64_t>(f.gt_rows.size() / 4), 4};
   io::write_npy(dir / "gt.npy", std::span<const std::int64_t>(shape), std::span<const std::int64_t>(f.gt_rows));
   const std::string text = sphereocc::detail::json_text(detail::frame_json(f, options));

@@ -205,10 +205,11 @@ class raycaster {
   ray_hit cast(const xyz<double>& origin, const xyz<double>& direction,
                double max_distance = std::numeric_limits<double>::infinity()) const {
     ray_hit out;
-    const double m = std::max({std::abs(direction.x), std::abs(direction.y), std::abs(direction.z)});
-    if (!(m > 0 && m < detail::inf) || !std::isfinite(origin.x) || !std::isfinite(origin.y) ||
-        !std::isfinite(origin.z))
+    if (!std::isfinite(direction.x) || !std::isfinite(direction.y) || !std::isfinite(direction.z) ||
+        !std::isfinite(origin.x) || !std::isfinite(origin.y) || !std::isfinite(origin.z))
       return out;
+    const double m = std::max({std::abs(direction.x), std::abs(direction.y), std::abs(direction.z)});
+    if (!(m > 0)) return out;
     double d[3] = {direction.x / m, direction.y / m, direction.z / m};
     const double norm = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
     for (double& v : d) v /= norm;
@@ -286,8 +287,11 @@ class raycaster {
 
  private:
   std::pair<std::int64_t, std::int64_t> cell_of(double x, double y) const {
+    // Clamped before the conversion, so that far or NaN coordinates (rays
+    // from huge origins) never convert out of range.
     const auto clamp = [](double v, std::int64_t n) {
-      return std::clamp<std::int64_t>(static_cast<std::int64_t>(std::floor(v)), 0, n - 1);
+      const double f = std::floor(v);
+      return f >= 0 ? (f < static_cast<double>(n) ? static_cast<std::int64_t>(f) : n - 1) : std::int64_t{0};
     };
     return {clamp((x - lo_[0]) / cell_, nx_), clamp((y - lo_[1]) / cell_, ny_)};
   }
