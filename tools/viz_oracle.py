@@ -9,7 +9,8 @@ a bin's value is the mean of its columns' values (np.bincount).
 
 Run as a script it draws a float32 volume [X][Y][Z] from --seed (uniform
 values, some NaN and +-Inf voxels, some columns entirely NaN) and emits it
-with the expected bins for tests/viz/gate_map_test.cpp.
+(in dense [x][y][z] or, with --order query, [z][y][x] order) with the
+expected bins for tests/viz/gate_map_test.cpp.
 """
 import argparse
 import os
@@ -59,6 +60,7 @@ def main():
     p.add_argument("--azimuth-bins", type=int, required=True)
     p.add_argument("--range-bins", type=int, required=True)
     p.add_argument("--max-range", type=float, default=0.0)
+    p.add_argument("--order", choices=["dense", "query"], default="dense")
     a = p.parse_args()
     rng = np.random.default_rng(a.seed)
     gate = rng.uniform(-1.0, 3.0, size=a.extents).astype(np.float32)
@@ -69,7 +71,8 @@ def main():
     dead = rng.uniform(size=a.extents[:2]) < 0.03
     gate[dead] = np.nan
     mean, columns, non_finite, beyond = bin_gate(gate, a.lo, a.hi, a.azimuth_bins, a.range_bins, a.max_range)
-    emit("gate", gate)
+    # query order [z][y][x] (x fastest) is the transpose of dense [x][y][z]
+    emit("gate", gate if a.order == "dense" else np.ascontiguousarray(gate.transpose(2, 1, 0)))
     emit("mean", mean)
     emit("columns", columns.astype(np.int64))
     emit("counts", np.array([non_finite, beyond], dtype=np.int64))

@@ -50,6 +50,8 @@ TEST_CASE("bin_gate matches the numpy oracle on random volumes with NaN, Inf and
       {{50, 50, 4}, sphereocc::surroundocc_range, {.azimuth_bins = 36, .range_bins = 25}},  // level 1
       {{30, 20, 3}, {{-5, -12, -1}, {25, 8, 2}}, {.azimuth_bins = 16, .range_bins = 8, .max_range = 20}},  // off-centre, some beyond
       {{7, 9, 1}, {{-3.5, -4.5, 0}, {3.5, 4.5, 1}}, {.azimuth_bins = 1, .range_bins = 1}},
+      {{24, 18, 5}, {{-12, -9, -2}, {12, 9, 3}},  // the model's query order [z][y][x]
+       {.azimuth_bins = 24, .range_bins = 6, .max_range = 0, .order = sphereocc::voxel_order::query}},
   };
   int seed = 100;
   for (const auto& c : cases) {
@@ -62,7 +64,7 @@ TEST_CASE("bin_gate matches the numpy oracle on random volumes with NaN, Inf and
     put(os, "--lo", c.range.min);
     put(os, "--hi", c.range.max);
     os << " --azimuth-bins " << c.binning.azimuth_bins << " --range-bins " << c.binning.range_bins << " --max-range "
-       << c.binning.max_range;
+       << c.binning.max_range << " --order " << (c.binning.order == sphereocc::voxel_order::dense ? "dense" : "query");
     const std::string args = os.str();
     INFO("tools/viz_oracle.py " << args);
     const auto oracle = sphereocc::test::run_python_oracle("tools/viz_oracle.py", args);

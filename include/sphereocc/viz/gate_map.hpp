@@ -2,9 +2,11 @@
 // visualization"): a per-voxel volume averaged over height and binned by
 // azimuth × horizontal range around the ego, drawn as a heat map.
 //
-// Input: a float volume [x][y][z] (z fastest, grid/voxel_grid.hpp's dense
-// order) over a voxel_grid: the gate G_l = N_l · upsample(A_l) of SPEC §4 at
-// level l's grid, or any other per-voxel response such as |F̄_l − F_l|.
+// Input: a float volume over a voxel_grid in dense order [x][y][z] (z
+// fastest) or query order [z][y][x] (x fastest; the model's
+// "csrr_gate.<level>" output, [1][Z][Y][X][1]): the gate G_l = N_l ·
+// upsample(A_l) of SPEC §4 at level l's grid, or any other per-voxel
+// response such as |F̄_l − F_l|.
 // Binning (SPEC §1 angles), column (i, j) with centre (x, y):
 //   value  the mean of its finite voxels (NaN and ±Inf skipped, counted);
 //          a column with none is left out
@@ -33,6 +35,7 @@
 #include <string>
 #include <vector>
 
+#include "sphereocc/grid/volumes.hpp"
 #include "sphereocc/grid/voxel_grid.hpp"
 #include "sphereocc/viz/canvas.hpp"
 #include "sphereocc/viz/font.hpp"
@@ -57,6 +60,7 @@ struct gate_binning {
   // Metres, > 0; 0 picks the distance of the grid's farthest corner from the
   // z axis, so that every column falls in a bin.
   double max_range = 0;
+  voxel_order order = voxel_order::dense;  // the gate volume's layout (grid/volumes.hpp)
 };
 
 struct gate_bins {
@@ -95,7 +99,9 @@ inline gate_bins bin_gate(std::span<const float> gate, const voxel_grid<>& grid,
       double column_sum = 0;
       std::int64_t finite = 0;
       for (std::int64_t k = 0; k < z; ++k) {
-        const float g = gate[static_cast<std::size_t>(grid.flat_index({i, j, k}))];
+        const voxel_index v{i, j, k};
+        const float g = gate[static_cast<std::size_t>(binning.order == voxel_order::dense ? grid.flat_index(v)
+                                                                                           : grid.query_index(v))];
         if (std::isfinite(g)) {
           column_sum += g;
           ++finite;
