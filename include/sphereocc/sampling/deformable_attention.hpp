@@ -177,8 +177,9 @@ void deformable_attention_fast(const T* value, std::span<const attention_level> 
   struct scratch {
     alignas(64) T x[stride], y[stride], a[stride], weight[4 * stride];
     alignas(64) offset_t offset[4 * stride];
+    alignas(64) const T* row[4 * stride];
   };
-  const std::int64_t heads_total = s.batch * s.queries * M, task = attention_task * M;
+  const std::int64_t heads_per_map = s.queries * M, heads_total = s.batch * heads_per_map, task = attention_task * M;
   for_each_unit(pool, (heads_total + task - 1) / task, [](std::int64_t) { return scratch{}; }, [&](scratch& w, std::int64_t u) {
     T *x = w.x, *y = w.y, *a = w.a, *weight = w.weight;
     offset_t* offset = w.offset;
@@ -197,23 +198,32 @@ void deformable_attention_fast(const T* value, std::span<const attention_level> 
       for (std::int64_t j = n; j < rounded; ++j) x[j] = y[j] = a[j] = T(0);  // pad lanes sample (0, 0)
       attention_taps<RX>(x, y, a, static_cast<std::size_t>(rounded), table, static_cast<std::size_t>(first % slots),
                          offset, weight, stride, rs);
-      // Head h0 + h is head m of query bq, of batch element bq / Q.
+      // The taps' rows, per run of slots in one batch element (heads_per_map
+      // heads each): its value map plus the offset, or the row of zeros.
+      for (std::int64_t j0 = 0; j0 < n;) {
+        const std::int64_t map = (h0 + j0 / per_head) / heads_per_map;
+        const std::int64_t j1 = std::min(n, ((map + 1) * heads_per_map - h0) * per_head);
+        const T* value_b = value + map * s.value_rows * rs;
+        for (std::int64_t t = 0; t < 4; ++t)
+          for (std::int64_t j = j0; j < j1; ++j) {
+            const offset_t o = offset[t * stride + j];
+            w.row[t * stride + j] = o >= 0 ? value_b + o : zero_row;
+          }
+        j0 = j1;
+      }
+      // Head h0 + h is head m of query bq.
       std::int64_t bq = h0 / M, m = h0 % M;
-      const T* value_b = value + (bq / s.queries) * s.value_rows * rs;
       for (std::int64_t h = 0; h < heads; ++h) {
         lane_tile<T, Dim> acc[4];
         for (auto j = static_cast<std::size_t>(h * per_head); j < static_cast<std::size_t>((h + 1) * per_head); ++j)
-          for (std::size_t t = 0; t < 4; ++t) {
-            const offset_t o = offset[t * stride + j];
-            acc[t].add(o >= 0 ? value_b + o : zero_row, weight[t * stride + j]);
-          }
+          for (std::size_t t = 0; t < 4; ++t) acc[t].add(w.row[t * stride + j], weight[t * stride + j]);
         acc[0].add(acc[1]);
         acc[0].add(acc[2]);
         acc[0].add(acc[3]);
         acc[0].store(output + bq * rs + m * D);
         if (++m == M) {
           m = 0;
-          if (++bq % s.queries == 0) value_b = value + (bq / s.queries) * s.value_rows * rs;
+          ++bq;
         }
       }
     }
