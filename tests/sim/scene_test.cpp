@@ -125,6 +125,9 @@ TEST_CASE("invalid scenes and options are rejected with a message", "[scene]") {
   s.patches[0] = {0, 0, -1, 1, 0, classes::road};
   CHECK_THROWS_WITH(s.validate(), Catch::Contains("patch 0"));
   s.patches.clear();
+  s.ground_label = 0;
+  CHECK_THROWS_WITH(s.validate(), Catch::Contains("the ground has label 0"));
+  s.ground_label = classes::surface;
   s.ground_z = std::nan("");
   CHECK_THROWS_WITH(s.validate(), Catch::Contains("ground_z"));
 }

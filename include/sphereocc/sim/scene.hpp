@@ -698,25 +698,23 @@ inline std::uint8_t synthetic_scene::ground_label_at(double x, double y) const {
 }
 
 inline void synthetic_scene::validate() const {
-  const auto label_ok = [](std::uint8_t l) { return l >= 1 && l <= num_unified_classes; };
   const auto positive = [](double v) { return std::isfinite(v) && v > 0; };
+  const auto check_label = [](std::uint8_t label, const std::string& what) {
+    if (label < 1 || label > num_unified_classes)
+      throw std::invalid_argument("scene: " + what + " has label " + std::to_string(label) + ", not a class 1..9");
+  };
   if (!std::isfinite(ground_z)) throw std::invalid_argument("scene: ground_z is not finite");
-  if (!label_ok(ground_label))
-    throw std::invalid_argument("scene: ground label " + std::to_string(ground_label) + " is not a class 1..9");
+  check_label(ground_label, "the ground");
   for (std::size_t i = 0; i < patches.size(); ++i) {
     const auto& p = patches[i];
-    if (!label_ok(p.label))
-      throw std::invalid_argument("scene: patch " + std::to_string(i) + " has label " + std::to_string(p.label) +
-                                  ", not a class 1..9");
+    check_label(p.label, "patch " + std::to_string(i));
     if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.yaw) || !positive(p.half_x) ||
         !positive(p.half_y))
       throw std::invalid_argument("scene: patch " + std::to_string(i) + " has a non-finite or non-positive size");
   }
   for (std::size_t i = 0; i < primitives.size(); ++i) {
     const auto& p = primitives[i];
-    if (!label_ok(p.label))
-      throw std::invalid_argument("scene: primitive " + std::to_string(i) + " has label " + std::to_string(p.label) +
-                                  ", not a class 1..9");
+    check_label(p.label, "primitive " + std::to_string(i));
     if (!std::isfinite(p.centre.x) || !std::isfinite(p.centre.y) || !std::isfinite(p.centre.z) ||
         !std::isfinite(p.yaw) || !positive(p.half.x) || !positive(p.half.y) || !positive(p.half.z))
       throw std::invalid_argument("scene: primitive " + std::to_string(i) +
