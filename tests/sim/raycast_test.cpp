@@ -30,7 +30,7 @@ constexpr int rays_per_case = 2000;  // sanitizer builds
 // Distances agree with the long-double oracle to this relative error; rays
 // whose hit the oracle finds within `ambiguous` (relative) of an edge, a
 // tangency or a second surface are compared only in distance.
-constexpr double distance_rel_error = 1e-9;
+constexpr double distance_rel_error = 1e-12;  // measured worst: 3.4e-14 (docs/sim.md)
 
 xyz<double> random_direction(rng& r) {
   for (;;) {
