@@ -54,8 +54,8 @@ inline lidar_sweep simulate_lidar(const raycaster& rc, const lidar_options& opti
   if (!(options.min_range >= 0 && options.min_range < options.max_range))
     throw std::invalid_argument("simulate_lidar: need 0 <= min_range < max_range, got [" +
                                 std::to_string(options.min_range) + ", " + std::to_string(options.max_range) + "]");
-  const auto directions = options.pattern.directions();
-  const std::size_t n = directions.size();
+  options.pattern.validate();
+  const std::size_t n = options.pattern.rays(), beams = options.pattern.beams;
   double reflectivity[256] = {};
   for (const auto& c : unified_classes) reflectivity[c.id] = class_reflectivity(c.id);
   // Every ray's point (or label 0) in place, in parallel; then compacted in
@@ -65,7 +65,8 @@ inline lidar_sweep simulate_lidar(const raycaster& rc, const lidar_options& opti
   constexpr std::size_t block = 256;
   raycaster::round_robin(pool, (n + block - 1) / block, [&](std::size_t b) {
     for (std::size_t r = b * block, end = std::min(n, r + block); r < end; ++r) {
-      const auto& d = directions[r];
+      // directions()[r], computed here rather than stored.
+      const auto d = spherical_to_xyz(options.pattern.azimuth(r / beams), options.pattern.elevation(r % beams), 1.0);
       const ray_hit h = rc.cast({0, 0, 0}, d, options.max_range);
       if (!h.hit() || h.distance < options.min_range) continue;
       const double cosine = std::abs(h.normal.x * d.x + h.normal.y * d.y + h.normal.z * d.z);
