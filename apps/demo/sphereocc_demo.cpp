@@ -183,17 +183,6 @@ voxel_grid<> output_grid(const model::config& c) {
   return voxel_grid<>(c.output_size(), grid_range{{r[0], r[1], r[2]}, {r[3], r[4], r[5]}});
 }
 
-// The CSRR gate of level 0 as a float volume [x][y][z] over that level's grid.
-std::vector<float> gate_volume(const rt::tensor& gate, const voxel_grid<>& grid) {
-  const std::int64_t nx = grid.extent(0), ny = grid.extent(1), nz = grid.extent(2);
-  const float* g = gate.data<float>();  // [1][Z][Y][X][1]
-  std::vector<float> out(static_cast<std::size_t>(grid.size()));
-  for (std::int64_t x = 0; x < nx; ++x)
-    for (std::int64_t y = 0; y < ny; ++y)
-      for (std::int64_t z = 0; z < nz; ++z) out[static_cast<std::size_t>((x * ny + y) * nz + z)] = g[(z * ny + y) * nx + x];
-  return out;
-}
-
 int run(const options& o) {
   const fs::path out = o["--out"];
   fs::create_directories(out);
@@ -258,7 +247,7 @@ int run(const options& o) {
   std::vector<std::string> written;
   if (!in.points.empty()) {
     const auto overlay = viz::overlay_points(viz::canvas(in.image), camera, in.points, 4, in.labels,
-                                             {.radius = 1, .depth_shade = true});
+                                             {.radius = 1, .depth_shade = true, .fade = 0.5});
     viz::write_png(out / "overlay.png", overlay.image);
     written.push_back("overlay.png (the ERP image with the LiDAR points by class)");
   }
@@ -272,7 +261,9 @@ int run(const options& o) {
   if (config.csrr) {
     const auto& g = config.grid_levels[0];
     const voxel_grid<> level({g[0], g[1], g[2]}, grid.range());
-    const auto bins = viz::bin_gate(gate_volume(result.blocks.at("csrr_gate.0"), level), level);
+    // The gate [1][Z][Y][X][1] is in query order.
+    const auto& gate = result.blocks.at("csrr_gate.0");
+    const auto bins = viz::bin_gate(gate.values<float>(), level, {.order = voxel_order::query});
     viz::write_png(out / "csrr_gate.png", viz::gate_map(bins, {.layout = viz::gate_layout::polar}));
     written.push_back("csrr_gate.png (CSRR gate of level 0 by azimuth and range, mean over height)");
   }
