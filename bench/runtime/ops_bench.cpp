@@ -1,6 +1,8 @@
 // The runtime's heavy ops at SphereOcc's shapes (SPEC §4), each a one-op
 // graph run by the executor, channels-last, on 1 and 2 threads; plus the
-// machine's FMA peak for reference. GFLOP/s in the `GFLOPS` counter.
+// machine's FMA peak for reference. GFLOP/s in the `GFLOPS` counter, the
+// bytes the op reads and writes (inputs, weights, output) per second in
+// `GBps`.
 #include <benchmark/benchmark.h>
 
 #include <random>
@@ -34,9 +36,10 @@ void run(benchmark::State& state, one_op& op) {
   e.run(in);  // first touch of the arena
   e.reset_profile();
   for (auto _ : state) benchmark::DoNotOptimize(e.run(in));
-  std::int64_t flops = 0;
-  for (const auto& p : e.profile()) flops += p.flops;
+  std::int64_t flops = 0, bytes = 0;
+  for (const auto& p : e.profile()) flops += p.flops, bytes += p.bytes;
   state.counters["GFLOPS"] = benchmark::Counter(static_cast<double>(flops) * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["GBps"] = benchmark::Counter(static_cast<double>(bytes) * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
   state.counters["threads"] = static_cast<double>(state.range(0));
 }
 
@@ -89,7 +92,7 @@ void BM_layer_norm(benchmark::State& state, std::int64_t rows, std::int64_t c) {
 void BM_fma_peak(benchmark::State& state) {
   using B = xsimd::batch<float>;
   thread_pool pool(static_cast<std::size_t>(state.range(0)));
-  constexpr int chains = 12, steps = 1 << 16;
+  constexpr int chains = 12, steps = 1 << 20;  // ~2 ms a run: the pool's wake-up is noise
   for (auto _ : state) {
     pool.parallel_for(pool.size(), [&](std::size_t, std::size_t) {
       B acc[chains];

@@ -24,10 +24,11 @@ for b in json.load(open(sys.argv[1]))["benchmarks"]:
     if b.get("aggregate_name") != "median":
         continue
     name, threads = b["run_name"].rsplit("/", 2)[0], int(b["run_name"].split("/")[-2])
-    ours[(name, threads)] = (b["real_time"] * {"ms": 1e-3, "us": 1e-6, "ns": 1e-9}[b["time_unit"]], b.get("GFLOPS", 0))
+    ours[(name, threads)] = (b["real_time"] * {"ms": 1e-3, "us": 1e-6, "ns": 1e-9}[b["time_unit"]], b.get("GFLOPS", 0),
+                             b.get("GBps", 0))
 peer = json.load(open(sys.argv[2]))
-print(f"{'op':42} {'thr':>3} {'ours ms':>9} {'GFLOP/s':>8} {'torch ms':>9} {'layout':>16} {'ours/torch':>10}")
-for (name, threads), (t, gflops) in sorted(ours.items()):
+print(f"{'op':42} {'thr':>3} {'ours ms':>9} {'GFLOP/s':>8} {'GB/s':>6} {'torch ms':>9} {'layout':>16} {'torch/ours':>10}")
+for (name, threads), (t, gflops, gbps) in sorted(ours.items()):
     if name.startswith("BM_fma_peak"):
         print(f"{name:42} {threads:>3} {'':>9} {gflops / 1e9 if gflops > 1e6 else gflops:>8.1f}   (FMA peak)")
         continue
@@ -35,5 +36,6 @@ for (name, threads), (t, gflops) in sorted(ours.items()):
     speed = f"{p['seconds'] / t:>9.2f}x" if p else ""
     torch_ms = f"{p['seconds'] * 1e3:>9.1f}" if p else ""
     layout = p["layout"] if p else ""
-    print(f"{name:42} {threads:>3} {t * 1e3:>9.1f} {gflops / 1e9 if gflops > 1e6 else gflops:>8.1f} {torch_ms:>9} {layout:>16} {speed}")
+    print(f"{name:42} {threads:>3} {t * 1e3:>9.1f} {gflops / 1e9 if gflops > 1e6 else gflops:>8.1f} "
+          f"{gbps / 1e9 if gbps > 1e6 else gbps:>6.1f} {torch_ms:>9} {layout:>16} {speed}")
 PY
