@@ -232,6 +232,16 @@ void conv(const conv_problem<R>& p, const float* x, const packed_weights& w, con
   detail::tiled_gemm(
       p.out_pixels(), ch, w, bias, cog,
       [&](std::int64_t row0, std::int64_t n, std::int64_t g, const detail::chunking::chunk& c, const float** table) {
+        // The chunk's taps: offsets along each axis (dilation applied).
+        std::array<std::array<std::int64_t, R>, detail::depth_block> reach;
+        for (std::int64_t s = 0; s < c.count; ++s) {
+          std::int64_t k = c.first + s;
+          for (std::size_t d = 0; d < R; ++d) {
+            const std::int64_t kd = k / tap_count[d];
+            k -= kd * tap_count[d];
+            reach[static_cast<std::size_t>(s)][d] = kd * p.dilation[d];
+          }
+        }
         // Output coordinates of row0, then stepped row by row.
         std::array<std::int64_t, R> at{};
         std::int64_t rest = row0;
@@ -242,13 +252,13 @@ void conv(const conv_problem<R>& p, const float* x, const packed_weights& w, con
         std::int64_t batch = rest;
         for (std::int64_t r = 0; r < n; ++r) {
           const float* pixel = x + batch * image + g * cig + c.offset;
+          std::array<std::int64_t, R> corner{};
+          for (std::size_t d = 0; d < R; ++d) corner[d] = at[d] * p.stride[d] - p.padding[d];
           for (std::int64_t s = 0; s < c.count; ++s) {
-            std::int64_t k = c.first + s, offset = 0;
+            std::int64_t offset = 0;
             bool inside = true;
             for (std::size_t d = 0; d < R; ++d) {
-              const std::int64_t kd = k / tap_count[d];
-              k -= kd * tap_count[d];
-              const std::int64_t id = at[d] * p.stride[d] - p.padding[d] + kd * p.dilation[d];
+              const std::int64_t id = corner[d] + reach[static_cast<std::size_t>(s)][d];
               inside = inside && id >= 0 && id < p.in[d];
               offset += id * in_stride[d];
             }
