@@ -43,6 +43,8 @@
 #include <sphereocc/sim/frame.hpp>
 #include <sphereocc/viz.hpp>
 
+#include "../cli.hpp"
+
 namespace {
 
 using namespace sphereocc;
@@ -54,10 +56,7 @@ constexpr const char* usage_text =
     "                      [--points sweep.bin [--labels sweep.label]] [--threads N]\n"
     "categories: urban, expressway, functional, structural, rural\n";
 
-[[noreturn]] void usage(const std::string& problem) {
-  std::fprintf(stderr, "sphereocc-demo: %s\n%s", problem.c_str(), usage_text);
-  std::exit(2);
-}
+[[noreturn]] void usage(const std::string& problem) { cli::usage_exit("sphereocc-demo", usage_text, problem); }
 
 struct options {
   std::map<std::string, std::string> values;
@@ -70,12 +69,8 @@ struct options {
 };
 
 std::uint64_t parse_unsigned(const std::string& text, const char* what) {
-  char* end = nullptr;
-  errno = 0;
-  const unsigned long long v = std::strtoull(text.c_str(), &end, 10);
-  if (text.empty() || text[0] == '-' || *end != '\0' || errno == ERANGE)
-    usage(std::string(what) + " needs a non-negative whole number, got '" + text + "'");
-  return v;
+  if (const auto v = cli::parse_unsigned(text)) return *v;
+  usage(std::string(what) + " needs a non-negative whole number, got '" + text + "'");
 }
 
 options parse_options(int argc, char** argv) {

@@ -49,6 +49,8 @@
 #include <sphereocc/metrics/report.hpp>
 #include <sphereocc/metrics/serialize.hpp>
 
+#include "../cli.hpp"
+
 namespace {
 
 using namespace sphereocc;
@@ -60,10 +62,7 @@ constexpr const char* usage_text =
     "                      [--threads N] [--progress | --quiet]\n"
     "       sphereocc-eval merge --json OUT SHARD.json...\n";
 
-[[noreturn]] void usage(const std::string& problem) {
-  std::fprintf(stderr, "sphereocc-eval: %s\n%s", problem.c_str(), usage_text);
-  std::exit(2);
-}
+[[noreturn]] void usage(const std::string& problem) { cli::usage_exit("sphereocc-eval", usage_text, problem); }
 
 struct options {
   std::string protocol, gt, pred, json, scenes;

@@ -1,3 +1,7 @@
 add_executable(sphereocc-run sphereocc_run.cpp)
 target_link_libraries(sphereocc-run PRIVATE sphereocc_dev ZLIB::ZLIB)
 install(TARGETS sphereocc-run)
+
+# End to end against the PyTorch reference: labels, logits, sparse rows, errors.
+add_test(NAME run/sphereocc_run_test
+         COMMAND ${SPHEREOCC_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/sphereocc_run_test.py $<TARGET_FILE:sphereocc-run>)

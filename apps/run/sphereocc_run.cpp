@@ -20,17 +20,17 @@
 #include <sphereocc/io.hpp>
 #include <sphereocc/model/sphereocc.hpp>
 
+#include "../cli.hpp"
+
 namespace {
 
 using namespace sphereocc;
 
-[[noreturn]] void usage(const char* problem) {
-  std::fprintf(stderr,
-               "sphereocc-run: %s\nusage: sphereocc-run --weights W.safetensors --image pano.(png|ppm) --out pred.npy\n"
-               "                     [--sparse sparse.npy] [--logits logits.npy] [--profile] [--threads N]\n",
-               problem);
-  std::exit(2);
-}
+constexpr const char* usage_text =
+    "usage: sphereocc-run --weights W.safetensors --image pano.(png|ppm) --out pred.npy\n"
+    "                     [--sparse sparse.npy] [--logits logits.npy] [--profile] [--threads N]\n";
+
+[[noreturn]] void usage(const std::string& problem) { cli::usage_exit("sphereocc-run", usage_text, problem); }
 
 }  // namespace
 
@@ -43,20 +43,20 @@ int main(int argc, char** argv) {
       profile = true;
     } else if (a == "--weights" || a == "--image" || a == "--out" || a == "--sparse" || a == "--logits" ||
                a == "--threads") {
-      if (i + 1 >= argc) usage((a + " needs a value").c_str());
+      if (i + 1 >= argc) usage(a + " needs a value");
       args[a] = argv[++i];
     } else {
-      usage(("unknown argument " + a).c_str());
+      usage("unknown argument " + a);
     }
   }
   for (const char* required : {"--weights", "--image", "--out"})
-    if (!args.count(required)) usage((std::string(required) + " is required").c_str());
+    if (!args.count(required)) usage(std::string(required) + " is required");
   try {
     std::size_t threads = default_thread_count();
     if (args.count("--threads")) {
-      const long n = std::strtol(args["--threads"].c_str(), nullptr, 10);
-      if (n < 1) usage("--threads needs a positive number");
-      threads = static_cast<std::size_t>(n);
+      const auto n = cli::parse_unsigned(args["--threads"], 1, 1024);
+      if (!n) usage("--threads needs a whole number in [1, 1024], got '" + args["--threads"] + "'");
+      threads = static_cast<std::size_t>(*n);
     }
     thread_pool pool(threads);
     using clock = std::chrono::steady_clock;

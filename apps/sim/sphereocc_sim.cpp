@@ -12,7 +12,6 @@
 // Prints one line per stage with its time unless --quiet, then the files.
 // Usage errors print the problem and the usage and exit 2; a file that
 // cannot be written prints one line naming it and exits 1.
-#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -23,6 +22,8 @@
 #include <sphereocc/detail/parallel.hpp>
 #include <sphereocc/sim/frame.hpp>
 
+#include "../cli.hpp"
+
 namespace {
 
 using namespace sphereocc;
@@ -32,10 +33,7 @@ constexpr const char* usage_text =
     "                     [--width W] [--height H] [--fov H,V] [--beams B] [--azimuth-step DEG]\n"
     "                     [--max-range M] [--threads N] [--quiet]\n";
 
-[[noreturn]] void usage(const std::string& problem) {
-  std::fprintf(stderr, "sphereocc-sim: %s\n%s", problem.c_str(), usage_text);
-  std::exit(2);
-}
+[[noreturn]] void usage(const std::string& problem) { cli::usage_exit("sphereocc-sim", usage_text, problem); }
 
 struct options {
   sim::frame_options frame;
@@ -47,19 +45,13 @@ struct options {
 // Returns: text as an unsigned decimal integer in [lo, hi], else a usage error.
 unsigned long long parse_integer(const std::string& text, const std::string& what, unsigned long long lo,
                                  unsigned long long hi) {
-  char* end = nullptr;
-  errno = 0;
-  const unsigned long long v = std::strtoull(text.c_str(), &end, 10);
-  if (text.empty() || text[0] == '-' || text[0] == '+' || *end != '\0' || errno == ERANGE || v < lo || v > hi)
-    usage(what + " needs an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got '" + text + "'");
-  return v;
+  if (const auto v = cli::parse_unsigned(text, lo, hi)) return *v;
+  usage(what + " needs an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got '" + text + "'");
 }
 
 double parse_real(const std::string& text, const std::string& what) {
-  char* end = nullptr;
-  const double v = std::strtod(text.c_str(), &end);
-  if (text.empty() || *end != '\0' || !std::isfinite(v)) usage(what + " needs a finite number, got '" + text + "'");
-  return v;
+  if (const auto v = cli::parse_finite(text)) return *v;
+  usage(what + " needs a finite number, got '" + text + "'");
 }
 
 options parse_options(int argc, char** argv) {

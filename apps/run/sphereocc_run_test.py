@@ -1,0 +1,85 @@
+"""End-to-end test of sphereocc-run: usage: sphereocc_run_test.py SPHEREOCC_RUN.
+
+The PyTorch reference writes tiny seeded weights, a synthetic panorama (PPM)
+and its own logits and labels; sphereocc-run on the same files must give
+labels agreeing on >= 99.99% of the voxels (the parity bound of
+tests/model/parity_test.cpp), float32 logits within 1e-4 of the reference's
+largest magnitude, SurroundOcc sparse rows that are exactly the occupied
+voxels of its dense labels, per-stage times, and the untrained-weights
+notice. Bad files exit 1 naming the file; bad usage exits 2. Exits 1 on
+failure.
+"""
+import os
+import subprocess
+import sys
+import tempfile
+
+import numpy as np
+
+ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..")
+RUN = sys.argv[1]
+FAILURES = []
+
+
+def check(condition, what):
+    if not condition:
+        FAILURES.append(what)
+        print("FAILED:", what)
+
+
+def run(*args, code=0, contains=None):
+    r = subprocess.run([RUN, *args], capture_output=True, text=True)
+    check(r.returncode == code, f"exit code {r.returncode}, expected {code}: {args}\n{r.stdout}\n{r.stderr}")
+    if contains is not None:
+        check(contains in r.stderr, f"stderr lacks {contains!r}: {r.stderr}")
+    return r
+
+
+def main():
+    with tempfile.TemporaryDirectory() as tmp:
+        weights, image, dump = (os.path.join(tmp, n) for n in ("w.safetensors", "pano.ppm", "dump"))
+        subprocess.run([sys.executable, os.path.join(ROOT, "tools/reference/sphereocc_ref/run.py"), "--config",
+                        "tiny", "--seed", "7", "--write-weights", weights, "--synthetic-image", "--write-image",
+                        image, "--dump", dump], check=True, capture_output=True)
+        pred, sparse, logits = (os.path.join(tmp, n) for n in ("pred.npy", "sparse.npy", "logits.npy"))
+        r = run("--weights", weights, "--image", image, "--out", pred, "--sparse", sparse, "--logits", logits,
+                "--threads", "2")
+        for stage in ("backbone", "fpn", "lifting.0", "csrr", "ser", "decoder", "forward total"):
+            check(stage in r.stdout, f"no time for {stage}: {r.stdout}")
+        check("not known to be trained" in r.stdout, "untrained weights not announced")
+
+        labels, want = np.load(pred), np.load(os.path.join(dump, "labels.npy"))
+        check(labels.dtype == np.uint8 and labels.shape == want.shape, f"labels {labels.dtype}{labels.shape}")
+        agree = float((labels == want).mean())
+        print(f"labels agree with the reference on {100 * agree:.4f}% of {labels.size} voxels")
+        check(agree >= 0.9999, f"labels agree on {agree}")
+        ours, ref = np.load(logits), np.load(os.path.join(dump, "logits.3.npy"))
+        check(ours.dtype == np.float32 and ours.shape == ref.shape, f"logits {ours.dtype}{ours.shape} vs {ref.shape}")
+        error = float(np.abs(ours - ref).max() / np.abs(ref).max())
+        print(f"logits: max |ours - reference| / max |reference| = {error:.2e}")
+        check(error <= 1e-4, f"logits error {error}")
+        rows = np.load(sparse)
+        check(rows.dtype == np.int64 and rows.ndim == 2 and rows.shape[1] == 4, f"sparse {rows.dtype}{rows.shape}")
+        occupied = np.argwhere(labels != 0)
+        check(np.array_equal(rows[:, :3], occupied), "sparse rows are not the occupied voxels in dense order")
+        check(np.array_equal(rows[:, 3], labels[labels != 0]), "sparse labels differ from the dense ones")
+
+        png = os.path.join(tmp, "pano.png")
+        run("--weights", weights, "--image", png, "--out", pred, code=1, contains="pano.png")
+        run("--weights", os.path.join(tmp, "none.safetensors"), "--image", image, "--out", pred, code=1,
+            contains="none.safetensors: cannot open")
+        small = os.path.join(tmp, "small.ppm")
+        with open(small, "wb") as f:
+            f.write(b"P6\n8 8\n255\n" + bytes(8 * 8 * 3))
+        run("--weights", weights, "--image", small, "--out", pred, code=1, contains="the network needs 256x64")
+        run("--weights", weights, "--image", image, code=2, contains="--out is required")
+        run("--weights", weights, "--image", image, "--out", pred, "--threads", "0", code=2, contains="--threads")
+        run("--bogus", code=2, contains="unknown argument --bogus")
+    if FAILURES:
+        print(f"{len(FAILURES)} failures")
+        sys.exit(1)
+    print("all checks passed")
+
+
+if __name__ == "__main__":
+    main()
