@@ -125,27 +125,31 @@ namespace detail {
 inline constexpr std::int64_t mr = sphereocc::detail::tile_rows<float>;
 inline constexpr std::int64_t nr = sphereocc::detail::panel_width<float>;
 inline constexpr std::int64_t depth_block = sphereocc::detail::gemm_depth_block;
-// Panels that meet one tile of A while it is in L1: 8 · depth_block ·
-// panel_width floats (256 KiB) of weights stay in L2.
-inline constexpr std::int64_t panel_block = 8;
+// Rows of one unit of work at most, and segments of one depth chunk at most:
+// a thread's table of A row pointers for a unit is max_unit × max_segments.
+inline constexpr std::int64_t max_unit = 16 * mr;
+inline constexpr std::int64_t max_segments = 16;
 // The A row of a tap that falls in the padding.
 inline constexpr float zero_row[depth_block] = {};
 
 // Returns: the rows of one unit of work: about 1/16 of the rows, whole
-// register tiles, at most 16 of them. It depends on the problem only.
+// register tiles, at most max_unit. It depends on the problem only.
 inline std::int64_t gemm_unit_rows(std::int64_t rows) {
-  return std::clamp(((rows + 15) / 16 + mr - 1) / mr * mr, mr, 16 * mr);
+  return std::clamp(((rows + 15) / 16 + mr - 1) / mr * mr, mr, max_unit);
 }
 
 // The reduction of a block: `segments` segments (taps) of `seg_depth` each,
-// cut into chunks of whole segments (seg_depth ≤ depth_block) or into
-// depth_block-deep slices of one segment.
+// cut into chunks of whole segments (at most max_segments, at most
+// depth_block deep) or, when seg_depth > depth_block, into depth_block-deep
+// slices of one segment.
 struct chunking {
   std::int64_t segments, seg_depth, per_chunk, slices;
   chunking(std::int64_t segments_, std::int64_t seg_depth_)
       : segments(segments_),
         seg_depth(seg_depth_),
-        per_chunk(seg_depth_ == 0 ? depth_block : seg_depth_ <= depth_block ? depth_block / seg_depth_ : 1),
+        per_chunk(seg_depth_ == 0             ? max_segments
+                  : seg_depth_ <= depth_block ? std::min(depth_block / seg_depth_, max_segments)
+                                              : 1),
         slices(seg_depth_ <= depth_block ? 1 : (seg_depth_ + depth_block - 1) / depth_block) {}
   std::int64_t count() const { return (segments + per_chunk - 1) / per_chunk * slices; }
   struct chunk {
@@ -159,54 +163,57 @@ struct chunking {
 };
 
 // The tile loop of every product here: C rows [0, rows) in units of
-// gemm_unit_rows(rows), contiguous runs of units per thread. Per unit, block, depth
-// chunk, block of panels and register tile, fill(row0, n, block, chunk,
-// table) sets table[s · mr + r] to the A row of row row0 + r for the
-// chunk's segment s (already advanced to the chunk's channel offset), and
-// c_row(row, block) is where row's output of the block starts.
+// gemm_unit_rows(rows), contiguous runs of units per thread. Per unit, block
+// and depth chunk, fill(row0, n, block, chunk, table) sets table[s · mr + r]
+// of each register tile to the A row of row row0 + r for the chunk's
+// segment s (already advanced to the chunk's channel offset); then each
+// panel (depth_block × panel_width weights, in L1) meets every tile of the
+// unit (A in L2). c_row(row, block) is where row's output of the block
+// starts.
 template <class Fill, class CRow>
 void tiled_gemm(std::int64_t rows, const chunking& ch, const packed_weights& w, const float* bias,
                 std::int64_t bias_block_stride, Fill&& fill, CRow&& c_row, thread_pool& pool) {
   const std::int64_t unit = gemm_unit_rows(rows), units = (rows + unit - 1) / unit;
   const std::int64_t panels = w.panels(), chunks = ch.count();
+  constexpr std::int64_t tile_table = max_segments * mr;
   pool.parallel_for(static_cast<std::size_t>(units), [&](std::size_t first, std::size_t last) {
-    std::array<const float*, depth_block * mr> table;
+    std::array<const float*, max_unit / mr * tile_table> table;
+    std::array<float*, max_unit> base;
     for (auto u = static_cast<std::int64_t>(first); u < static_cast<std::int64_t>(last); ++u) {
-        const std::int64_t u0 = u * unit, u1 = std::min(rows, u0 + unit);
-        for (std::int64_t b = 0; b < w.blocks; ++b) {
-          const float* block_bias = bias ? bias + b * bias_block_stride : nullptr;
-          for (std::int64_t ci = 0; ci < chunks; ++ci) {
-            const auto c = ch.at(ci);
-            const std::int64_t k0 = c.first * ch.seg_depth + c.offset;
-            for (std::int64_t p0 = 0; p0 < panels; p0 += panel_block)
-              for (std::int64_t r0 = u0; r0 < u1; r0 += mr) {
-                const std::int64_t n = std::min(mr, u1 - r0);
-                fill(r0, n, b, c, table.data());
-                float* base[mr];
-                float* out[mr];
-                for (std::int64_t r = 0; r < n; ++r) base[r] = c_row(r0 + r, b);
-                for (std::int64_t p = p0; p < std::min(panels, p0 + panel_block); ++p) {
-                  const std::int64_t cols = std::min(nr, w.cols - p * nr);
-                  for (std::int64_t r = 0; r < n; ++r) out[r] = base[r] + p * nr;
-                  alignas(64) float tail[nr] = {};
-                  const float* init = nullptr;
-                  if (ci == 0) {
-                    if (!block_bias) {
-                      init = sphereocc::detail::zero_row<float>;
-                    } else if (cols == nr) {
-                      init = block_bias + p * nr;
-                    } else {
-                      std::copy_n(block_bias + p * nr, cols, tail);
-                      init = tail;
-                    }
-                  }
-                  sphereocc::detail::gemm_tile_rows(n, table.data(), c.count, c.depth, w.panel(b, p, k0), out, cols,
-                                                    init);
-                }
+      const std::int64_t u0 = u * unit, n = std::min(rows, u0 + unit) - u0, tiles = (n + mr - 1) / mr;
+      for (std::int64_t b = 0; b < w.blocks; ++b) {
+        const float* block_bias = bias ? bias + b * bias_block_stride : nullptr;
+        for (std::int64_t r = 0; r < n; ++r) base[static_cast<std::size_t>(r)] = c_row(u0 + r, b);
+        for (std::int64_t ci = 0; ci < chunks; ++ci) {
+          const auto c = ch.at(ci);
+          const std::int64_t k0 = c.first * ch.seg_depth + c.offset;
+          for (std::int64_t t = 0; t < tiles; ++t)
+            fill(u0 + t * mr, std::min(mr, n - t * mr), b, c, table.data() + t * tile_table);
+          for (std::int64_t p = 0; p < panels; ++p) {
+            const std::int64_t cols = std::min(nr, w.cols - p * nr);
+            alignas(64) float tail[nr] = {};
+            const float* init = nullptr;
+            if (ci == 0) {
+              if (!block_bias) {
+                init = sphereocc::detail::zero_row<float>;
+              } else if (cols == nr) {
+                init = block_bias + p * nr;
+              } else {
+                std::copy_n(block_bias + p * nr, cols, tail);
+                init = tail;
               }
+            }
+            for (std::int64_t t = 0; t < tiles; ++t) {
+              const std::int64_t m = std::min(mr, n - t * mr);
+              float* out[mr];
+              for (std::int64_t r = 0; r < m; ++r) out[r] = base[static_cast<std::size_t>(t * mr + r)] + p * nr;
+              sphereocc::detail::gemm_tile_rows(m, table.data() + t * tile_table, c.count, c.depth,
+                                                w.panel(b, p, k0), out, cols, init);
+            }
           }
         }
       }
+    }
   });
 }
 
@@ -233,7 +240,7 @@ void conv(const conv_problem<R>& p, const float* x, const packed_weights& w, con
       p.out_pixels(), ch, w, bias, cog,
       [&](std::int64_t row0, std::int64_t n, std::int64_t g, const detail::chunking::chunk& c, const float** table) {
         // The chunk's taps: offsets along each axis (dilation applied).
-        std::array<std::array<std::int64_t, R>, detail::depth_block> reach;
+        std::array<std::array<std::int64_t, R>, detail::max_segments> reach;
         for (std::int64_t s = 0; s < c.count; ++s) {
           std::int64_t k = c.first + s;
           for (std::size_t d = 0; d < R; ++d) {
