@@ -242,7 +242,7 @@ int run(const options& o) {
   std::vector<std::string> written;
   if (!in.points.empty()) {
     const auto overlay = viz::overlay_points(viz::canvas(in.image), camera, in.points, 4, in.labels,
-                                             {.radius = 1, .depth_shade = true, .fade = 0.5});
+                                             {.radius = 0, .depth_shade = true, .fade = 0.4, .greyscale = true});
     viz::write_png(out / "overlay.png", overlay.image);
     written.push_back("overlay.png (the ERP image with the LiDAR points by class)");
   }

@@ -141,6 +141,12 @@ TEST_CASE("points off the image, outside a reduced FoV or not finite are skipped
   const auto e = sphereocc::xyz_to_erp(camera, 10.0, 0.0, 0.0);
   CHECK(faded.image.at(0, 0) == rgb8{100, 50, 26});
   CHECK(faded.image.at(static_cast<std::int64_t>(e.u), static_cast<std::int64_t>(e.v)) == viz::label_colour(2));
+  // Greyscale: Rec. 709 luma of (200, 100, 51) = 117.6 -> 118, then faded by half -> 59.
+  const auto greyed = viz::overlay_points(grey, camera, one, 3, std::span(&vehicle, 1),
+                                          {.radius = 0, .fade = 0.5, .greyscale = true});
+  CHECK(greyed.image.at(0, 0) == rgb8{59, 59, 59});
+  CHECK(greyed.image.at(static_cast<std::int64_t>(e.u), static_cast<std::int64_t>(e.v)) == viz::label_colour(2));
+  CHECK(viz::overlay_points(grey, camera, {}, 3, {}, {.greyscale = true}).image.at(3, 2) == rgb8{118, 118, 118});
   // No points: the image unchanged.
   const auto none = viz::overlay_points(image, camera, {}, 3, {});
   CHECK(none.drawn == 0);

@@ -43,6 +43,9 @@ struct erp_overlay_options {
   // points of a class-albedo render (sim/render.hpp) share their surface's
   // colour and stand out only on a faded image (0.5 reads well).
   double fade = 0.0;
+  // Turns the image under the points grey first (Rec. 709 luma, rounded), so
+  // that only the points carry class colours.
+  bool greyscale = false;
 };
 
 struct erp_overlay {
@@ -90,9 +93,18 @@ inline erp_overlay overlay_points(const canvas& erp, const erp_camera& camera, s
     throw std::invalid_argument(what + "fade " + std::to_string(options.fade) + " is not in [0, 1]");
 
   erp_overlay out{erp};
-  if (options.fade > 0)
-    for (std::int64_t y = 0; y < erp.height(); ++y)
-      for (std::int64_t x = 0; x < erp.width(); ++x) out.image.set(x, y, scale_colour(erp.at(x, y), 1 - options.fade));
+  if (options.fade > 0 || options.greyscale) {
+    for (std::int64_t y = 0; y < erp.height(); ++y) {
+      for (std::int64_t x = 0; x < erp.width(); ++x) {
+        rgb8 c = erp.at(x, y);
+        if (options.greyscale) {
+          const auto l = static_cast<std::uint8_t>(std::lround(0.2126 * c.r + 0.7152 * c.g + 0.0722 * c.b));
+          c = {l, l, l};
+        }
+        out.image.set(x, y, scale_colour(c, 1 - options.fade));
+      }
+    }
+  }
   const erp_projector<double> projector(camera);
   struct dot {
     double range;
