@@ -14,7 +14,7 @@ namespace {
 
 void stream_triad(benchmark::State& state) {
   constexpr std::size_t n = std::size_t{1} << 25;  // 128 MiB per array
-  std::vector<float> a(n, 0.0f), b(n, 1.0f), c(n, 2.0f);
+  buffer a(n, 0.0f), b(n, 1.0f), c(n, 2.0f);
   auto& pool = default_pool();
   for (auto _ : state) {
     pool.parallel_for(n, [&](std::size_t begin, std::size_t end) {

@@ -13,7 +13,7 @@ namespace sphereocc::bench {
 namespace {
 
 struct attention_inputs {
-  std::vector<float> value, loc, attn;
+  buffer value, loc, attn;
 };
 
 void run_attention(benchmark::State& state, const std::string& dir, int level, sampling_padding padding) {
@@ -22,7 +22,7 @@ void run_attention(benchmark::State& state, const std::string& dir, int level, s
   const attention_inputs in{load_input(dir, prefix + "_value", l.height * l.width * l.dim),
                             load_input(dir, prefix + "_loc", l.queries * heads * l.points * 2),
                             load_input(dir, prefix + "_attn", l.queries * heads * l.points)};
-  std::vector<float> out(static_cast<std::size_t>(l.queries * l.dim));
+  buffer out(static_cast<std::size_t>(l.queries * l.dim));
   const std::vector<attention_level> levels = {{l.height, l.width, 0}};
   const deformable_attention_shape shape{1, l.queries, heads, l.dim / heads, l.points, l.height * l.width};
   for (auto _ : state) {

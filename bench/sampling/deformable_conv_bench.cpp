@@ -13,8 +13,8 @@ namespace sphereocc::bench {
 namespace {
 
 // [C, P] → [P, C]
-std::vector<float> channels_last(const std::vector<float>& v, std::int64_t c, std::int64_t p) {
-  std::vector<float> out(v.size());
+buffer channels_last(const buffer& v, std::int64_t c, std::int64_t p) {
+  buffer out(v.size());
   for (std::int64_t k = 0; k < c; ++k)
     for (std::int64_t i = 0; i < p; ++i) out[static_cast<std::size_t>(i * c + k)] = v[static_cast<std::size_t>(k * p + i)];
   return out;
@@ -27,11 +27,11 @@ void run_dcn(benchmark::State& state, const std::string& dir, const dcn_stage& s
   const auto offset = channels_last(load_input(dir, name + "_offset", 18 * pixels), 18, pixels);
   const auto mask = channels_last(load_input(dir, name + "_mask", 9 * pixels), 9, pixels);
   const auto oihw = load_input(dir, name + "_weight", C * C * 9);
-  std::vector<float> weight(oihw.size()), out(static_cast<std::size_t>(pixels * C)), bias;
+  buffer weight(oihw.size()), out(static_cast<std::size_t>(pixels * C)), bias;
   weights_oihw_to_ohwi<float>(oihw, C, C, 3, 3, weight);
   const feature_map_shape shape{1, C, s.height, s.width};
   const deformable_conv_params params{C};
-  std::vector<float> workspace(
+  buffer workspace(
       static_cast<std::size_t>(deformable_conv_workspace_size<float>(shape, params, default_pool().size())));
   for (auto _ : state) {
     deformable_conv2d<float>(input, shape, offset, mask, weight, bias, out, params, workspace);

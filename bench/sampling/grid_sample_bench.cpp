@@ -18,17 +18,17 @@ void run_grid_sample(benchmark::State& state, const std::string& dir, int level,
   const auto nchw = load_input(dir, "grid" + name + "_map", l.dim * l.height * l.width);
   const auto loc = load_input(dir, "msda" + name + "_loc", l.queries * heads * l.points * 2);
   // grid [1, Q, K, 2] = 2 s − 1 at head 0's points, as the peer builds it.
-  std::vector<float> grid(static_cast<std::size_t>(l.queries * l.points * 2));
+  buffer grid(static_cast<std::size_t>(l.queries * l.points * 2));
   for (std::int64_t q = 0; q < l.queries; ++q)
     for (std::int64_t k = 0; k < l.points * 2; ++k)
       grid[static_cast<std::size_t>(q * l.points * 2 + k)] =
           2 * loc[static_cast<std::size_t>(q * heads * l.points * 2 + k)] - 1;
-  std::vector<float> input = nchw;
+  buffer input = nchw;
   if (layout == channel_layout::channels_last)
     for (std::int64_t c = 0; c < l.dim; ++c)
       for (std::int64_t p = 0; p < l.height * l.width; ++p)
         input[static_cast<std::size_t>(p * l.dim + c)] = nchw[static_cast<std::size_t>(c * l.height * l.width + p)];
-  std::vector<float> out(static_cast<std::size_t>(l.dim * l.queries * l.points));
+  buffer out(static_cast<std::size_t>(l.dim * l.queries * l.points));
   const feature_map_shape shape{1, l.dim, l.height, l.width};
   const grid_sample_options options{interpolation::bilinear, sampling_padding::zeros(), false, layout};
   for (auto _ : state) {

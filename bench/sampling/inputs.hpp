@@ -11,7 +11,15 @@
 #include <string>
 #include <vector>
 
+#include <xsimd/memory/xsimd_aligned_allocator.hpp>
+
 namespace sphereocc::bench {
+
+// Every benchmark buffer is 64-byte aligned, as the runtime's tensors
+// (runtime/tensor.hpp) and PyTorch's are; std::vector's large blocks come from
+// mmap at 16 bytes past a page, which splits every 64-byte row load of the
+// samplers across two cache lines.
+using buffer = std::vector<float, xsimd::aligned_allocator<float, 64>>;
 
 // A lifting level of SphereOcc (SPEC §4): voxel count, D, points, value map.
 struct lifting_level {
@@ -31,7 +39,7 @@ inline constexpr dcn_stage dcn_stages[] = {{3, 256, 32, 156}, {4, 512, 16, 78}};
 // Returns: the float32 file DIR/name.f32 holding exactly `count` values.
 // Throws std::runtime_error naming the file when it cannot be read or its
 // size is not count · 4 bytes.
-inline std::vector<float> load_input(const std::string& dir, const std::string& name, std::int64_t count) {
+inline buffer load_input(const std::string& dir, const std::string& name, std::int64_t count) {
   const std::string path = dir + "/" + name + ".f32";
   std::error_code error;
   const auto bytes = std::filesystem::file_size(path, error);
@@ -39,7 +47,7 @@ inline std::vector<float> load_input(const std::string& dir, const std::string& 
   if (bytes != static_cast<std::uintmax_t>(count) * sizeof(float))
     throw std::runtime_error(path + ": " + std::to_string(bytes) + " bytes, expected " +
                              std::to_string(count * static_cast<std::int64_t>(sizeof(float))));
-  std::vector<float> data(static_cast<std::size_t>(count));
+  buffer data(static_cast<std::size_t>(count));
   std::ifstream file(path, std::ios::binary);
   if (!file.read(reinterpret_cast<char*>(data.data()), static_cast<std::streamsize>(bytes)))
     throw std::runtime_error(path + ": read failed");
