@@ -78,7 +78,11 @@ class Initialisation(unittest.TestCase):
     def test_activations_order_one_and_labels_varied(self):
         out = forward(self.a, support.SEED)
         for name, t in out.items():
-            if t.dtype == torch.float32 and not name.startswith("reference_points"):
+            if name.startswith("csrr_gate"):
+                # N times a softmax over the N regions, repeated over each region's voxels: mean 1, positive.
+                self.assertAlmostEqual(t.double().mean().item(), 1.0, places=5, msg=name)
+                self.assertTrue((t > 0).all(), name)
+            elif t.dtype == torch.float32 and not name.startswith("reference_points"):
                 self.assertTrue(torch.isfinite(t).all(), name)
                 std = t.std().item()
                 self.assertTrue(0.05 < std < 20 and t.abs().max().item() < 100, f"{name}: std {std}")

@@ -13,7 +13,7 @@ import support
 RUN = os.path.join(support.ROOT, "tools", "reference", "sphereocc_ref", "run.py")
 BLOCKS = (["image", "input", "backbone.c3", "backbone.c4", "backbone.c5", "fpn.p0", "fpn.p1", "fpn.p2"]
           + [f"transfer.v{l}" for l in range(3)]
-          + [f"{b}.{l}" for l in range(3) for b in ("reference_points", "visible", "lifting", "csrr", "ser")]
+          + [f"{b}.{l}" for l in range(3) for b in ("reference_points", "visible", "lifting", "csrr", "csrr_gate", "ser")]
           + [f"decoder.{i}" for i in range(7)] + [f"logits.{s}" for s in range(4)] + ["labels"])
 
 

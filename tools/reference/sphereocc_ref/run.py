@@ -41,6 +41,7 @@ LAYOUTS = {
     "reference_points": "N,2 [s_x, s_y] normalised, queries in (z, y, x) order, x fastest",
     "visible": "N bool, queries in (z, y, x) order, x fastest",
     "lifting": "C,X,Y,Z", "csrr": "C,X,Y,Z", "ser": "C,X,Y,Z",
+    "csrr_gate": "1,X,Y,Z, the CSRR gain G = N * up(softmax(AvgPool_r(S)))",
     "decoder": "C,X,Y,Z, after the deblock and its skip addition",
     "logits": "C+1,X,Y,Z (stage 0 coarsest)", "labels": "X,Y,Z uint8, argmax of logits.3",
 }
