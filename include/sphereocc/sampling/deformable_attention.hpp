@@ -60,7 +60,7 @@ struct deformable_attention_shape {
 namespace detail {
 
 // Queries per unit of work (sampling/detail/schedule.hpp).
-inline constexpr std::int64_t attention_task = 32;
+inline constexpr std::int64_t attention_task = 128;
 
 // Sums one query's samples for one head into acc (a lane_tile, or a row
 // accumulator of runtime width).
@@ -188,6 +188,14 @@ void deformable_attention_fast(const T* value, std::span<const attention_level> 
       const std::int64_t heads = std::min(heads_per_block, end - h0), n = heads * per_head, first = h0 * per_head;
       const std::int64_t rounded = (n + width - 1) / width * width;
       const T* loc = locations + 2 * first;
+      // The unit's next block of locations and weights is fetched while this
+      // one is summed (with the hardware prefetcher alone a quarter of the
+      // time went to waiting for these streams).
+      if (const std::int64_t after = std::min(heads_per_block, end - h0 - heads) * per_head; after > 0) {
+        constexpr std::int64_t line = 64 / sizeof(T);
+        for (std::int64_t k = 0; k < 2 * after; k += line) __builtin_prefetch(loc + 2 * n + k);
+        for (std::int64_t k = 0; k < after; k += line) __builtin_prefetch(weights + first + n + k);
+      }
       const T* half_w = table.half_width.data() + first % slots;
       const T* half_h = table.half_height.data() + first % slots;
       for (std::int64_t j = 0; j < n; ++j) {  // deinterleave to pixel coordinates (vectorised by the compiler)
