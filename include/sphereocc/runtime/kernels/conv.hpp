@@ -9,9 +9,9 @@
 //
 // The weights are packed once, before any run (pack_conv_weights; the
 // executor does it at construction), into panels of panel_width output
-// channels per group. Output pixels go in units of gemm_unit_rows() rows
-// (a function of the problem only), each thread taking one contiguous run of
-// units (neighbouring pixels share input rows in its caches). Within a
+// channels per group. Output pixels go in units of whole register tiles,
+// as many per thread, each thread taking one contiguous run of units
+// (neighbouring pixels share input rows in its caches). Within a
 // unit the reduction over taps × C_in/g runs in depth chunks of whole taps
 // (or of 256 channels of one tap), and every register tile reads its A rows
 // in place: one pointer per output pixel and tap into the input, or to a row
@@ -132,11 +132,6 @@ inline constexpr std::int64_t max_segments = 16;
 // The A row of a tap that falls in the padding.
 inline constexpr float zero_row[depth_block] = {};
 
-// Returns: the rows of one unit of work: about 1/16 of the rows, whole
-// register tiles, at most max_unit. It depends on the problem only.
-inline std::int64_t gemm_unit_rows(std::int64_t rows) {
-  return std::clamp(((rows + 15) / 16 + mr - 1) / mr * mr, mr, max_unit);
-}
 
 // The reduction of a block: `segments` segments (taps) of `seg_depth` each,
 // cut into chunks of whole segments (at most max_segments, at most
@@ -162,8 +157,11 @@ struct chunking {
   }
 };
 
-// The tile loop of every product here: C rows [0, rows) in units of
-// gemm_unit_rows(rows), contiguous runs of units per thread. Per unit, block
+// The tile loop of every product here: C rows [0, rows) in units of at most
+// max_unit rows, the same number of units per thread (the register tiles
+// spread evenly over them), contiguous runs of units per thread. The split
+// changes no bit of the result: every element's sum runs over k in the same
+// order whichever unit and thread computes it. Per unit, block
 // and depth chunk, fill(row0, n, block, chunk, table) sets table[s · mr + r]
 // of each register tile to the A row of row row0 + r for the chunk's
 // segment s (already advanced to the chunk's channel offset); then each
@@ -173,21 +171,24 @@ struct chunking {
 template <class Fill, class CRow>
 void tiled_gemm(std::int64_t rows, const chunking& ch, const packed_weights& w, const float* bias,
                 std::int64_t bias_block_stride, Fill&& fill, CRow&& c_row, thread_pool& pool) {
-  const std::int64_t unit = gemm_unit_rows(rows), units = (rows + unit - 1) / unit;
+  const auto threads = static_cast<std::int64_t>(pool.size());
+  const std::int64_t tiles = (rows + mr - 1) / mr, per_unit = max_unit / mr;
+  const std::int64_t units = threads * ((tiles + threads * per_unit - 1) / (threads * per_unit));
   const std::int64_t panels = w.panels(), chunks = ch.count();
   constexpr std::int64_t tile_table = max_segments * mr;
   pool.parallel_for(static_cast<std::size_t>(units), [&](std::size_t first, std::size_t last) {
     std::array<const float*, max_unit / mr * tile_table> table;
     std::array<float*, max_unit> base;
     for (auto u = static_cast<std::int64_t>(first); u < static_cast<std::int64_t>(last); ++u) {
-      const std::int64_t u0 = u * unit, n = std::min(rows, u0 + unit) - u0, tiles = (n + mr - 1) / mr;
+      const std::int64_t u0 = u * tiles / units * mr, n = std::min(rows, (u + 1) * tiles / units * mr) - u0;
+      const std::int64_t unit_tiles = (n + mr - 1) / mr;
       for (std::int64_t b = 0; b < w.blocks; ++b) {
         const float* block_bias = bias ? bias + b * bias_block_stride : nullptr;
         for (std::int64_t r = 0; r < n; ++r) base[static_cast<std::size_t>(r)] = c_row(u0 + r, b);
         for (std::int64_t ci = 0; ci < chunks; ++ci) {
           const auto c = ch.at(ci);
           const std::int64_t k0 = c.first * ch.seg_depth + c.offset;
-          for (std::int64_t t = 0; t < tiles; ++t)
+          for (std::int64_t t = 0; t < unit_tiles; ++t)
             fill(u0 + t * mr, std::min(mr, n - t * mr), b, c, table.data() + t * tile_table);
           for (std::int64_t p = 0; p < panels; ++p) {
             const std::int64_t cols = std::min(nr, w.cols - p * nr);
@@ -203,7 +204,7 @@ void tiled_gemm(std::int64_t rows, const chunking& ch, const packed_weights& w, 
                 init = tail;
               }
             }
-            for (std::int64_t t = 0; t < tiles; ++t) {
+            for (std::int64_t t = 0; t < unit_tiles; ++t) {
               const std::int64_t m = std::min(mr, n - t * mr);
               float* out[mr];
               for (std::int64_t r = 0; r < m; ++r) out[r] = base[static_cast<std::size_t>(t * mr + r)] + p * nr;
