@@ -7,3 +7,4 @@ sphereocc_add_test(conv_kernel_test conv_kernel_test.cpp)
 # without any SIMD architecture gets.
 sphereocc_add_test(conv_kernel_scalar_test conv_kernel_test.cpp)
 target_compile_definitions(runtime_conv_kernel_scalar_test PRIVATE SPHEREOCC_NO_SIMD)
+sphereocc_add_test(sampler_ops_test sampler_ops_test.cpp)

@@ -1,6 +1,10 @@
 // The samplers of sampling/ as graph ops (custom ops of runtime/graph.hpp).
 //
-// Layouts are the runtime's: value maps channels-last [S][M·D] with S the
+// grid_sample: x [N][H][W][C] (channels-last), grid [N][H_o][W_o][2] of
+// PyTorch's normalised (x, y) ∈ [−1, 1] → [N][H_o][W_o][C], the semantics and
+// edge cases of sampling/grid_sample.hpp (bilinear or nearest; zeros,
+// border, reflection or wrap_x padding; both align_corners).
+// deformable_attention: layouts are the runtime's: value maps channels-last [S][M·D] with S the
 // rows of every level (row-major over (y, x) within a level), sampling
 // locations [Q][M][L][P][2] normalised (x, y) ∈ [0, 1], attention weights
 // [Q][M][L][P]; output [Q][M·D]. The semantics (mmcv's, with optional
@@ -14,8 +18,40 @@
 #include "sphereocc/runtime/graph.hpp"
 #include "sphereocc/sampling/deformable_conv.hpp"
 #include "sphereocc/sampling/deformable_attention.hpp"
+#include "sphereocc/sampling/grid_sample.hpp"
 
 namespace sphereocc::rt {
+
+// PyTorch's grid_sample of x at the grid's points.
+// Throws graph_error naming the node for inconsistent shapes or an
+// unsupported padding.
+inline node_id grid_sample(graph& g, node_id x, node_id grid, grid_sample_options options, std::string name) {
+  const auto fail = [&](const std::string& what) { throw graph_error("graph: node '" + name + "' (grid_sample): " + what); };
+  for (auto id : {x, grid})
+    if (id >= g.nodes().size()) fail("an input is missing or dangling");
+  const auto& sx = g.at(x).shape;
+  const auto& sg = g.at(grid).shape;
+  if (sx.rank() != 4) fail("x " + sx.str() + " is not [N][H][W][C]");
+  if (sg.rank() != 4 || sg[0] != sx[0] || sg[3] != 2) fail("grid " + sg.str() + " is not [" + std::to_string(sx[0]) + "][H_o][W_o][2]");
+  try {
+    options.padding.validate();
+  } catch (const std::invalid_argument& e) {
+    fail(e.what());
+  }
+  options.layout = channel_layout::channels_last;
+  const feature_map_shape map{sx[0], sx[3], sx[1], sx[2]};
+  const std::int64_t out_h = sg[1], out_w = sg[2];
+  custom_op op;
+  op.kind = "grid_sample";
+  // Per point and channel: 4 taps (multiply, add).
+  op.flops = sx[0] * out_h * out_w * sx[3] * (options.mode == interpolation::bilinear ? 8 : 0);
+  op.run = [map, out_h, out_w, options](std::span<const tensor* const> in, tensor& out, thread_pool& pool,
+                                         std::span<float>) {
+    sphereocc::grid_sample<float>(in[0]->values<float>(), map, in[1]->values<float>(), out_h, out_w,
+                                  out.values<float>(), options, pool);
+  };
+  return g.custom(std::move(op), {x, grid}, shape{sx[0], out_h, out_w, sx[3]}, std::move(name));
+}
 
 // Multi-scale deformable attention over `levels` of `value`, `heads` heads.
 // Throws graph_error naming the node for inconsistent shapes.
