@@ -11,8 +11,8 @@
 // executor does it at construction), into panels of panel_width output
 // channels per group. Output pixels go in units of whole register tiles,
 // as many per thread, each thread taking one contiguous run of units
-// (neighbouring pixels share input rows in its caches). Within a
-// unit the reduction over taps × C_in/g runs in depth chunks of whole taps
+// (neighbouring pixels share input rows in its caches). Within a unit the
+// reduction over taps × C_in/g runs in depth chunks of whole taps
 // (or of 256 channels of one tap), and every register tile reads its A rows
 // in place: one pointer per output pixel and tap into the input, or to a row
 // of zeros where the tap falls in the padding. No patch is gathered and no
@@ -131,7 +131,6 @@ inline constexpr std::int64_t max_unit = 16 * mr;
 inline constexpr std::int64_t max_segments = 16;
 // The A row of a tap that falls in the padding.
 inline constexpr float zero_row[depth_block] = {};
-
 
 // The reduction of a block: `segments` segments (taps) of `seg_depth` each,
 // cut into chunks of whole segments (at most max_segments, at most
