@@ -59,7 +59,8 @@ struct deformable_attention_shape {
 
 namespace detail {
 
-// Queries per unit of work (sampling/detail/schedule.hpp).
+// Queries per unit of work (sampling/detail/schedule.hpp): several slot
+// blocks, so that most blocks prefetch a successor in their own unit.
 inline constexpr std::int64_t attention_task = 128;
 
 // Sums one query's samples for one head into acc (a lane_tile, or a row
@@ -189,8 +190,9 @@ void deformable_attention_fast(const T* value, std::span<const attention_level> 
       const std::int64_t rounded = (n + width - 1) / width * width;
       const T* loc = locations + 2 * first;
       // The unit's next block of locations and weights is fetched while this
-      // one is summed (with the hardware prefetcher alone a quarter of the
-      // time went to waiting for these streams).
+      // one is summed: they stream from memory, and with the hardware
+      // prefetcher alone the loop reading them took a quarter of the time in
+      // a profile of level 0.
       if (const std::int64_t after = std::min(heads_per_block, end - h0 - heads) * per_head; after > 0) {
         constexpr std::int64_t line = 64 / sizeof(T);
         for (std::int64_t k = 0; k < 2 * after; k += line) __builtin_prefetch(loc + 2 * n + k);
