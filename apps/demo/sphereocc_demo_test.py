@@ -21,31 +21,20 @@ import tempfile
 
 import numpy as np
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+import cli_checks  # noqa: E402
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.join(HERE, "..", "..")
 sys.path.insert(0, os.path.join(ROOT, "tools"))
 import grid_oracle  # noqa: E402
 import metrics_oracle  # noqa: E402
 
-DEMO = sys.argv[1]
-FAILURES = []
+CHECKS = cli_checks.Checks(sys.argv[1])
+check, run = CHECKS.check, CHECKS.run
 # Occ3D ids of empty and unified classes 1..9 (pedestrian, car, bicycle, manmade,
 # vegetation, barrier, driveable_surface, sidewalk, others), typed from Occ3D's list.
 OCC3D_OF_UNIFIED = np.array([17, 7, 4, 2, 15, 16, 1, 11, 13, 0], dtype=np.uint8)
-
-
-def check(condition, what):
-    if not condition:
-        FAILURES.append(what)
-        print("FAILED:", what)
-
-
-def run(*args, code=0, contains=None):
-    r = subprocess.run([DEMO, *args], capture_output=True, text=True)
-    check(r.returncode == code, f"exit code {r.returncode}, expected {code}: {args}\n{r.stdout}\n{r.stderr}")
-    if contains is not None:
-        check(contains in r.stderr, f"stderr lacks {contains!r}: {r.stderr}")
-    return r
 
 
 def figures(report, protocol):
@@ -139,10 +128,7 @@ def main():
         run("--weights", weights, "--out", bad, "--seed", "-1", code=2, contains="--seed needs")
         run("--weights", weights, code=2, contains="--out is required")
         run("--weights", weights, "--out", bad, "--image", image, "--seed", "2", code=2, contains="do not go with")
-    if FAILURES:
-        print(f"{len(FAILURES)} failures")
-        sys.exit(1)
-    print("all checks passed")
+    CHECKS.finish()
 
 
 if __name__ == "__main__":

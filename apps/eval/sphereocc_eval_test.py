@@ -14,32 +14,20 @@ Prints the seed of a failing case and exits 1 on the first failure.
 """
 import json
 import os
-import subprocess
 import sys
 import tempfile
 
 import numpy as np
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+import cli_checks  # noqa: E402
+
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "tools"))
 import metrics_oracle as oracle  # noqa: E402
 
-EVAL = sys.argv[1]
+CHECKS = cli_checks.Checks(sys.argv[1])
+check, run = CHECKS.check, CHECKS.run
 EXTENTS = (200, 200, 16)
-FAILURES = []
-
-
-def check(condition, what):
-    if not condition:
-        FAILURES.append(what)
-        print("FAILED:", what)
-
-
-def run(*args, code=0, contains=None):
-    r = subprocess.run([EVAL, *args], capture_output=True, text=True)
-    check(r.returncode == code, f"exit code {r.returncode}, expected {code}: {args}\n{r.stderr}")
-    if contains is not None:
-        check(contains in r.stderr, f"stderr lacks {contains!r}: {r.stderr}")
-    return r
 
 
 def close(got, want):
@@ -230,10 +218,7 @@ def main():
         for case, test in (("s", test_surroundocc), ("o", test_occ3d)):
             os.makedirs(os.path.join(root, case))
             test(os.path.join(root, case))
-    if FAILURES:
-        print(f"{len(FAILURES)} failures")
-        sys.exit(1)
-    print("all checks passed")
+    CHECKS.finish()
 
 
 if __name__ == "__main__":

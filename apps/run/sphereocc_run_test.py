@@ -16,23 +16,12 @@ import tempfile
 
 import numpy as np
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+import cli_checks  # noqa: E402
+
 ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..")
-RUN = sys.argv[1]
-FAILURES = []
-
-
-def check(condition, what):
-    if not condition:
-        FAILURES.append(what)
-        print("FAILED:", what)
-
-
-def run(*args, code=0, contains=None):
-    r = subprocess.run([RUN, *args], capture_output=True, text=True)
-    check(r.returncode == code, f"exit code {r.returncode}, expected {code}: {args}\n{r.stdout}\n{r.stderr}")
-    if contains is not None:
-        check(contains in r.stderr, f"stderr lacks {contains!r}: {r.stderr}")
-    return r
+CHECKS = cli_checks.Checks(sys.argv[1])
+check, run = CHECKS.check, CHECKS.run
 
 
 def main():
@@ -75,10 +64,7 @@ def main():
         run("--weights", weights, "--image", image, code=2, contains="--out is required")
         run("--weights", weights, "--image", image, "--out", pred, "--threads", "0", code=2, contains="--threads")
         run("--bogus", code=2, contains="unknown argument --bogus")
-    if FAILURES:
-        print(f"{len(FAILURES)} failures")
-        sys.exit(1)
-    print("all checks passed")
+    CHECKS.finish()
 
 
 if __name__ == "__main__":
