@@ -1,5 +1,5 @@
 // A small JSON document model (metrics files, model configs, scene files): the hostile-input
-// parser is io's (io/detail/json.hpp, serde_json's grammar, nesting below 128,
+// parser is detail/json_reader.hpp (serde_json's grammar, nesting below 128,
 // strings validated and unescaped); this header builds a document from it and
 // writes documents in a form that depends only on the document.
 //
@@ -23,13 +23,9 @@
 #include <variant>
 #include <vector>
 
-#include "sphereocc/io/detail/json.hpp"
+#include "sphereocc/detail/json_reader.hpp"
 
 namespace sphereocc::detail {
-
-struct json_error : std::runtime_error {
-  using std::runtime_error::runtime_error;
-};
 
 inline constexpr std::size_t json_max_number = 64;
 
@@ -107,7 +103,7 @@ struct json_value {
 namespace json_detail {
 // Builds the document of the value at the reader's cursor; numbers keep
 // their text (the reader validates the grammar as it skips them).
-inline json_value read_value(io::detail::json_reader& r, std::string_view text, int depth) {
+inline json_value read_value(json_reader& r, std::string_view text, int depth) {
   json_value v;
   switch (r.peek()) {
     case '{': {
@@ -130,8 +126,7 @@ inline json_value read_value(io::detail::json_reader& r, std::string_view text, 
       const std::size_t start = r.offset();
       r.skip_value(depth);
       if (r.offset() - start > json_max_number)
-        throw json_error("offset " + std::to_string(start) + ": number longer than " +
-                         std::to_string(json_max_number) + " characters");
+        throw json_error("number longer than " + std::to_string(json_max_number) + " characters", start);
       v.v = json_number{std::string(text.substr(start, r.offset() - start))};
       return v;
     }
@@ -144,14 +139,10 @@ inline json_value read_value(io::detail::json_reader& r, std::string_view text, 
 // Returns: the document of text, which must hold exactly one value.
 // Throws json_error("offset N: problem") for malformed JSON.
 inline json_value parse_json(std::string_view text) {
-  io::detail::json_reader r(text);
-  try {
-    json_value v = json_detail::read_value(r, text, 0);
-    r.expect_end();
-    return v;
-  } catch (const io::detail::json_error& e) {
-    throw json_error("offset " + std::to_string(e.offset) + ": " + e.message);
-  }
+  json_reader r(text);
+  json_value v = json_detail::read_value(r, text, 0);
+  r.expect_end();
+  return v;
 }
 
 // Writes v; arrays of scalars go on one line, everything else is indented by
@@ -168,7 +159,7 @@ inline void write_json(const json_value& v, std::string& out, int indent = 0) {
     void operator()(std::nullptr_t) const { out += "null"; }
     void operator()(bool b) const { out += b ? "true" : "false"; }
     void operator()(const json_number& n) const { out += n.text; }
-    void operator()(const std::string& s) const { io::detail::append_json_string(out, s); }
+    void operator()(const std::string& s) const { append_json_string(out, s); }
     void operator()(const json_array& a) const {
       bool flat = true;
       for (const auto& e : a)
@@ -187,7 +178,7 @@ inline void write_json(const json_value& v, std::string& out, int indent = 0) {
       for (std::size_t i = 0; i < o.size(); ++i) {
         if (i) out += ',';
         nl(indent + 1);
-        io::detail::append_json_string(out, o[i].first);
+        append_json_string(out, o[i].first);
         out += ": ";
         write_json(o[i].second, out, indent + 1);
       }

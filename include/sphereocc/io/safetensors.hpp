@@ -50,10 +50,16 @@
 
 #include "sphereocc/io/detail/bytes.hpp"
 #include "sphereocc/io/detail/file.hpp"
-#include "sphereocc/io/detail/json.hpp"
+#include "sphereocc/detail/json_reader.hpp"
 #include "sphereocc/io/error.hpp"
 
 namespace sphereocc::io {
+namespace detail {
+using sphereocc::detail::append_json_string;
+using sphereocc::detail::find_invalid_utf8;
+using sphereocc::detail::json_error;
+using sphereocc::detail::json_reader;
+}  // namespace detail
 
 // Element types, in upstream's order (the writer sorts by it, largest first).
 enum class safetensors_dtype {
@@ -330,7 +336,7 @@ inline safetensors_file parse_safetensors(std::span<const std::byte> bytes, cons
   try {
     header = detail::parse_safetensors_json(text);
   } catch (const detail::json_error& e) {
-    fail("invalid JSON in header: " + e.message + " at " + detail::json_position(text, e.offset));
+    fail("invalid JSON in header: " + e.problem() + " at " + detail::json_position(text, e.offset().value_or(0)));
   }
 
   // Offset order; among equal offsets (empty tensors) by name, so that errors are reproducible.

@@ -1,4 +1,5 @@
-// A pull parser for the JSON of safetensors headers, with serde_json's
+// A pull parser for JSON (safetensors headers, and every document that
+// detail/json.hpp reads: configs, metrics, scenes), with serde_json's
 // grammar (RFC 8259): whitespace is space, tab, LF and CR; numbers are
 // -?(0|[1-9][0-9]*)(.[0-9]+)?([eE][+-]?[0-9]+)?; strings hold no raw control
 // characters and only the escapes \" \\ \/ \b \f \n \r \t \uXXXX, with UTF-16
@@ -12,15 +13,27 @@
 #include <cstdint>
 #include <optional>
 #include <span>
+#include <stdexcept>
 #include <string>
 #include <string_view>
 
-namespace sphereocc::io::detail {
+namespace sphereocc::detail {
 
-// A JSON syntax or type error at byte `offset` of the text.
-struct json_error {
-  std::string message;
-  std::size_t offset;
+// The one error of sphereocc's JSON: malformed text (found by json_reader,
+// with the byte offset of the problem) or a document of the wrong shape
+// (found by its reader, detail/json.hpp, without one).
+// Invariant: what() is "offset N: problem" when offset() has a value, else "problem".
+class json_error : public std::runtime_error {
+ public:
+  explicit json_error(const std::string& problem) : std::runtime_error(problem), problem_(problem) {}
+  json_error(const std::string& problem, std::size_t offset)
+      : std::runtime_error("offset " + std::to_string(offset) + ": " + problem), problem_(problem), offset_(offset) {}
+  const std::string& problem() const noexcept { return problem_; }
+  std::optional<std::size_t> offset() const noexcept { return offset_; }
+
+ private:
+  std::string problem_;
+  std::optional<std::size_t> offset_;
 };
 
 // Returns: the offset of the first byte that is not part of valid UTF-8
@@ -83,7 +96,7 @@ class json_reader {
 
   explicit json_reader(std::string_view text) : text_(text) {}
 
-  [[noreturn]] void fail(const std::string& message) const { throw json_error{message, pos_}; }
+  [[noreturn]] void fail(const std::string& message) const { throw json_error(message, pos_); }
 
   void skip_space() {
     while (pos_ < text_.size() && (text_[pos_] == ' ' || text_[pos_] == '\t' || text_[pos_] == '\n' || text_[pos_] == '\r')) ++pos_;
@@ -300,4 +313,4 @@ class json_reader {
   std::size_t pos_ = 0;
 };
 
-}  // namespace sphereocc::io::detail
+}  // namespace sphereocc::detail
