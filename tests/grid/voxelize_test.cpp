@@ -137,3 +137,41 @@ TEST_CASE("voxelize rejects bad shapes and labels", "[voxelize]") {
   CHECK_THROWS_WITH(voxelize(grid, std::span<const float>(p), 4, std::span<const int>(negative)),
                     Catch::Contains("point 2 has label -1"));
 }
+
+TEST_CASE("voxelize of an Eigen point set equals the span overload; a pose maps the points first", "[voxelize]") {
+  const occupancy_grid grid;
+  std::mt19937 rng(21);
+  std::uniform_real_distribution<float> coord(-60, 60), height(-6, 4);
+  std::uniform_int_distribution<int> label(1, 9);
+  constexpr Eigen::Index n = 5000;
+  Eigen::Matrix<float, 4, Eigen::Dynamic> cloud(4, n);  // x, y, z, intensity: KITTI's layout
+  std::vector<std::uint8_t> labels(n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    cloud.col(i) << coord(rng), coord(rng), height(rng), 0.5f;
+    labels[static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(label(rng));
+  }
+  cloud(0, 7) = nan_f;
+  const std::span<const std::uint8_t> l(labels);
+  const auto want = voxelize(grid, std::span<const float>(cloud.data(), static_cast<std::size_t>(cloud.size())), 4, l);
+  const points3<float> packed = cloud.topRows<3>();
+  for (const auto& got : {voxelize(grid, points3_ref<float>(packed), l),               // read in place
+                          voxelize(grid, points3_ref<float>(cloud.topRows<3>()), l)}) {  // copied
+    CHECK(got.labels == want.labels);
+    CHECK(got.in_grid == want.in_grid);
+    CHECK(got.outside == want.outside);
+    CHECK(got.non_finite == 1);
+  }
+  // A quarter turn left and 2 m forward are exact in float: (x, y, z) → (2 − y, x, z).
+  pose3<float> grid_from_sensor = pose3<float>::Identity();
+  grid_from_sensor.translate(Eigen::Vector3f(2, 0, 0));
+  grid_from_sensor.rotate(Eigen::Matrix3f{{0, -1, 0}, {1, 0, 0}, {0, 0, 1}});
+  std::vector<float> turned;
+  for (Eigen::Index i = 0; i < n; ++i) turned.insert(turned.end(), {2 - cloud(1, i), cloud(0, i), cloud(2, i)});
+  const auto moved = voxelize(grid, std::span<const float>(turned), 3, l);
+  const auto posed = voxelize(grid, grid_from_sensor, points3_ref<float>(packed), l);
+  CHECK(posed.labels == moved.labels);
+  CHECK(posed.in_grid == moved.in_grid);
+  CHECK(posed.labels != want.labels);
+  CHECK_THROWS_WITH(voxelize(grid, points3_ref<float>(packed), std::span<const std::uint8_t>(labels).first(10)),
+                    Catch::Contains("for 10 labels"));
+}

@@ -1,5 +1,7 @@
-// Projection of whole point sets, structure of arrays: spans of x, y, z in,
-// spans of u, v and validity out. Conventions are those of geometry/erp.hpp.
+// Projection of whole point sets: spans of x, y, z in (structure of
+// arrays), or an Eigen 3 × N point set with an optional pose
+// (geometry/point_set.hpp); spans of u, v and validity out. Conventions are
+// those of geometry/erp.hpp.
 //
 // The work runs in full xsimd batches of the widest instruction set the
 // translation unit is compiled for; the tail is padded into one more batch,
@@ -13,9 +15,11 @@
 #include <cstdint>
 #include <span>
 #include <stdexcept>
+#include <string>
 
 #include "sphereocc/detail/simd.hpp"
 #include "sphereocc/geometry/erp.hpp"
+#include "sphereocc/geometry/point_set.hpp"
 
 namespace sphereocc {
 
@@ -89,6 +93,61 @@ void xyz_to_erp_normalized(const erp_camera& camera, std::span<const S> x, std::
                            std::span<const S> z, std::span<S> sx, std::span<S> sy,
                            std::span<std::uint8_t> valid) {
   detail::project_points(normalized(camera), x, y, z, sx, sy, valid, "xyz_to_erp_normalized");
+}
+
+namespace detail {
+// Projects the columns of `points`, mapped by `pose` when given, in blocks
+// deinterleaved into structure-of-arrays scratch on the stack.
+template <std::floating_point S>
+void project_point_set(const erp_camera& camera, const pose3<S>* pose, points3_ref<S> points, std::span<S> u,
+                       std::span<S> v, std::span<std::uint8_t> valid, const char* what) {
+  const auto n = static_cast<std::size_t>(points.cols());
+  check_same_size(n, {u.size(), v.size(), valid.size()}, what);
+  constexpr std::size_t block = 512;
+  S x[block], y[block], z[block];
+  for (std::size_t begin = 0; begin < n; begin += block) {
+    const std::size_t m = std::min(block, n - begin);
+    for (std::size_t i = 0; i < m; ++i) {
+      const auto c = static_cast<Eigen::Index>(begin + i);
+      const Eigen::Matrix<S, 3, 1> p = pose ? Eigen::Matrix<S, 3, 1>(*pose * points.col(c)) : points.col(c);
+      x[i] = p.x(), y[i] = p.y(), z[i] = p.z();
+    }
+    project_points(camera, std::span<const S>(x, m), std::span<const S>(y, m), std::span<const S>(z, m),
+                   u.subspan(begin, m), v.subspan(begin, m), valid.subspan(begin, m), what);
+  }
+}
+}  // namespace detail
+
+// For every column i of the 3 × N point set: (u[i], v[i], valid[i]) =
+// xyz_to_erp(camera, x, y, z), exactly as the span overload computes them.
+// Throws std::invalid_argument when u, v or valid do not have N elements.
+template <std::floating_point S>
+void xyz_to_erp(const erp_camera& camera, points3_ref<S> points, std::span<S> u, std::span<S> v,
+                std::span<std::uint8_t> valid) {
+  detail::project_point_set<S>(camera, nullptr, points, u, v, valid, "xyz_to_erp");
+}
+
+// The same for points given in another frame a: each column is first mapped
+// into the camera's frame by camera_from_a (p_cam = R p_a + t).
+// NaN or ±Inf in the pose or a point gives valid = 0 for the points it reaches.
+template <std::floating_point S>
+void xyz_to_erp(const erp_camera& camera, const pose3<S>& camera_from_a, points3_ref<S> points, std::span<S> u,
+                std::span<S> v, std::span<std::uint8_t> valid) {
+  detail::project_point_set<S>(camera, &camera_from_a, points, u, v, valid, "xyz_to_erp");
+}
+
+// Returns: the 3 × N unit rays erp_to_ray(camera, u[i], v[i]) as columns.
+// NaN or ±Inf coordinates give the ray erp_to_ray gives them (NaN components).
+// Throws std::invalid_argument when u and v differ in length.
+template <std::floating_point S>
+points3<S> erp_to_rays(const erp_camera& camera, std::span<const S> u, std::span<const S> v) {
+  detail::check_same_size(u.size(), {v.size()}, "erp_to_rays");
+  points3<S> rays(3, static_cast<Eigen::Index>(u.size()));
+  for (std::size_t i = 0; i < u.size(); ++i) {
+    const auto r = erp_to_ray(camera, u[i], v[i]);
+    rays.col(static_cast<Eigen::Index>(i)) << r.x, r.y, r.z;
+  }
+  return rays;
 }
 
 }  // namespace sphereocc

@@ -28,6 +28,7 @@
 
 #include "sphereocc/detail/parallel.hpp"
 #include "sphereocc/detail/simd.hpp"
+#include "sphereocc/geometry/point_set.hpp"
 #include "sphereocc/grid/voxel_grid.hpp"
 
 namespace sphereocc {
@@ -220,6 +221,32 @@ voxelization voxelize(const voxel_grid<X, Y, Z>& grid, std::span<const P> points
   result.labels.assign(static_cast<std::size_t>(grid.size()), options.empty);
   detail::vote_sorted_keys(keys, options, result.labels);
   return result;
+}
+
+// The same for an Eigen 3 × N point set (geometry/point_set.hpp), one label
+// per column. A set whose columns are packed (outer stride 3) is read in
+// place; any other is copied once.
+// Precondition (else std::invalid_argument): labels.size() = N.
+template <std::floating_point P, std::integral L, std::int64_t X, std::int64_t Y, std::int64_t Z>
+voxelization voxelize(const voxel_grid<X, Y, Z>& grid, points3_ref<P> points, std::span<const L> labels,
+                      const voxelize_options& options = {}, thread_pool& pool = default_pool()) {
+  if (points.outerStride() == 3)
+    return voxelize(grid, std::span<const P>(points.data(), static_cast<std::size_t>(3 * points.cols())), 3, labels,
+                    options, pool);
+  const points3<P> packed = points;
+  return voxelize(grid, std::span<const P>(packed.data(), static_cast<std::size_t>(packed.size())), 3, labels, options,
+                  pool);
+}
+
+// The same for points given in another frame a: grid_from_a maps them into
+// the grid's frame first (p = R p_a + t). A point the pose makes non-finite
+// (a NaN or ±Inf in the pose) counts as non_finite.
+template <std::floating_point P, std::integral L, std::int64_t X, std::int64_t Y, std::int64_t Z>
+voxelization voxelize(const voxel_grid<X, Y, Z>& grid, const pose3<P>& grid_from_a, points3_ref<P> points,
+                      std::span<const L> labels, const voxelize_options& options = {},
+                      thread_pool& pool = default_pool()) {
+  const points3<P> mapped = grid_from_a * points;
+  return voxelize(grid, points3_ref<P>(mapped), labels, options, pool);
 }
 
 }  // namespace sphereocc
