@@ -1,6 +1,7 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <limits>
 #include <set>
 
 #include "sphereocc/geometry/erp.hpp"
@@ -73,6 +74,48 @@ TEST_CASE("LiDAR points projected with the library land on pixels of their own c
     CHECK(a.interior * 2 > a.points);
     CHECK(a.matching >= a.interior * 99 / 100);
   }
+}
+
+TEST_CASE("a sensor and camera moved to the same pose still agree, and the points are in the sensor's frame",
+          "[sweep]") {
+  const synthetic_scene s = generate_scene(8, scene_kind::urban);
+  const raycaster rc(s);
+  // 3 m forward, 1 m left, 0.5 m up, turned 30° left and tilted 5°.
+  pose3<double> pose = pose3<double>::Identity();
+  pose.translate(Eigen::Vector3d(3, 1, 0.5));
+  pose.rotate(Eigen::AngleAxisd(0.5235987755982988, Eigen::Vector3d::UnitZ()));
+  pose.rotate(Eigen::AngleAxisd(0.08726646259971647, Eigen::Vector3d::UnitY()));
+  const erp_camera camera{1248, 256};
+  render_options ro;
+  ro.scene_from_camera = pose;
+  lidar_options lo;
+  lo.scene_from_sensor = pose;
+  const lidar_sweep sweep = simulate_lidar(rc, lo);
+  const agreement a = project_and_compare(sweep, render_erp(rc, camera, ro), camera);
+  INFO(a.matching << " of " << a.interior << " interior points of " << a.points);
+  CHECK(a.interior * 2 > a.points);
+  CHECK(a.matching >= a.interior * 99 / 100);
+  // A point maps into the scene by the pose, where the ray from the pose's
+  // origin hits (the wrong direction of the pose would miss it).
+  const auto directions = lo.pattern.directions();
+  for (std::size_t p = 0; p < sweep.size(); p += 499) {
+    const float* q = &sweep.points[4 * p];
+    const Eigen::Vector3d world = pose * Eigen::Vector3d(q[0], q[1], q[2]);
+    const Eigen::Vector3d d = pose.linear() * Eigen::Vector3d(directions[sweep.rays[p]].x, directions[sweep.rays[p]].y,
+                                                              directions[sweep.rays[p]].z);
+    const ray_hit h = rc.cast({3, 1, 0.5}, {d.x(), d.y(), d.z()}, lo.max_range);
+    REQUIRE(h.hit());
+    CHECK(h.label == sweep.labels[p]);
+    CHECK((world - (Eigen::Vector3d(3, 1, 0.5) + h.distance * d)).norm() <= 1e-5 * h.distance);
+  }
+  // The identity pose is the default, bit for bit.
+  lidar_options identity;
+  identity.scene_from_sensor = pose3<double>::Identity();
+  CHECK(simulate_lidar(rc, identity).points == simulate_lidar(rc).points);
+  lo.scene_from_sensor.translation().x() = std::nan("");
+  CHECK_THROWS_WITH(simulate_lidar(rc, lo), Catch::Contains("pose is not finite"));
+  ro.scene_from_camera.linear()(0, 0) = std::numeric_limits<double>::infinity();
+  CHECK_THROWS_WITH(render_erp(rc, camera, ro), Catch::Contains("pose is not finite"));
 }
 
 TEST_CASE("simulate_lidar: counts, labels, ranges, intensities, and rays match cast", "[sweep]") {

@@ -1,8 +1,10 @@
 // Rendering the ERP image of a scene by ray casting (SPEC §1).
 //
-// Frame and pixels: geometry/erp.hpp. The camera sits at the scene's origin
-// (the LiDAR's, sim/scene.hpp); pixel (i, j) (row i, column j) is the colour
-// of the ray erp_to_ray(camera, j + 0.5, i + 0.5) through its centre.
+// Frame and pixels: geometry/erp.hpp. The camera sits at its pose
+// scene_from_camera (geometry/point_set.hpp; by default the scene's origin,
+// the LiDAR's, sim/scene.hpp); pixel (i, j) (row i, column j) is the colour
+// of the ray R · erp_to_ray(camera, j + 0.5, i + 0.5) from the pose's
+// translation. The sky gradient follows the camera's own elevation.
 // Colour: a hit takes its class's colour from the taxonomy (the paper's
 // figure colours) as albedo, shaded by Lambert's law under a fixed sun:
 //   c = albedo · (ambient + (1 − ambient) · max(0, n · ŝ)),
@@ -23,6 +25,7 @@
 #include "sphereocc/detail/parallel.hpp"
 #include "sphereocc/geometry/erp.hpp"
 #include "sphereocc/geometry/fov.hpp"
+#include "sphereocc/geometry/point_set.hpp"
 #include "sphereocc/io/image.hpp"
 #include "sphereocc/sim/raycast.hpp"
 #include "sphereocc/taxonomy/semantic_hierarchy.hpp"
@@ -36,6 +39,7 @@ struct render_options {
   double max_distance = std::numeric_limits<double>::infinity();  // metres; farther surfaces are sky
   rgb8 sky_horizon{198, 216, 232};
   rgb8 sky_zenith{86, 140, 204};
+  pose3<double> scene_from_camera = pose3<double>::Identity();  // finite
 };
 
 struct rendering {
@@ -51,8 +55,8 @@ inline std::uint8_t to_byte(double v) {
 
 // Returns: the colour and class images of the scene seen by `camera`.
 // Throws std::invalid_argument when the camera is invalid (erp_camera::validate),
-// the sun direction is zero or not finite, ambient is outside [0, 1], or the
-// reduced FoV is (fov_keeps).
+// the sun direction is zero or not finite, ambient is outside [0, 1], the pose
+// has a NaN or ±Inf entry, or the reduced FoV is (fov_keeps).
 inline rendering render_erp(const raycaster& rc, const erp_camera& camera, const render_options& options = {},
                             thread_pool& pool = default_pool()) {
   camera.validate();
@@ -62,6 +66,18 @@ inline rendering render_erp(const raycaster& rc, const erp_camera& camera, const
     throw std::invalid_argument("render_erp: the sun direction is zero or not finite");
   if (!(options.ambient >= 0 && options.ambient <= 1))
     throw std::invalid_argument("render_erp: ambient " + std::to_string(options.ambient) + " is outside [0, 1]");
+  if (!options.scene_from_camera.matrix().allFinite())
+    throw std::invalid_argument("render_erp: the camera pose is not finite");
+  // Rays in the scene's frame; an unrotated pose keeps the directions' bits
+  // (R d̂ would turn a −0 component into +0).
+  const Eigen::Matrix3d rotation = options.scene_from_camera.linear();
+  const bool rotated = rotation != Eigen::Matrix3d::Identity();
+  const auto to_scene = [&](const xyz<double>& d) {
+    if (!rotated) return d;
+    const Eigen::Vector3d r = rotation * Eigen::Vector3d(d.x, d.y, d.z);
+    return xyz<double>{r.x(), r.y(), r.z()};
+  };
+  const Eigen::Vector3d t = options.scene_from_camera.translation();
   const xyz<double> sun{options.sun.x / sun_norm, options.sun.y / sun_norm, options.sun.z / sun_norm};
   const auto w = static_cast<std::size_t>(camera.width), h = static_cast<std::size_t>(camera.height);
   std::vector<std::uint8_t> mask;
@@ -81,8 +97,8 @@ inline rendering render_erp(const raycaster& rc, const erp_camera& camera, const
     for (std::size_t j = 0; j < w; ++j) {
       const std::size_t p = i * w + j;
       if (!mask.empty() && !mask[p]) continue;
-      const auto ray = erp_to_ray(camera, static_cast<double>(j) + 0.5, static_cast<double>(i) + 0.5);
-      const ray_hit hit = rc.cast({0, 0, 0}, ray, options.max_distance);
+      const auto ray = to_scene(erp_to_ray(camera, static_cast<double>(j) + 0.5, static_cast<double>(i) + 0.5));
+      const ray_hit hit = rc.cast({t.x(), t.y(), t.z()}, ray, options.max_distance);
       std::uint8_t* rgb = &out.image.pixels[3 * p];
       if (!hit.hit()) {
         rgb[0] = sky_rgb[0], rgb[1] = sky_rgb[1], rgb[2] = sky_rgb[2];
