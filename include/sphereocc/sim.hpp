@@ -8,4 +8,6 @@
 #include "sphereocc/sim/raycast.hpp"
 #include "sphereocc/sim/render.hpp"
 #include "sphereocc/sim/scene.hpp"
+#include "sphereocc/sim/scene_builder.hpp"
 #include "sphereocc/sim/sweep.hpp"
+#include "sphereocc/sim/synthetic_scene.hpp"

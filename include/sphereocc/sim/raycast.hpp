@@ -32,7 +32,7 @@
 
 #include "sphereocc/detail/parallel.hpp"
 #include "sphereocc/geometry/spherical.hpp"
-#include "sphereocc/sim/scene.hpp"
+#include "sphereocc/sim/synthetic_scene.hpp"
 
 namespace sphereocc::sim {
 
