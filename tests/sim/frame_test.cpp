@@ -44,7 +44,8 @@ frame_options small_options(std::uint64_t seed, scene_kind kind) {
   return o;
 }
 
-const char* const file_names[] = {"image.png", "classes.png", "points.bin", "points.label", "gt.npy", "scene.json"};
+const char* const file_names[] = {"image.png", "classes.png",     "points.bin",      "points.label",
+                                  "gt.npy",    "gt_complete.npy", "camera_mask.npy", "scene.json"};
 }  // namespace
 
 TEST_CASE("write_frame's files read back through the io readers", "[frame]") {
@@ -102,6 +103,28 @@ TEST_CASE("write_frame's files read back through the io readers", "[frame]") {
   CHECK(doc.at("grid").at("voxel_size").array()[2].real() == 0.5);
   CHECK(doc.at("classes").array().size() == 9);
   CHECK(doc.at("files").at("ground_truth").string() == "gt.npy");
+
+  // The complete ground truth: every voxel of the scene's geometry, the
+  // sweep's voxels among them; the camera mask is 0/1 and sees part of it.
+  const io::npy_array complete = io::read_npy(d / "gt_complete.npy");
+  REQUIRE(complete.type == io::dtype::i8);
+  const auto dense = sparse_to_dense(grid, complete.values<std::int64_t>());
+  CHECK(dense == voxelize_scene(f.scene, grid));
+  CHECK(complete.shape[0] > gt.shape[0]);
+  CHECK(doc.at("grid").at("complete_occupied_voxels").integer<std::int64_t>() == complete.shape[0]);
+  const io::npy_array mask = io::read_npy(d / "camera_mask.npy");
+  REQUIRE(mask.type == io::dtype::u1);
+  CHECK(mask.shape == std::vector<std::int64_t>{200, 200, 16});
+  const auto mask_values = mask.values<std::uint8_t>();
+  CHECK(std::equal(mask_values.begin(), mask_values.end(), f.camera_mask.begin(), f.camera_mask.end()));
+  std::int64_t seen = 0;
+  for (const auto m : f.camera_mask) {
+    REQUIRE(m <= 1);
+    seen += m;
+  }
+  CHECK(seen == doc.at("grid").at("camera_seen_voxels").integer<std::int64_t>());
+  CHECK(seen > complete.shape[0] / 10);
+  CHECK(doc.at("camera").at("scene_from_camera").array().size() == 4);
 }
 
 TEST_CASE("frames are deterministic: same seed, same bytes at any thread count; other seeds differ", "[frame]") {

@@ -1,9 +1,11 @@
 // One simulated frame: a generated scene, its ERP image, a LiDAR sweep, the
-// SurroundOcc-format ground truth voxelised from the sweep, and the files
-// that hold them.
+// SurroundOcc-format ground truth voxelised from the sweep, the complete
+// ground truth of the scene's geometry (sim/scene_voxels.hpp) with the
+// camera's visibility mask, and the files that hold them.
 //
-// Frames: the scene's (sim/scene.hpp): LiDAR and camera at the origin, the
-// ground sensor_height below. The ground truth uses SPEC §3's default grid
+// Frames: the scene's (sim/scene.hpp): LiDAR and camera at their poses (by
+// default the origin), the ground sensor_height below. The ground truth uses
+// docs/spec.md §3's default grid
 // (occupancy_grid: 200 × 200 × 16 voxels of 0.5 m over [−50, 50]² × [−5, 3])
 // and grid/voxelize.hpp's vote (most frequent label, ties to the smaller id).
 //
@@ -17,9 +19,13 @@
 //   gt.npy        int64 (N, 4) rows [i, j, k, label] of the occupied voxels,
 //                 voxel indices, dense order (SurroundOcc's GT; no row has
 //                 label 0, its "ignore", since every point has a class)
+//   gt_complete.npy  the same format for every voxel the scene occupies
+//   camera_mask.npy  uint8 (X, Y, Z), 1 where the camera sees the voxel
+//                    (voxelize_scene's occupancy, camera_visibility)
 //   scene.json    seed, category, camera, LiDAR, grid, counts and file names
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <filesystem>
@@ -44,6 +50,7 @@
 #include "sphereocc/sim/raycast.hpp"
 #include "sphereocc/sim/render.hpp"
 #include "sphereocc/sim/scene.hpp"
+#include "sphereocc/sim/scene_voxels.hpp"
 #include "sphereocc/sim/sweep.hpp"
 #include "sphereocc/taxonomy/scene_taxonomy.hpp"
 
@@ -60,6 +67,7 @@ struct frame_options {
   erp_camera camera = erp_camera::spheriverse();
   render_options render{};
   lidar_options lidar{};
+  scene_voxel_options complete{};
 };
 
 struct frame {
@@ -68,6 +76,9 @@ struct frame {
   lidar_sweep sweep;
   voxelization ground_truth;          // dense [x][y][z] labels and the point counts
   std::vector<std::int64_t> gt_rows;  // SurroundOcc sparse rows [i, j, k, label], 4 per voxel
+  std::vector<std::uint8_t> complete;             // dense [x][y][z] labels of the scene's geometry
+  std::vector<std::int64_t> complete_rows;        // the same as sparse rows
+  std::vector<std::uint8_t> camera_mask;          // dense [x][y][z], 1 = seen by the camera
 };
 
 // Returns: the frame of `options`: the same options give the same frame,
@@ -83,11 +94,22 @@ inline frame simulate_frame(const frame_options& options, thread_pool& pool = de
   f.ground_truth = voxelize(grid, std::span<const float>(f.sweep.points), 4, std::span<const std::uint8_t>(f.sweep.labels),
                             {}, pool);
   f.gt_rows = dense_to_sparse(grid, f.ground_truth.labels);
+  f.complete = voxelize_scene(f.scene, grid, options.complete, pool);
+  f.complete_rows = dense_to_sparse(grid, f.complete);
+  f.camera_mask = camera_visibility(grid, std::span<const std::uint8_t>(f.complete), options.camera,
+                                    options.render.scene_from_camera, pool);
   return f;
 }
 
 namespace detail {
 inline sphereocc::detail::json_array json_triple(double a, double b, double c) { return {a, b, c}; }
+// A pose as the rows of its 4 × 4 matrix.
+inline sphereocc::detail::json_array json_pose(const pose3<double>& pose) {
+  sphereocc::detail::json_array rows;
+  for (int r = 0; r < 4; ++r)
+    rows.push_back(sphereocc::detail::json_array{pose(r, 0), pose(r, 1), pose(r, 2), pose(r, 3)});
+  return rows;
+}
 
 inline sphereocc::detail::json_value frame_json(const frame& f, const frame_options& o) {
   using sphereocc::detail::json_array;
@@ -100,7 +122,7 @@ inline sphereocc::detail::json_value frame_json(const frame& f, const frame_opti
                      {"height", o.camera.height},
                      {"phi_min", o.camera.phi_min},
                      {"phi_max", o.camera.phi_max},
-                     {"origin", json_triple(0, 0, 0)},
+                     {"scene_from_camera", json_pose(o.render.scene_from_camera)},
                      {"pixel_centres", "(j + 0.5, i + 0.5)"}};
   if (o.render.fov)
     camera.emplace_back("fov", json_object{{"horizontal_deg", o.render.fov->horizontal_deg},
@@ -108,7 +130,7 @@ inline sphereocc::detail::json_value frame_json(const frame& f, const frame_opti
   else
     camera.emplace_back("fov", json_value());
   const auto& p = o.lidar.pattern;
-  json_object lidar{{"origin", json_triple(0, 0, 0)},
+  json_object lidar{{"scene_from_sensor", json_pose(o.lidar.scene_from_sensor)},
                     {"beams", p.beams},
                     {"min_elevation_deg", p.min_elevation_deg},
                     {"max_elevation_deg", p.max_elevation_deg},
@@ -123,6 +145,10 @@ inline sphereocc::detail::json_value frame_json(const frame& f, const frame_opti
                         {"max", json_triple(grid.range().max[0], grid.range().max[1], grid.range().max[2])},
                         {"voxel_size", json_triple(grid.voxel_size()[0], grid.voxel_size()[1], grid.voxel_size()[2])},
                         {"occupied_voxels", f.gt_rows.size() / 4},
+                        {"complete_occupied_voxels", f.complete_rows.size() / 4},
+                        {"camera_seen_voxels", static_cast<std::int64_t>(std::count(
+                                                   f.camera_mask.begin(), f.camera_mask.end(), std::uint8_t{1}))},
+                        {"complete_samples_per_axis", o.complete.samples_per_axis},
                         {"points_in_grid", f.ground_truth.in_grid},
                         {"points_outside", f.ground_truth.outside}};
   json_array class_list;
@@ -137,7 +163,7 @@ inline sphereocc::detail::json_value frame_json(const frame& f, const frame_opti
       {"category", std::string(scene_kind_name(o.kind))},
       {"category_id", cat.id},
       {"category_name", std::string(cat.name)},
-      {"frame", "LiDAR: x forward, y left, z up, metres; camera and LiDAR at the origin"},
+      {"frame", "LiDAR: x forward, y left, z up, metres; camera and LiDAR at their scene poses (4 x 4 rows)"},
       {"sensor_height", o.scene.sensor_height},
       {"ground_z", f.scene.ground_z},
       {"primitives", f.scene.primitives.size()},
@@ -149,7 +175,9 @@ inline sphereocc::detail::json_value frame_json(const frame& f, const frame_opti
                             {"classes", "classes.png"},
                             {"points", "points.bin"},
                             {"labels", "points.label"},
-                            {"ground_truth", "gt.npy"}}}};
+                            {"ground_truth", "gt.npy"},
+                            {"complete_ground_truth", "gt_complete.npy"},
+                            {"camera_mask", "camera_mask.npy"}}}};
 }
 }  // namespace detail
 
@@ -167,6 +195,13 @@ inline void write_frame(const std::filesystem::path& dir, const frame& f, const 
   io::write_point_labels(dir / "points.label", f.sweep.labels);
   const std::array<std::int64_t, 2> shape{static_cast<std::int64_t>(f.gt_rows.size() / 4), 4};
   io::write_npy(dir / "gt.npy", std::span<const std::int64_t>(shape), std::span<const std::int64_t>(f.gt_rows));
+  const std::array<std::int64_t, 2> complete_shape{static_cast<std::int64_t>(f.complete_rows.size() / 4), 4};
+  io::write_npy(dir / "gt_complete.npy", std::span<const std::int64_t>(complete_shape),
+                std::span<const std::int64_t>(f.complete_rows));
+  const occupancy_grid grid;
+  const std::array<std::int64_t, 3> mask_shape{grid.extent(0), grid.extent(1), grid.extent(2)};
+  io::write_npy(dir / "camera_mask.npy", std::span<const std::int64_t>(mask_shape),
+                std::span<const std::uint8_t>(f.camera_mask));
   const std::string text = sphereocc::detail::json_text(detail::frame_json(f, options));
   const std::array<std::span<const std::byte>, 1> json_bytes{std::as_bytes(std::span(text))};
   io::detail::write_file(dir / "scene.json", json_bytes);
