@@ -3,6 +3,7 @@
 option(SPHEREOCC_NATIVE "Compile tests, benchmarks and examples for this CPU (-march=native)" ON)
 option(SPHEREOCC_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(SPHEREOCC_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+option(SPHEREOCC_WERROR "Treat compiler warnings as errors in the repository's own targets" ON)
 
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(SPHEREOCC_PYTHON /usr/bin/python3 CACHE FILEPATH
@@ -14,6 +15,9 @@ target_link_libraries(sphereocc_dev INTERFACE sphereocc::sphereocc)
 # GCC 12 reports its own AVX-512 intrinsics (_mm512_undefined_*) as maybe
 # uninitialised when xsimd inlines them; the warning says nothing about us.
 target_compile_options(sphereocc_dev INTERFACE -Wall -Wextra -Wpedantic -Werror=return-type)
+if(SPHEREOCC_WERROR)
+  target_compile_options(sphereocc_dev INTERFACE -Werror)
+endif()
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   target_compile_options(sphereocc_dev INTERFACE -Wno-maybe-uninitialized)
 endif()
