@@ -142,7 +142,7 @@ inputs simulated(const options& o, const erp_camera& camera, thread_pool& pool, 
   sim::frame f = sim::simulate_frame(fo, pool);
   sim::write_frame(dir, f, fo);
   inputs in{std::move(f.view.image), std::move(f.sweep.points), std::move(f.sweep.labels), {}};
-  in.description = std::string(sim::scene_kind_name(o.category)) + " scene, seed " + std::to_string(o.seed) + ": " +
+  in.description = std::string(name_of(o.category)) + " scene, seed " + std::to_string(o.seed) + ": " +
                    std::to_string(f.scene.primitives.size()) + " objects, " + std::to_string(in.labels.size()) +
                    " LiDAR points; files in " + dir.string() + "/";
   return in;

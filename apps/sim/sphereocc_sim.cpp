@@ -124,7 +124,7 @@ int main(int argc, char** argv) {
       std::fflush(stdout);
     };
     const sim::frame f = sim::simulate_frame(o.frame, pool);
-    say(("simulated " + std::string(sim::scene_kind_name(o.frame.kind)) + " seed " + std::to_string(o.frame.seed)).c_str());
+    say(("simulated " + std::string(name_of(o.frame.kind)) + " seed " + std::to_string(o.frame.seed)).c_str());
     sim::write_frame(o.out, f, o.frame);
     say("wrote the files");
     if (!o.quiet) {

@@ -15,7 +15,7 @@ using namespace sphereocc;
 
 void register_all() {
   for (const sim::scene_kind kind : sim::scene_kinds) {
-    const std::string name(sim::scene_kind_name(kind));
+    const std::string name(name_of(kind));
     for (const std::size_t threads : {1, 2}) {
       benchmark::RegisterBenchmark(("BM_render_2496x512/" + name + "/" + std::to_string(threads)).c_str(),
                                    [kind, threads](benchmark::State& state) {

@@ -71,7 +71,7 @@ void compare_with_oracle(const synthetic_scene& s, const raycaster& rc, const xy
 TEST_CASE("raycast matches a brute-force long-double oracle on random rays", "[raycast]") {
   for (const scene_kind k : scene_kinds) {
     const std::uint64_t seed = 11 + static_cast<std::uint64_t>(k);
-    INFO(scene_kind_name(k) << " seed " << seed);
+    INFO(name_of(k) << " seed " << seed);
     const synthetic_scene s = generate_scene(seed, k);
     const raycaster rc(s);
     rng r(seed);

@@ -39,7 +39,7 @@ TEST_CASE("scene kinds name the taxonomy's five major categories", "[scene]") {
   CHECK(scene_category_by_id(scene_kind_category(scene_kind::structural)).short_name == "Struc.");
   CHECK(scene_category_by_id(scene_kind_category(scene_kind::rural)).short_name == "Rural");
   for (const scene_kind k : scene_kinds) {
-    CHECK(scene_kind_by_name(scene_kind_name(k)) == k);
+    CHECK(scene_kind_by_name(name_of(k)) == k);
     CHECK(scene_kind_by_name(scene_category_by_id(scene_kind_category(k)).name) == k);
     CHECK(scene_kind_by_name(scene_category_by_id(scene_kind_category(k)).short_name) == k);
   }
@@ -55,7 +55,7 @@ TEST_CASE("scene kinds name the taxonomy's five major categories", "[scene]") {
 TEST_CASE("a seed and a category give one scene; other seeds and categories give others", "[scene]") {
   for (const scene_kind k : scene_kinds) {
     for (const std::uint64_t seed : {0ull, 1ull, 0xffffffffffffffffull}) {
-      INFO(scene_kind_name(k) << " seed " << seed);
+      INFO(name_of(k) << " seed " << seed);
       const synthetic_scene a = generate_scene(seed, k), b = generate_scene(seed, k);
       CHECK(same_bytes(a, b));
       CHECK_FALSE(same_bytes(a, generate_scene(seed + 1, k)));
@@ -69,7 +69,7 @@ TEST_CASE("a seed and a category give one scene; other seeds and categories give
 TEST_CASE("generated scenes are valid, keep the sensor free and lie mostly in the grid range", "[scene]") {
   for (const scene_kind k : scene_kinds) {
     for (std::uint64_t seed = 0; seed < 6; ++seed) {
-      INFO(scene_kind_name(k) << " seed " << seed);
+      INFO(name_of(k) << " seed " << seed);
       const synthetic_scene s = generate_scene(seed, k);
       REQUIRE_NOTHROW(s.validate());
       CHECK(s.ground_z == -1.8);

@@ -96,7 +96,7 @@ TEST_CASE("complete ground truth: every primitive's centre voxel is occupied; th
   const occupancy_grid grid;
   for (std::size_t kind_index = 0; kind_index < scene_kinds.size(); kind_index += share) {
     const scene_kind kind = scene_kinds[kind_index];
-    INFO(scene_kind_name(kind));
+    INFO(name_of(kind));
     const synthetic_scene s = generate_scene(3, kind);
     const auto labels = voxelize_scene(s, grid);
     for (std::size_t p = 0; p < s.primitives.size(); ++p) {
@@ -175,7 +175,7 @@ TEST_CASE("one-sweep ground truth lies inside the complete one, but for points o
       const auto c = grid.voxel_centre(*v);
       double face = std::numeric_limits<double>::infinity();
       for (int a = 0; a < 3; ++a) face = std::min(face, 0.25 - std::abs(double{q[a]} - c[static_cast<std::size_t>(a)]));
-      INFO(scene_kind_name(kind) << " point " << p << " (" << q[0] << ", " << q[1] << ", " << q[2] << ")");
+      INFO(name_of(kind) << " point " << p << " (" << q[0] << ", " << q[1] << ", " << q[2] << ")");
       CHECK(face <= 1e-4);
     }
   }

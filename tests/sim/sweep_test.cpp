@@ -62,7 +62,7 @@ TEST_CASE("LiDAR points projected with the library land on pixels of their own c
 #endif
   };
   for (const auto& [seed, kind, camera] : runs) {
-    INFO(scene_kind_name(kind) << " seed " << seed << " image " << camera.width << "x" << camera.height);
+    INFO(name_of(kind) << " seed " << seed << " image " << camera.width << "x" << camera.height);
     const synthetic_scene s = generate_scene(seed, kind);
     const raycaster rc(s);
     const rendering view = render_erp(rc, camera);
@@ -190,7 +190,7 @@ TEST_CASE("every unified class appears in the sweeps and images of the five cate
     const raycaster rc(s);
     const lidar_sweep sweep = simulate_lidar(rc);
     std::set<int> here(sweep.labels.begin(), sweep.labels.end());
-    INFO(scene_kind_name(k));
+    INFO(name_of(k));
     CHECK(here.size() >= 6);
     in_sweeps.insert(here.begin(), here.end());
     const rendering view = render_erp(rc, erp_camera{624, 128});

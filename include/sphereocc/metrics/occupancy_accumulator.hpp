@@ -396,7 +396,7 @@ class occupancy_accumulator {
                                     std::to_string(at.i) + ", " + std::to_string(at.j) + ", " +
                                     std::to_string(at.k) + ") has label " + std::to_string(volume[v]) +
                                     ", outside 0.." + std::to_string(protocol_.num_labels - 1) + " and 255 (" +
-                                    std::string(protocol_name(protocol_.kind)) + " protocol)");
+                                    std::string(name_of(protocol_.kind)) + " protocol)");
       }
     }
     throw std::logic_error("occupancy_accumulator: an invalid label was counted but not found");

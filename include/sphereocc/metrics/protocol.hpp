@@ -18,17 +18,25 @@
 // protocol's range is an error.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
+#include "sphereocc/core/enum_names.hpp"
 #include "sphereocc/taxonomy/semantic_hierarchy.hpp"
 
 namespace sphereocc {
 
 enum class protocol { surroundocc, occ3d };
+
+constexpr auto enum_names(protocol) {
+  using namespace std::string_view_literals;
+  return std::array{std::pair{protocol::surroundocc, "surroundocc"sv}, std::pair{protocol::occ3d, "occ3d"sv}};
+}
 
 struct protocol_spec {
   protocol kind = protocol::surroundocc;
@@ -69,14 +77,12 @@ inline protocol_spec surroundocc_protocol(int num_classes = num_unified_classes)
 // Returns: the occ3d protocol (18 labels, 17 = free, classes 0..16).
 inline protocol_spec occ3d_protocol() { return {protocol::occ3d, 18, 17, 0, 16, occ3d_class_names()}; }
 
-inline std::string_view protocol_name(protocol p) { return p == protocol::surroundocc ? "surroundocc" : "occ3d"; }
-
 // Returns: the protocol named "surroundocc" (with num_classes) or "occ3d".
 // Throws std::invalid_argument for another name.
 inline protocol_spec protocol_by_name(std::string_view name, int num_classes = num_unified_classes) {
-  if (name == "surroundocc") return surroundocc_protocol(num_classes);
-  if (name == "occ3d") return occ3d_protocol();
-  throw std::invalid_argument("unknown protocol '" + std::string(name) + "' (surroundocc or occ3d)");
+  if (const auto p = enum_from_name<protocol>(name))
+    return *p == protocol::surroundocc ? surroundocc_protocol(num_classes) : occ3d_protocol();
+  throw std::invalid_argument("unknown protocol '" + std::string(name) + "' (" + enum_name_list<protocol>() + ")");
 }
 
 // Returns: the occ3d label of a surroundocc label of the Spheriverse

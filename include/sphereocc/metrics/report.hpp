@@ -31,7 +31,7 @@ inline std::string report_text(const occupancy_accumulator& acc, const std::stri
   std::string out;
   char line[256];
   std::snprintf(line, sizeof line, "%s: %s protocol, %lld frames\n\n", title.c_str(),
-                std::string(protocol_name(p.kind)).c_str(), static_cast<long long>(acc.frames()));
+                std::string(name_of(p.kind)).c_str(), static_cast<long long>(acc.frames()));
   out += line;
   std::snprintf(line, sizeof line, "%-24s %7s\n", "class", "IoU %");
   out += line;

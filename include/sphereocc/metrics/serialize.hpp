@@ -178,7 +178,7 @@ inline std::string to_json(const occupancy_accumulator& a) {
   json_object doc{
       {"format", std::string(occupancy_json_format)},
       {"version", 1},
-      {"protocol", std::string(protocol_name(p.kind))},
+      {"protocol", std::string(name_of(p.kind))},
       {"num_labels", p.num_labels},
       {"class_names", std::move(names)},
       {"grid", json_object{{"extents", json_array{grid.extent(0), grid.extent(1), grid.extent(2)}},

@@ -160,7 +160,7 @@ inline sphereocc::detail::json_value frame_json(const frame& f, const frame_opti
       {"format", std::string(frame_json_format)},
       {"version", frame_json_version},
       {"seed", o.seed},
-      {"category", std::string(scene_kind_name(o.kind))},
+      {"category", std::string(name_of(o.kind))},
       {"category_id", cat.id},
       {"category_name", std::string(cat.name)},
       {"frame", "LiDAR: x forward, y left, z up, metres; camera and LiDAR at their scene poses (4 x 4 rows)"},

@@ -27,8 +27,10 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
+#include "sphereocc/core/enum_names.hpp"
 #include "sphereocc/geometry/spherical.hpp"
 #include "sphereocc/taxonomy/scene_taxonomy.hpp"
 #include "sphereocc/taxonomy/semantic_hierarchy.hpp"
@@ -58,26 +60,18 @@ inline constexpr std::array<scene_kind, 5> scene_kinds{scene_kind::urban, scene_
                                                        scene_kind::functional, scene_kind::structural,
                                                        scene_kind::rural};
 
-namespace detail {
-struct scene_kind_row {
-  std::string_view name;        // ours, lower case, the CLI's spelling
-  std::string_view short_name;  // the taxonomy's short name
-};
-inline constexpr std::array<scene_kind_row, 5> scene_kind_rows{{{"urban", "Urban"},
-                                                                {"expressway", "Expre."},
-                                                                {"functional", "Funct."},
-                                                                {"structural", "Struc."},
-                                                                {"rural", "Rural"}}};
-}  // namespace detail
-
-// Returns: "urban", "expressway", "functional", "structural" or "rural".
-constexpr std::string_view scene_kind_name(scene_kind k) {
-  return detail::scene_kind_rows[static_cast<std::size_t>(k)].name;
+// Our names, lower case, the command line's spelling.
+constexpr auto enum_names(scene_kind) {
+  using namespace std::string_view_literals;
+  return std::array{std::pair{scene_kind::urban, "urban"sv}, std::pair{scene_kind::expressway, "expressway"sv},
+                    std::pair{scene_kind::functional, "functional"sv},
+                    std::pair{scene_kind::structural, "structural"sv}, std::pair{scene_kind::rural, "rural"sv}};
 }
 
 // Returns: the id of the kind's major category in taxonomy/scene_taxonomy.hpp.
 constexpr int scene_kind_category(scene_kind k) {
-  return scene_category_by_name(detail::scene_kind_rows[static_cast<std::size_t>(k)].short_name).value();
+  constexpr std::array<std::string_view, 5> short_names{"Urban", "Expre.", "Funct.", "Struc.", "Rural"};
+  return scene_category_by_name(short_names[static_cast<std::size_t>(k)]).value();
 }
 
 // Returns: the kind named by our name ("urban", ...), or by the taxonomy's
@@ -85,7 +79,7 @@ constexpr int scene_kind_category(scene_kind k) {
 // Passage Environments", ...), ASCII case ignored; nullopt for anything else.
 constexpr std::optional<scene_kind> scene_kind_by_name(std::string_view name) {
   for (const scene_kind k : scene_kinds)
-    if (sphereocc::detail::equal_ignoring_case(scene_kind_name(k), name)) return k;
+    if (sphereocc::detail::equal_ignoring_case(name_of(k), name)) return k;
   if (const auto id = scene_category_by_name(name))
     for (const scene_kind k : scene_kinds)
       if (scene_kind_category(k) == *id) return k;

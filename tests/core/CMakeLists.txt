@@ -1,0 +1,1 @@
+sphereocc_add_test(enum_names_test enum_names_test.cpp)
