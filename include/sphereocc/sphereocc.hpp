@@ -1,6 +1,7 @@
 // Everything sphereocc offers, one umbrella header per area.
 #pragma once
 
+#include "sphereocc/core.hpp"
 #include "sphereocc/geometry.hpp"
 #include "sphereocc/grid.hpp"
 #include "sphereocc/io.hpp"
