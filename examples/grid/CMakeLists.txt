@@ -1,0 +1,1 @@
+sphereocc_add_example(compile_time_grid SOURCE compile_time_grid.cpp CHECK compile_time_grid_check.py)
