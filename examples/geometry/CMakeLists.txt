@@ -1,3 +1,2 @@
-add_executable(lidar_to_erp lidar_to_erp.cpp)
-target_link_libraries(lidar_to_erp PRIVATE sphereocc_dev)
-add_test(NAME examples/lidar_to_erp COMMAND lidar_to_erp ${CMAKE_CURRENT_BINARY_DIR}/lidar_erp.ppm)
+sphereocc_add_example(lidar_to_erp SOURCE lidar_to_erp.cpp CHECK lidar_to_erp_check.py)
+sphereocc_add_example(projection_step_by_step SOURCE projection_step_by_step.cpp CHECK projection_step_by_step_check.py)
