@@ -1,0 +1,1 @@
+sphereocc_add_example(samplers_on_your_tensors SOURCE samplers_on_your_tensors.cpp CHECK samplers_on_your_tensors_check.py)
