@@ -1,0 +1,1 @@
+sphereocc_add_example(metrics_in_process SOURCE metrics_in_process.cpp CHECK metrics_in_process_check.py)
