@@ -7,8 +7,7 @@
 
 #include <random>
 
-#include <xsimd/xsimd.hpp>
-
+#include "../fma_peak.hpp"
 #include "sphereocc/runtime.hpp"
 
 namespace {
@@ -88,29 +87,9 @@ void BM_layer_norm(benchmark::State& state, std::int64_t rows, std::int64_t c) {
   run(state, op);
 }
 
-// Independent FMA chains on every lane: the machine's peak, per thread count.
-void BM_fma_peak(benchmark::State& state) {
-  using B = xsimd::batch<float>;
-  thread_pool pool(static_cast<std::size_t>(state.range(0)));
-  constexpr int chains = 12, steps = 1 << 20;  // ~2 ms a run: the pool's wake-up is noise
-  for (auto _ : state) {
-    pool.parallel_for(pool.size(), [&](std::size_t, std::size_t) {
-      B acc[chains];
-      for (int c = 0; c < chains; ++c) acc[c] = B(1.0f + static_cast<float>(c) * 1e-3f);
-      const B a(0.999999f), b(1e-7f);
-      for (int s = 0; s < steps; ++s)
-        for (int c = 0; c < chains; ++c) acc[c] = xsimd::fma(acc[c], a, b);
-      float sum = 0;
-      for (int c = 0; c < chains; ++c) sum += xsimd::hadd(acc[c]);
-      benchmark::DoNotOptimize(sum);
-    });
-  }
-  const double flops = 2.0 * B::size * chains * steps * static_cast<double>(pool.size());
-  state.counters["GFLOPS"] = benchmark::Counter(flops * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
-}
-
 }  // namespace
 
+using sphereocc::bench::BM_fma_peak;
 BENCHMARK(BM_fma_peak)->Arg(1)->Arg(2)->UseRealTime();
 BENCHMARK_CAPTURE(BM_conv3d, enc_l0_64ch_100x100x8, 64, 64, 100, 100, 8)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_conv3d, enc_l1_128ch_50x50x4, 128, 128, 50, 50, 4)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
