@@ -18,4 +18,5 @@ sphereocc_add_areas(${CMAKE_CURRENT_SOURCE_DIR})
 
 # The README's code blocks are examples' files, quoted verbatim.
 add_test(NAME examples/readme_quotes
-         COMMAND ${SPHEREOCC_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/readme_quotes_test.py ${PROJECT_SOURCE_DIR}/README.md)
+         COMMAND ${SPHEREOCC_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/readme_quotes_test.py ${PROJECT_SOURCE_DIR}/README.md
+                 examples/outside/find_package/CMakeLists.txt examples/outside/find_package/quickstart.cpp)

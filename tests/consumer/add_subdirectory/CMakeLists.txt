@@ -1,5 +1,0 @@
-cmake_minimum_required(VERSION 3.25)
-project(sphereocc_add_subdirectory_consumer LANGUAGES CXX)
-add_subdirectory(${SPHEREOCC_SOURCE_DIR} sphereocc)
-add_executable(consumer ../consumer.cpp)
-target_link_libraries(consumer PRIVATE sphereocc::sphereocc)

@@ -1,5 +1,0 @@
-cmake_minimum_required(VERSION 3.25)
-project(sphereocc_find_package_consumer LANGUAGES CXX)
-find_package(sphereocc 0.1 CONFIG REQUIRED)
-add_executable(consumer ../consumer.cpp)
-target_link_libraries(consumer PRIVATE sphereocc::sphereocc)
