@@ -13,11 +13,9 @@ import re
 import sys
 import tempfile
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path.insert(0, os.path.join(HERE, "..", "..", "apps"))
-import cli_checks  # noqa: E402
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+from checks import CHECKS  # noqa: E402
 
-CHECKS = cli_checks.Checks(sys.argv[1])
 check, run = CHECKS.check, CHECKS.run
 
 

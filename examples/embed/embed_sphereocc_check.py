@@ -17,12 +17,9 @@ import tempfile
 
 import numpy as np
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-ROOT = os.path.join(HERE, "..", "..")
-sys.path.insert(0, os.path.join(ROOT, "apps"))
-import cli_checks  # noqa: E402
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+from checks import CHECKS, ROOT  # noqa: E402
 
-CHECKS = cli_checks.Checks(sys.argv[1])
 check, run = CHECKS.check, CHECKS.run
 
 

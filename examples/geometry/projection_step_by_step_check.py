@@ -16,11 +16,9 @@ import sys
 
 import numpy as np
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path.insert(0, os.path.join(HERE, "..", "..", "apps"))
-import cli_checks  # noqa: E402
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+from checks import CHECKS  # noqa: E402
 
-CHECKS = cli_checks.Checks(sys.argv[1])
 check = CHECKS.check
 W, H, PHI_MIN, PHI_MAX = 2496, 512, -0.815, math.pi / 2
 FLOAT_PX = 2e-3  # max_xyz_to_erp_error_px<float>

@@ -16,14 +16,10 @@ import tempfile
 
 import numpy as np
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-ROOT = os.path.join(HERE, "..", "..")
-sys.path.insert(0, os.path.join(ROOT, "apps"))
-sys.path.insert(0, os.path.join(ROOT, "tools"))
-import cli_checks  # noqa: E402
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+from checks import CHECKS  # noqa: E402
 import metrics_oracle  # noqa: E402
 
-CHECKS = cli_checks.Checks(sys.argv[1])
 check, run = CHECKS.check, CHECKS.run
 EXTENTS = (200, 200, 16)
 

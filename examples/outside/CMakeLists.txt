@@ -13,19 +13,17 @@ add_test(NAME examples/outside_install
   COMMAND ${CMAKE_COMMAND} --install ${PROJECT_BINARY_DIR} --prefix ${stage})
 set_tests_properties(examples/outside_install PROPERTIES FIXTURES_SETUP sphereocc_staged)
 
-add_test(NAME examples/outside_find_package
-  COMMAND ${CMAKE_CTEST_COMMAND} --build-and-test
-    ${CMAKE_CURRENT_SOURCE_DIR}/find_package ${CMAKE_CURRENT_BINARY_DIR}/find_package
-    --build-generator ${CMAKE_GENERATOR}
-    --build-options -DCMAKE_PREFIX_PATH=${stage} -DCMAKE_BUILD_TYPE=${CMAKE_BUILD_TYPE}
-                    "-DCMAKE_CXX_FLAGS=${flags}"
-    --test-command ${check} ${CMAKE_CURRENT_BINARY_DIR}/find_package/quickstart)
-set_tests_properties(examples/outside_find_package PROPERTIES FIXTURES_REQUIRED sphereocc_staged)
+# examples/outside_<project>: builds examples/outside/<project> with the
+# given -D options and runs the checker on its quickstart.
+function(add_outside_test project)
+  add_test(NAME examples/outside_${project}
+    COMMAND ${CMAKE_CTEST_COMMAND} --build-and-test
+      ${CMAKE_CURRENT_SOURCE_DIR}/${project} ${CMAKE_CURRENT_BINARY_DIR}/${project}
+      --build-generator ${CMAKE_GENERATOR}
+      --build-options ${ARGN} -DCMAKE_BUILD_TYPE=${CMAKE_BUILD_TYPE} "-DCMAKE_CXX_FLAGS=${flags}"
+      --test-command ${check} ${CMAKE_CURRENT_BINARY_DIR}/${project}/quickstart)
+endfunction()
 
-add_test(NAME examples/outside_fetch_content
-  COMMAND ${CMAKE_CTEST_COMMAND} --build-and-test
-    ${CMAKE_CURRENT_SOURCE_DIR}/fetch_content ${CMAKE_CURRENT_BINARY_DIR}/fetch_content
-    --build-generator ${CMAKE_GENERATOR}
-    --build-options -DFETCHCONTENT_SOURCE_DIR_SPHEREOCC=${PROJECT_SOURCE_DIR} -DCMAKE_BUILD_TYPE=${CMAKE_BUILD_TYPE}
-                    "-DCMAKE_CXX_FLAGS=${flags}"
-    --test-command ${check} ${CMAKE_CURRENT_BINARY_DIR}/fetch_content/quickstart)
+add_outside_test(find_package -DCMAKE_PREFIX_PATH=${stage})
+set_tests_properties(examples/outside_find_package PROPERTIES FIXTURES_REQUIRED sphereocc_staged)
+add_outside_test(fetch_content -DFETCHCONTENT_SOURCE_DIR_SPHEREOCC=${PROJECT_SOURCE_DIR})

@@ -16,15 +16,11 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-ROOT = os.path.join(HERE, "..", "..")
-sys.path.insert(0, os.path.join(ROOT, "apps"))
-sys.path.insert(0, os.path.join(ROOT, "tools"))
-import cli_checks  # noqa: E402
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+from checks import CHECKS  # noqa: E402
 import sampling_grid_sample  # noqa: E402
 import sampling_msda  # noqa: E402
 
-CHECKS = cli_checks.Checks(sys.argv[1])
 check = CHECKS.check
 
 

@@ -5,7 +5,8 @@
 #include <cstdio>
 #include <vector>
 
-#include <sphereocc/sphereocc.hpp>
+#include <sphereocc/geometry.hpp>
+#include <sphereocc/grid.hpp>
 
 int main() {
   namespace so = sphereocc;
