@@ -7,6 +7,7 @@
 // Defaults: SphereOcc's level-0 lifting (100 × 100 × 8 queries on the 64 × 312
 // map of a 2496 × 512 image, 8 heads of 8 channels, 2 points). GFLOP/s count
 // the bilinear blend, 2 flops per channel per tap, 4 taps per sample.
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <map>
@@ -82,21 +83,21 @@ class peak_reporter : public benchmark::ConsoleReporter {
 int main(int argc, char** argv) {
   benchmark::Initialize(&argc, argv);  // takes out the --benchmark_... flags
   problem p;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
+  const std::map<std::string, std::int64_t*> sizes{
+      {"--queries", &p.queries}, {"--heads", &p.heads}, {"--dim", &p.dim}, {"--points", &p.points}};
+  for (int i = 1; i < argc; ++i) {  // --key=N, or --map=HxW
+    const std::string a = argv[i], key = a.substr(0, a.find('='));
+    const char* v = argv[i] + std::min(a.size(), key.size() + 1);
     char* end = nullptr;
-    const std::size_t eq = a.find('=');
-    const std::string key = a.substr(0, eq), v = eq == std::string::npos ? "" : a.substr(eq + 1);
-    const long long n = std::strtoll(v.c_str(), &end, 10);
-    bool ok = !v.empty() && n > 0;
-    if (key == "--map" && ok && *end == 'x') {
+    const long long n = std::strtoll(v, &end, 10);
+    bool ok = end != v && n > 0;
+    if (ok && key == "--map" && *end == 'x') {
       p.height = n;
       p.width = std::strtoll(end + 1, &end, 10);
       ok = p.width > 0 && *end == '\0';
-    } else if (ok && *end == '\0' && (key == "--queries" || key == "--heads" || key == "--dim" || key == "--points")) {
-      (key == "--queries" ? p.queries : key == "--heads" ? p.heads : key == "--dim" ? p.dim : p.points) = n;
     } else {
-      ok = false;
+      ok = ok && *end == '\0' && sizes.count(key);
+      if (ok) *sizes.at(key) = n;
     }
     if (!ok) {
       std::fprintf(stderr, "my_kernel_bench: bad argument %s\nusage: my_kernel_bench [--queries=N] [--map=HxW] "
