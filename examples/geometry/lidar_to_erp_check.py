@@ -9,7 +9,6 @@ pixel edge, where float rounding decides), and the printed counts must be
 the ray count and the number of rays inside the vertical field of view.
 """
 import os
-import re
 import sys
 import tempfile
 
