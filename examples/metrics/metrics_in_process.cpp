@@ -54,7 +54,8 @@ int main(int argc, char** argv) {
     // 200 × 200 × 16 grid; partitions: the 8 azimuth sectors and 4 layer
     // groups always, plus the voxels in a 180° × 76.7° field of view.
     const so::occupancy_grid grid;
-    const so::partition_options partitions{.fovs = {{180.0, 76.7}}};
+    so::partition_options partitions;
+    partitions.fovs = {{180.0, 76.7}};
     so::occupancy_accumulator whole(so::surroundocc_protocol(), grid, partitions);
     std::vector<so::occupancy_accumulator> shards(2, whole);
 

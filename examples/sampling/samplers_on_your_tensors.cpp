@@ -33,8 +33,8 @@ int main() {
   // left of the right edge (θ ≈ +π), one just right of the left edge (θ ≈ −π),
   // one inside the map.
   const float s[3][2] = {{0.99f, 0.5f}, {0.01f, 0.5f}, {0.4f, 0.3f}};
-  std::vector<float> grid;
-  for (const auto& p : s) grid.insert(grid.end(), {2 * p[0] - 1, 2 * p[1] - 1});
+  std::vector<float> grid(2 * 3);
+  for (std::size_t i = 0; i < grid.size(); ++i) grid[i] = 2 * s[i / 2][i % 2] - 1;
 
   // Output [N][C][1][3]. With zeros padding (PyTorch's default) the columns
   // past the edges read 0; with wrap_x column 8 is column 0: the image is
