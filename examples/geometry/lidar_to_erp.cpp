@@ -63,9 +63,13 @@ int main(int argc, char** argv) {
   std::vector<float> u(x.size()), v(x.size());
   std::vector<std::uint8_t> valid(x.size());
 
-  constexpr int repeats = 50;
+  // Timed over as many sweeps as fit in 0.2 s, at least one.
+  int repeats = 0;
   const auto start = std::chrono::steady_clock::now();
-  for (int r = 0; r < repeats; ++r) xyz_to_erp<float>(camera, x, y, z, u, v, valid);
+  do {
+    xyz_to_erp<float>(camera, x, y, z, u, v, valid);
+    ++repeats;
+  } while (std::chrono::steady_clock::now() - start < std::chrono::milliseconds(200));
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() / repeats;
 
   const auto w = static_cast<std::size_t>(camera.width), h = static_cast<std::size_t>(camera.height);
