@@ -20,11 +20,20 @@ SKIPPED = ("fuzz/corpus/", "tests/architecture/citations_test.py")
 SKIPPED_SUFFIXES = (".png", ".npy", ".npz", ".safetensors", ".bin", ".gz", ".label")
 
 
+# The one reference outside that is allowed: the default of the CMake
+# variable naming the paper's LaTeX source, which is not in the repository
+# (tests/CMakeLists.txt; the taxonomy tests skip their paper checks without it).
+PAPER_DEFAULT = "set(SPHEREOCC_PAPER "
+
+
 def problems_of(name, text, sections, docs):
     found = []
+    lines = text.split("\n")
     for pattern, problem in OUTSIDE:
         for m in pattern.finditer(text):
             line = text.count("\n", 0, m.start()) + 1
+            if lines[line - 1].lstrip().startswith(PAPER_DEFAULT):
+                continue
             found.append(f"{name}:{line}: {problem}")
     for m in SPEC_CITATION.finditer(text):
         for n in filter(None, m.groups()):
@@ -49,6 +58,8 @@ def self_test():
         ("as the Issue asks", 1),
         ("see ../shared/SPEC.md", 2),
         ("misspecified tissue", 0),
+        ('set(SPHEREOCC_PAPER "${X}/../shared/p.tex" CACHE FILEPATH', 0),
+        ('set(OTHER "${X}/../shared/p.tex")', 1),
     ]
     for text, expected in cases:
         got = problems_of("t", text, sections, docs)

@@ -1,7 +1,8 @@
 // The paper's LaTeX source, read at test time so that the taxonomy tests check
-// the library's tables against the paper itself. The paper lives next to the
-// checkout (<source>/../shared/seed/); when it is absent the paper checks are
-// skipped with a warning and only the hand-transcribed checks run.
+// the library's tables against the paper itself. Its path is the CMake
+// variable SPHEREOCC_PAPER (tests/CMakeLists.txt); when the file is absent the
+// paper checks are skipped with a warning and only the hand-transcribed
+// checks run.
 #pragma once
 
 #include <catch2/catch.hpp>
@@ -15,7 +16,7 @@
 
 namespace sphereocc::test {
 
-inline const std::string paper_path = std::string(SPHEREOCC_SOURCE_DIR) + "/../shared/seed/spheriverse-sphereocc-paper.tex";
+inline const std::string paper_path = SPHEREOCC_PAPER;
 
 // Returns: the paper's text, or nullopt (with a Catch warning) when absent.
 inline std::optional<std::string> load_paper() {
