@@ -183,3 +183,29 @@ TEST_CASE("occupancy_accumulator: empty data set and all-background frames", "[m
   CHECK(std::isnan(f.miou));
   for (const double x : f.iou) CHECK(std::isnan(x));
 }
+
+TEST_CASE("occupancy_accumulator rejects volumes whose every label is invalid", "[metrics][hostile]") {
+  // A whole volume out of range must be rejected as cleanly as one voxel:
+  // invalid keys are never counted (under ASan this is an overflow check).
+  const voxel_grid<> grid({200, 200, 16}, surroundocc_range);
+  const auto n = static_cast<std::size_t>(grid.size());
+  partition_options with_fovs;
+  with_fovs.fovs = {{360, 90}, {180, 60}};
+  // 16 classes (labels 0..16) keep the keys 16-bit; 249 need 32-bit keys.
+  for (const int classes : {16, 249}) {
+    occupancy_accumulator acc(surroundocc_protocol(classes), grid, with_fovs);
+    const std::vector<std::uint8_t> good(n, 1), mask(n, 1);
+    for (const int value : {classes + 1, 200, 250, 254}) {
+      if (value <= classes) continue;
+      const std::vector<std::uint8_t> hostile(n, static_cast<std::uint8_t>(value));
+      INFO(classes << " classes, every voxel labelled " << value);
+      const std::string label = "has label " + std::to_string(value);
+      CHECK_THROWS_WITH(acc.add({good, hostile}), Catch::Contains("prediction voxel (0, 0, 0) " + label));
+      CHECK_THROWS_WITH(acc.add({hostile, good}), Catch::Contains("ground truth voxel (0, 0, 0) " + label));
+      CHECK_THROWS_WITH(acc.add({hostile, hostile, mask, 3}), Catch::Contains(label));
+      CHECK(acc.frames() == 0);
+    }
+    acc.add({good, good});
+    CHECK(acc.counts().overall.total() == n);
+  }
+}

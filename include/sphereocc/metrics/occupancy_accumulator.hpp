@@ -313,7 +313,10 @@ class occupancy_accumulator {
 
   // Runs both passes of a scan into `tables` (cells tables of side² counters,
   // the copies folded into the first); the blocks' visible masks are left in
-  // visible_bits_. Keys are 16-bit where they fit (the fast path).
+  // visible_bits_. Keys are 16-bit where they fit (the fast path). When pass 1
+  // finds an invalid label, pass 2 is skipped: the keys of invalid voxels lie
+  // outside the tables, and the frame is rejected anyway (the tables are then
+  // all zero).
   detail::packed_keys count_scan(const detail::label_scan& scan, std::size_t cells,
                                  std::vector<std::uint32_t>& tables) {
     const std::size_t size = cells * side2_;
@@ -324,7 +327,7 @@ class occupancy_accumulator {
     auto run = [&](auto& keys) {
       keys.resize(scan.size + detail::pack_slack);
       const detail::packed_keys r = detail::pack_keys(scan, keys.data(), visible_bits_.data(), bytes);
-      detail::count_keys(keys.data(), r.count, size, tables.data());
+      if (!r.invalid_label) detail::count_keys(keys.data(), r.count, size, tables.data());
       return r;
     };
     const detail::packed_keys r = size <= 65536 ? run(keys16_) : run(keys32_);

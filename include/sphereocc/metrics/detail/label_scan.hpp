@@ -8,7 +8,9 @@
 // with row and column the label, or num_labels for label 255, and packs the
 // keys densely, 64 voxels at a time; it records each block's 64-bit mask of
 // visible voxels, from which the caller derives background counts, and flags
-// explicit voxels whose labels are invalid. Pass 2 is a histogram of the keys
+// explicit voxels whose labels are invalid: the key of such a voxel is
+// meaningless and may exceed the tables, so a caller must not run pass 2 on
+// the keys of a scan that found one. Pass 2 is a histogram of the keys
 // over table_copies interleaved copies, so that consecutive hits of one
 // counter (a road voxel in every column) do not wait for each other's store
 // (two copies measured faster than one or four: four spill out of L1).
@@ -256,6 +258,8 @@ packed_keys pack_keys(const label_scan& s, Key* keys, std::uint64_t* visible, co
 
 // Pass 2: counts n keys into table_copies copies of `size` counters each
 // (counts holds table_copies · size), alternating between them.
+// Precondition: every key < size, which pass 1 guarantees only when it found
+// no invalid label.
 template <std::unsigned_integral Key>
 void count_keys(const Key* keys, std::size_t n, std::size_t size, std::uint32_t* counts) {
   static_assert(table_copies == 2);
