@@ -1,7 +1,10 @@
 # Settings for building sphereocc's own tests, benchmarks and examples; never
 # seen by consumers.
 option(SPHEREOCC_NATIVE "Compile tests, benchmarks and examples for this CPU (-march=native)" ON)
-option(SPHEREOCC_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+# OFF; ON (or address): AddressSanitizer and UndefinedBehaviorSanitizer;
+# thread: ThreadSanitizer (scripts/test runs the concurrency tests under it).
+set(SPHEREOCC_SANITIZE OFF CACHE STRING "Sanitizers: OFF, ON (address and undefined behaviour) or thread")
+set_property(CACHE SPHEREOCC_SANITIZE PROPERTY STRINGS OFF ON address thread)
 option(SPHEREOCC_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 
 set(CMAKE_CXX_EXTENSIONS OFF)
@@ -20,7 +23,10 @@ endif()
 if(SPHEREOCC_NATIVE)
   target_compile_options(sphereocc_dev INTERFACE -march=native)
 endif()
-if(SPHEREOCC_SANITIZE)
+if(SPHEREOCC_SANITIZE STREQUAL "thread")
+  target_compile_options(sphereocc_dev INTERFACE -fsanitize=thread -fno-omit-frame-pointer)
+  target_link_options(sphereocc_dev INTERFACE -fsanitize=thread)
+elseif(SPHEREOCC_SANITIZE)
   target_compile_options(sphereocc_dev INTERFACE
     -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
   target_link_options(sphereocc_dev INTERFACE -fsanitize=address,undefined)

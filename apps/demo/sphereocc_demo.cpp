@@ -99,10 +99,7 @@ options parse_options(int argc, char** argv) {
     if (!kind) usage("unknown category '" + o["--category"] + "'");
     o.category = *kind;
   }
-  if (o.has("--threads")) {
-    o.threads = static_cast<std::size_t>(parse_unsigned(o["--threads"], "--threads"));
-    if (o.threads == 0) usage("--threads needs at least 1");
-  }
+  if (o.has("--threads")) o.threads = cli::threads_argument("sphereocc-demo", usage_text, o["--threads"]);
   return o;
 }
 
@@ -231,8 +228,7 @@ int run(const options& o) {
     occ3d.add({gt3, pred3, mask});
     const std::string title = trained ? "SphereOcc" : "SphereOcc with UNTRAINED weights";
     const std::string report = report_text(surroundocc, title) + "\n" + report_text(occ3d, title);
-    const std::array<std::span<const std::byte>, 1> bytes{std::as_bytes(std::span(report))};
-    io::detail::write_file(out / "report.txt", bytes);
+    io::write_file(out / "report.txt", report);
     const auto occupied = static_cast<std::size_t>(std::count_if(gt.begin(), gt.end(), [](auto l) { return l != 0; }));
     step.done(std::to_string(occupied) + " occupied GT voxels; report in " + (out / "report.txt").string());
     std::printf("\n%s\n", report.c_str());

@@ -26,6 +26,7 @@
 // terminal (--progress forces it, --quiet silences it). Errors print one line
 // naming the file and the problem and exit 1; usage errors exit 2.
 #include <algorithm>
+#include <climits>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -41,8 +42,9 @@
 #include <unistd.h>
 #include <vector>
 
-#include <sphereocc/detail/parallel.hpp>
+#include <sphereocc/thread_pool.hpp>
 #include <sphereocc/grid/sparse.hpp>
+#include <sphereocc/io/file.hpp>
 #include <sphereocc/io/npy.hpp>
 #include <sphereocc/io/npz.hpp>
 #include <sphereocc/io/occ3d.hpp>
@@ -73,11 +75,9 @@ struct options {
   bool progress = isatty(STDERR_FILENO) != 0;
 };
 
-long parse_number(const std::string& text, const std::string& what) {
-  char* end = nullptr;
-  const long v = std::strtol(text.c_str(), &end, 10);
-  if (text.empty() || *end != '\0') usage(what + " needs an integer, got '" + text + "'");
-  return v;
+int int_argument(const std::string& what, const std::string& text, int lo, int hi) {
+  return static_cast<int>(cli::unsigned_argument("sphereocc-eval", usage_text, what, text, static_cast<unsigned>(lo),
+                                                 static_cast<unsigned>(hi)));
 }
 
 options parse_options(int argc, char** argv) {
@@ -96,19 +96,18 @@ options parse_options(int argc, char** argv) {
     else if (a == "--progress") o.progress = true;
     else if (a == "--quiet") o.progress = false;
     else if (a == "--classes") {
-      o.classes = static_cast<int>(parse_number(value(), a));
+      o.classes = int_argument(a, value(), 1, 253);
     } else if (a == "--threads") {
-      const long n = parse_number(value(), a);
-      if (n < 1) usage("--threads needs a positive number");
-      o.threads = static_cast<std::size_t>(n);
+      o.threads = cli::threads_argument("sphereocc-eval", usage_text, value());
     } else if (a == "--shard") {
       const std::string s = value();
       const auto slash = s.find('/');
       if (slash == std::string::npos) usage("--shard needs k/n, got '" + s + "'");
-      const long k = parse_number(s.substr(0, slash), a), n = parse_number(s.substr(slash + 1), a);
-      if (n < 1 || k < 1 || k > n) usage("--shard k/n needs 1 <= k <= n, got '" + s + "'");
-      o.shard = static_cast<int>(k);
-      o.shards = static_cast<int>(n);
+      const int k = int_argument(a + " k", s.substr(0, slash), 1, INT_MAX);
+      const int n = int_argument(a + " n", s.substr(slash + 1), 1, INT_MAX);
+      if (k > n) usage("--shard k/n needs 1 <= k <= n, got '" + s + "'");
+      o.shard = k;
+      o.shards = n;
     } else if (a == "--fov") {
       const std::string s = value();
       const auto comma = s.find(',');
@@ -252,10 +251,9 @@ std::map<std::string, int> read_scenes(const std::string& path) {
     if (rest == std::string::npos) throw std::runtime_error(where() + "expected '<name> <scene>'");
     std::string scene = line.substr(rest);
     scene.erase(scene.find_last_not_of(" \t\r") + 1);
-    char* end = nullptr;
-    const long id = std::strtol(scene.c_str(), &end, 10);
-    const std::optional<int> found = *end == '\0' ? std::optional<int>(static_cast<int>(id)) : scene_by_name(scene);
-    if (!found || *found < 1 || *found > num_scenes)
+    const auto id = cli::parse_unsigned(scene, 1, num_scenes);
+    const std::optional<int> found = id ? std::optional<int>(static_cast<int>(*id)) : scene_by_name(scene);
+    if (!found)
       throw std::runtime_error(where() + "'" + scene + "' is not a scene id 1..13 or name");
     out[line.substr(first, gap - first)] = *found;
   }
@@ -299,22 +297,6 @@ class progress_bar {
   std::chrono::steady_clock::time_point last_{};
 };
 
-// Writes text to path through a temporary file, so that a failed run leaves
-// no half-written report.
-void write_file(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp" + std::to_string(getpid());
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!(out << text) || !out.flush()) throw std::runtime_error(tmp + ": cannot write");
-  }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) {
-    fs::remove(tmp, ec);
-    throw std::runtime_error(path + ": cannot write");
-  }
-}
-
 int evaluate(const options& o) {
   const bool occ3d = o.protocol == "occ3d";
   const protocol_spec protocol = protocol_by_name(o.protocol, o.classes);
@@ -327,6 +309,9 @@ int evaluate(const options& o) {
   const auto gt = frames_in(o.gt, occ3d ? role::occ3d_gt : role::surroundocc_gt);
   const auto pred = frames_in(o.pred, role::prediction);
   std::vector<std::pair<std::string, fs::path>> all(gt.begin(), gt.end());
+  if (all.empty())
+    throw std::runtime_error(o.gt + ": no ground-truth frames (" +
+                             std::string(occ3d ? "labels.npz files" : ".npy files") + ") in it or below it");
   std::vector<std::string> missing;
   for (const auto& [key, path] : all)
     if (!pred.count(key)) missing.push_back(key);
@@ -367,7 +352,7 @@ int evaluate(const options& o) {
 
   std::string title = "sphereocc-eval";
   if (o.shards > 1) title += " (shard " + std::to_string(o.shard) + "/" + std::to_string(o.shards) + ")";
-  if (!o.json.empty()) write_file(o.json, to_json(accs[0]));
+  if (!o.json.empty()) io::write_file(o.json, to_json(accs[0]));
   std::fputs(report_text(accs[0], title).c_str(), stdout);
   return 0;
 }
@@ -395,7 +380,7 @@ int merge(int argc, char** argv) {
       throw std::runtime_error(inputs[i] + ": " + e.what());
     }
   }
-  write_file(out, to_json(total));
+  io::write_file(out, to_json(total));
   std::fputs(report_text(total, "sphereocc-eval merge of " + std::to_string(inputs.size()) + " reports").c_str(), stdout);
   return 0;
 }

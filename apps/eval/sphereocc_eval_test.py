@@ -142,20 +142,39 @@ def test_surroundocc(root):
     with open(os.path.join(bad, "seq_b_0004.npy"), "wb") as f:
         f.write(b"\x93NUMPY\x01\x00garbage")
     run("--protocol", "surroundocc", "--gt", gt_dir, "--pred", bad, code=1, contains="seq_b_0004.npy")
+    # Every prediction entirely out of range, read by two threads: rejected
+    # like one bad voxel, not a corrupted heap.
+    hostile = os.path.join(root, "hostile_pred")
+    os.makedirs(hostile)
+    for key in ["seq_a_0000", "seq_a_0001", "seq_a_0002", "seq_b_0003", "seq_b_0004", "seq_b_0005", "seq_b_0006"]:
+        np.save(os.path.join(hostile, key + ".npy"), np.full(EXTENTS, 250, np.uint8))
+    run("--protocol", "surroundocc", "--gt", gt_dir, "--pred", hostile, "--threads", "2", code=1,
+        contains="prediction voxel (0, 0, 0) has label 250")
     np.save(os.path.join(bad, "seq_b_0004.npy"), np.zeros(EXTENTS, dtype=np.uint8))
     os.makedirs(os.path.join(bad, "again"))
     np.save(os.path.join(bad, "again", "seq_b_0004.npy"), np.zeros(EXTENTS, dtype=np.uint8))
     run("--protocol", "surroundocc", "--gt", gt_dir, "--pred", bad, code=1, contains="is also the key of")
     bad_scenes = os.path.join(root, "bad_scenes.txt")
-    with open(bad_scenes, "w") as f:
-        f.write("seq_a 14\n")
-    run("--protocol", "surroundocc", "--gt", gt_dir, "--pred", pred_dir, "--scenes", bad_scenes, code=1,
-        contains="bad_scenes.txt:1: '14' is not a scene")
+    for line, shown in (("seq_a 14", "'14'"), ("seq_a 4294967297", "'4294967297'"), ("seq_a -1", "'-1'")):
+        with open(bad_scenes, "w") as f:
+            f.write(line + "\n")
+        run("--protocol", "surroundocc", "--gt", gt_dir, "--pred", pred_dir, "--scenes", bad_scenes, code=1,
+            contains=f"bad_scenes.txt:1: {shown} is not a scene")
     # Merging reports of different protocols fails, naming the file.
     occ = os.path.join(root, "occ3d_empty.json")
     empty_gt, empty_pred = os.path.join(root, "e_gt"), os.path.join(root, "e_pred")
     os.makedirs(empty_gt)
     os.makedirs(empty_pred)
+    # Zero frames to evaluate is an error: an empty directory, or one without
+    # the protocol's files (surroundocc's .npy files given to occ3d).
+    run("--protocol", "occ3d", "--gt", empty_gt, "--pred", empty_pred, "--json", occ, code=1,
+        contains="e_gt: no ground-truth frames")
+    run("--protocol", "occ3d", "--gt", gt_dir, "--pred", pred_dir, code=1, contains="no ground-truth frames")
+    check(not os.path.exists(occ), "a failed run writes no report")
+    os.makedirs(os.path.join(empty_gt, "token"))
+    np.savez_compressed(os.path.join(empty_gt, "token", "labels.npz"), semantics=np.full(EXTENTS, 17, np.uint8),
+                        mask_lidar=np.ones(EXTENTS, np.uint8), mask_camera=np.ones(EXTENTS, np.uint8))
+    np.save(os.path.join(empty_pred, "token.npy"), np.full(EXTENTS, 17, np.uint8))
     run("--protocol", "occ3d", "--gt", empty_gt, "--pred", empty_pred, "--json", occ)
     run("merge", "--json", os.path.join(root, "x.json"), one, occ, code=1, contains="occ3d_empty.json")
     with open(os.path.join(root, "broken.json"), "w") as f:
@@ -202,11 +221,18 @@ def test_occ3d(root):
 def test_usage():
     run(code=2, contains="--protocol surroundocc|occ3d is required")
     run("--protocol", "kitti", "--gt", "a", "--pred", "b", code=2)
-    run("--protocol", "occ3d", "--gt", "a", "--pred", "b", "--shard", "0/3", code=2, contains="1 <= k <= n")
-    run("--protocol", "occ3d", "--gt", "a", "--pred", "b", "--shard", "4/3", code=2)
+    run("--protocol", "occ3d", "--gt", "a", "--pred", "b", "--shard", "0/3", code=2, contains="--shard k needs")
+    run("--protocol", "occ3d", "--gt", "a", "--pred", "b", "--shard", "4/3", code=2, contains="1 <= k <= n")
+    run("--protocol", "occ3d", "--gt", "a", "--pred", "b", "--shard", "1/4294967297", code=2, contains="--shard n")
+    # Numbers are parsed strictly: out of range is an error, never wrapped.
+    for value in ("4294967297", "0", "254", "-1", "9x", ""):
+        run("--protocol", "surroundocc", "--gt", "a", "--pred", "b", "--classes", value, code=2,
+            contains="--classes needs a whole number in [1, 253]")
+    for value in ("0", "1025", "18446744073709551617", "+2"):
+        run("--protocol", "occ3d", "--gt", "a", "--pred", "b", "--threads", value, code=2,
+            contains="--threads needs a whole number in [1, 1024]")
     run("--protocol", "occ3d", "--gt", "a", "--pred", "b", "--shard", "x", code=2)
     run("--protocol", "occ3d", "--gt", "a", "--pred", "b", "--fov", "180", code=2, contains="H,V")
-    run("--protocol", "occ3d", "--gt", "a", "--pred", "b", "--threads", "0", code=2)
     run("--protocol", "occ3d", "--gt", "a", "--pred", "b", "--bogus", code=2, contains="unknown argument --bogus")
     run("merge", "--json", "out.json", code=2, contains="at least one shard report")
     run("--protocol", "occ3d", "--gt", "/nonexistent", "--pred", "/tmp", code=1, contains="/nonexistent: not a directory")

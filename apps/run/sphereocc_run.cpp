@@ -52,12 +52,9 @@ int main(int argc, char** argv) {
   for (const char* required : {"--weights", "--image", "--out"})
     if (!args.count(required)) usage(std::string(required) + " is required");
   try {
-    std::size_t threads = default_thread_count();
-    if (args.count("--threads")) {
-      const auto n = cli::parse_unsigned(args["--threads"], 1, 1024);
-      if (!n) usage("--threads needs a whole number in [1, 1024], got '" + args["--threads"] + "'");
-      threads = static_cast<std::size_t>(*n);
-    }
+    const std::size_t threads = args.count("--threads")
+                                    ? cli::threads_argument("sphereocc-run", usage_text, args["--threads"])
+                                    : default_thread_count();
     thread_pool pool(threads);
     using clock = std::chrono::steady_clock;
     const auto t0 = clock::now();

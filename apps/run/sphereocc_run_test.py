@@ -62,7 +62,9 @@ def main():
             f.write(b"P6\n8 8\n255\n" + bytes(8 * 8 * 3))
         run("--weights", weights, "--image", small, "--out", pred, code=1, contains="the network needs 256x64")
         run("--weights", weights, "--image", image, code=2, contains="--out is required")
-        run("--weights", weights, "--image", image, "--out", pred, "--threads", "0", code=2, contains="--threads")
+        for threads in ("0", "1025", "4294967297"):
+            run("--weights", weights, "--image", image, "--out", pred, "--threads", threads, code=2,
+                contains="--threads needs a whole number in [1, 1024]")
         run("--bogus", code=2, contains="unknown argument --bogus")
     CHECKS.finish()
 

@@ -19,7 +19,7 @@
 #include <exception>
 #include <string>
 
-#include <sphereocc/detail/parallel.hpp>
+#include <sphereocc/thread_pool.hpp>
 #include <sphereocc/sim/frame.hpp>
 
 #include "../cli.hpp"
@@ -45,8 +45,7 @@ struct options {
 // Returns: text as an unsigned decimal integer in [lo, hi], else a usage error.
 unsigned long long parse_integer(const std::string& text, const std::string& what, unsigned long long lo,
                                  unsigned long long hi) {
-  if (const auto v = cli::parse_unsigned(text, lo, hi)) return *v;
-  usage(what + " needs an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got '" + text + "'");
+  return cli::unsigned_argument("sphereocc-sim", usage_text, what, text, lo, hi);
 }
 
 double parse_real(const std::string& text, const std::string& what) {
@@ -94,7 +93,7 @@ options parse_options(int argc, char** argv) {
       o.frame.lidar.max_range = parse_real(value(), a);
       if (!(o.frame.lidar.max_range > 0)) usage("--max-range needs a positive number of metres");
     } else if (a == "--threads") {
-      o.threads = parse_integer(value(), a, 1, 1024);
+      o.threads = cli::threads_argument("sphereocc-sim", usage_text, value());
     } else if (a == "--quiet") {
       o.quiet = true;
     } else {

@@ -5,7 +5,7 @@
 
 #include <span>
 
-#include "sphereocc/detail/parallel.hpp"
+#include "sphereocc/thread_pool.hpp"
 #include "sphereocc/geometry/erp_batch.hpp"
 #include "sweep.hpp"
 

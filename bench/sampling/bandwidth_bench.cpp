@@ -6,7 +6,7 @@
 #include <vector>
 
 #include "inputs.hpp"
-#include "sphereocc/detail/parallel.hpp"
+#include "sphereocc/thread_pool.hpp"
 
 namespace sphereocc::bench {
 

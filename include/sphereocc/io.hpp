@@ -4,6 +4,7 @@
 #pragma once
 
 #include "sphereocc/io/error.hpp"
+#include "sphereocc/io/file.hpp"
 #include "sphereocc/io/image.hpp"
 #include "sphereocc/io/npy.hpp"
 #include "sphereocc/io/npz.hpp"

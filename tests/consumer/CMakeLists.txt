@@ -2,7 +2,9 @@
 # sphereocc with find_package, one adds the source tree with add_subdirectory.
 set(stage "${CMAKE_CURRENT_BINARY_DIR}/stage")
 set(flags "")
-if(SPHEREOCC_SANITIZE)
+if(SPHEREOCC_SANITIZE STREQUAL "thread")
+  set(flags "-fsanitize=thread")
+elseif(SPHEREOCC_SANITIZE)
   set(flags "-fsanitize=address,undefined -fno-sanitize-recover=all")
 endif()
 

@@ -26,7 +26,7 @@
 #include <utility>
 #include <vector>
 
-#include "sphereocc/detail/parallel.hpp"
+#include "sphereocc/thread_pool.hpp"
 #include "sphereocc/detail/simd.hpp"
 #include "sphereocc/grid/voxel_grid.hpp"
 

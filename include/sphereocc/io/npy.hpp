@@ -42,7 +42,7 @@
 #include <vector>
 
 #include "sphereocc/io/detail/bytes.hpp"
-#include "sphereocc/io/detail/file.hpp"
+#include "sphereocc/io/file.hpp"
 #include "sphereocc/io/error.hpp"
 
 namespace sphereocc::io {
@@ -442,7 +442,7 @@ inline npy_array parse_npy(std::span<const std::byte> bytes, const std::string& 
 // Returns, Throws: as parse_npy, with the path as the name; also io_error when
 // the file cannot be opened or is not a regular file.
 inline npy_array read_npy(const std::filesystem::path& path) {
-  const detail::mapped_file file(path);
+  const mapped_file file(path);
   return parse_npy(file.bytes(), path.string());
 }
 
@@ -463,7 +463,7 @@ inline void write_npy(const std::filesystem::path& path, const npy_array& array)
   const auto header = detail::npy_header_bytes(array.type, array.shape);
   const std::array<std::span<const std::byte>, 2> pieces{std::span<const std::byte>(header),
                                                           std::span<const std::byte>(array.data)};
-  detail::write_file(path, pieces);
+  write_file(path, pieces);
 }
 
 // Writes `values` with the given shape as a .npy file.

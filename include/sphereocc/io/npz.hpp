@@ -36,7 +36,7 @@
 #include <vector>
 
 #include "sphereocc/io/detail/bytes.hpp"
-#include "sphereocc/io/detail/file.hpp"
+#include "sphereocc/io/file.hpp"
 #include "sphereocc/io/detail/zlib.hpp"
 #include "sphereocc/io/error.hpp"
 #include "sphereocc/io/npy.hpp"
@@ -287,7 +287,7 @@ inline std::map<std::string, npy_array> parse_npz(std::span<const std::byte> byt
 // Returns, Throws: as parse_npz, with the path as the name; also io_error
 // when the file cannot be opened or is not a regular file.
 inline std::map<std::string, npy_array> read_npz(const std::filesystem::path& path, const npz_limits& limits = {}) {
-  const detail::mapped_file file(path);
+  const mapped_file file(path);
   return parse_npz(file.bytes(), path.string(), limits);
 }
 

@@ -32,7 +32,7 @@
 #include <vector>
 
 #include "sphereocc/io/detail/bytes.hpp"
-#include "sphereocc/io/detail/file.hpp"
+#include "sphereocc/io/file.hpp"
 #include "sphereocc/io/detail/zlib.hpp"
 #include "sphereocc/io/error.hpp"
 #include "sphereocc/io/image.hpp"
@@ -209,7 +209,7 @@ inline image parse_png(std::span<const std::byte> bytes, const std::string& name
 // Returns, Throws: as parse_png, with the path as the name; also io_error when
 // the file cannot be opened or is not a regular file.
 inline image read_png(const std::filesystem::path& path, const image_limits& limits = {}) {
-  const detail::mapped_file file(path);
+  const mapped_file file(path);
   return parse_png(file.bytes(), path.string(), limits);
 }
 
@@ -265,7 +265,7 @@ inline std::vector<std::byte> encode_png(const image& im, const std::string& nam
 inline void write_png(const std::filesystem::path& path, const image& im) {
   const auto png = encode_png(im, path.string());
   const std::array<std::span<const std::byte>, 1> pieces{png};
-  detail::write_file(path, pieces);
+  write_file(path, pieces);
 }
 
 }  // namespace sphereocc::io

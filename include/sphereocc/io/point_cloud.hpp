@@ -21,7 +21,7 @@
 #include <string>
 #include <vector>
 
-#include "sphereocc/io/detail/file.hpp"
+#include "sphereocc/io/file.hpp"
 #include "sphereocc/io/error.hpp"
 
 namespace sphereocc::io {
@@ -50,7 +50,7 @@ struct point_cloud {
 // record size (4 · floats_per_point bytes).
 inline point_cloud read_point_cloud_bin(const std::filesystem::path& path, std::size_t floats_per_point) {
   if (floats_per_point == 0) throw std::invalid_argument("read_point_cloud_bin: floats_per_point is 0");
-  const detail::mapped_file file(path);
+  const mapped_file file(path);
   const auto bytes = file.bytes();
   const std::size_t record = floats_per_point * sizeof(float);
   if (bytes.size() % record != 0) {
@@ -72,7 +72,7 @@ inline void write_point_cloud_bin(const std::filesystem::path& path, const point
                                       std::to_string(cloud.floats_per_point) + " floats");
   }
   const std::array<std::span<const std::byte>, 1> pieces{std::as_bytes(std::span(cloud.values))};
-  detail::write_file(path, pieces);
+  write_file(path, pieces);
 }
 
 // Reads a SemanticKITTI .label file; an empty file holds 0 labels.
@@ -81,7 +81,7 @@ inline void write_point_cloud_bin(const std::filesystem::path& path, const point
 // Throws: io_error naming the file when it cannot be read or its size is not
 // a multiple of 4 bytes.
 inline std::vector<std::uint16_t> read_point_labels(const std::filesystem::path& path) {
-  const detail::mapped_file file(path);
+  const mapped_file file(path);
   const auto bytes = file.bytes();
   if (bytes.size() % sizeof(std::uint32_t) != 0)
     throw io_error(path.string(), "size " + std::to_string(bytes.size()) + " bytes is not a multiple of the 4-byte label");
@@ -96,7 +96,7 @@ inline std::vector<std::uint16_t> read_point_labels(const std::filesystem::path&
 inline void write_point_labels(const std::filesystem::path& path, std::span<const std::uint8_t> labels) {
   const std::vector<std::uint32_t> raw(labels.begin(), labels.end());
   const std::array<std::span<const std::byte>, 1> pieces{std::as_bytes(std::span(raw))};
-  detail::write_file(path, pieces);
+  write_file(path, pieces);
 }
 
 }  // namespace sphereocc::io

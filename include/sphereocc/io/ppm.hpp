@@ -20,7 +20,7 @@
 #include <string_view>
 
 #include "sphereocc/io/detail/bytes.hpp"
-#include "sphereocc/io/detail/file.hpp"
+#include "sphereocc/io/file.hpp"
 #include "sphereocc/io/error.hpp"
 #include "sphereocc/io/image.hpp"
 
@@ -79,7 +79,7 @@ inline image parse_ppm(std::span<const std::byte> bytes, const std::string& name
 // Returns, Throws: as parse_ppm, with the path as the name; also io_error
 // when the file cannot be opened or is not a regular file.
 inline image read_ppm(const std::filesystem::path& path, const image_limits& limits = {}) {
-  const detail::mapped_file file(path);
+  const mapped_file file(path);
   return parse_ppm(file.bytes(), path.string(), limits);
 }
 
@@ -95,7 +95,7 @@ inline void write_ppm(const std::filesystem::path& path, const image& im) {
                              std::to_string(im.height) + "\n255\n";
   const std::array<std::span<const std::byte>, 2> pieces{std::as_bytes(std::span(header)),
                                                           std::as_bytes(std::span(im.pixels))};
-  detail::write_file(path, pieces);
+  write_file(path, pieces);
 }
 
 }  // namespace sphereocc::io

@@ -49,7 +49,7 @@
 #include <vector>
 
 #include "sphereocc/io/detail/bytes.hpp"
-#include "sphereocc/io/detail/file.hpp"
+#include "sphereocc/io/file.hpp"
 #include "sphereocc/io/detail/json.hpp"
 #include "sphereocc/io/error.hpp"
 
@@ -288,7 +288,7 @@ class safetensors_file {
   friend safetensors_file read_safetensors(const std::filesystem::path&);
 
   std::string name_;
-  std::optional<detail::mapped_file> file_;
+  std::optional<mapped_file> file_;
   std::vector<std::byte> owned_;  // the buffer given to parse_safetensors by value
   std::vector<std::vector<std::byte>> copies_;
   std::size_t copied_bytes_ = 0;
@@ -393,7 +393,7 @@ inline safetensors_file parse_safetensors(std::vector<std::byte>&& bytes, const 
 // Throws: io_error as parse_safetensors, with the path as the name; also when
 // the file cannot be opened, is not a regular file or cannot be mapped.
 inline safetensors_file read_safetensors(const std::filesystem::path& path) {
-  detail::mapped_file mapping(path);
+  mapped_file mapping(path);
   const auto bytes = mapping.bytes();
   safetensors_file file = parse_safetensors(bytes, path.string());
   file.file_ = std::move(mapping);  // the views stay valid: a move keeps the mapping's address
@@ -516,7 +516,7 @@ inline void write_safetensors(const std::filesystem::path& path, std::span<const
   const auto layout = detail::layout_safetensors(tensors, metadata, path.string());
   std::vector<std::span<const std::byte>> pieces{layout.header};
   for (const auto k : layout.order) pieces.push_back(tensors[k].data);
-  detail::write_file(path, pieces);
+  write_file(path, pieces);
 }
 
 }  // namespace sphereocc::io

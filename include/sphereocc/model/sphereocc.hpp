@@ -13,6 +13,10 @@
 //
 // Node names are the PyTorch module names, so the profile reads like the
 // state_dict, and `stage_of` groups them into the paper's stages.
+//
+// Thread safety: a network runs one input at a time (its executor's rule);
+// networks of their own may run at once from any threads on the default
+// pool, with the outputs of serial runs (tests/concurrency).
 #pragma once
 
 #include <array>
@@ -22,7 +26,7 @@
 #include <string>
 #include <vector>
 
-#include "sphereocc/detail/parallel.hpp"
+#include "sphereocc/thread_pool.hpp"
 #include "sphereocc/model/config.hpp"
 #include "sphereocc/model/geometry.hpp"
 #include "sphereocc/runtime.hpp"
@@ -80,6 +84,10 @@ class network {
     weights.check_all_used();
     executor_ = std::make_unique<rt::executor>(graph_, pool);
   }
+  // Non-copyable and non-movable: the executor refers to this object's graph.
+  // Hold networks by std::unique_ptr to move them.
+  network(const network&) = delete;
+  network& operator=(const network&) = delete;
 
   // Returns: the configuration stored in a weights file's metadata
   // ("sphereocc_config", written by the reference).

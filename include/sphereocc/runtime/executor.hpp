@@ -11,6 +11,9 @@
 // scratch, plus the weights the graph's constants view (memory()).
 // Results are bit-identical for the same inputs at any thread count: every
 // kernel splits work by the problem, not by the threads.
+// Thread safety: one run at a time per executor (a run writes its arena);
+// distinct executors may run at once from any threads, sharing one pool or
+// not (sphereocc/thread_pool.hpp), with the same results as run serially.
 #pragma once
 
 #include <algorithm>
@@ -22,7 +25,7 @@
 #include <string>
 #include <vector>
 
-#include "sphereocc/detail/parallel.hpp"
+#include "sphereocc/thread_pool.hpp"
 #include "sphereocc/runtime/graph.hpp"
 #include "sphereocc/runtime/kernels/conv.hpp"
 #include "sphereocc/runtime/kernels/elementwise.hpp"
@@ -55,6 +58,10 @@ class executor {
     scratch_ = {reinterpret_cast<float*>(scratch_storage_.get()), floats};
     pack_all_weights();
   }
+  // Non-copyable and non-movable: it refers to its graph and pool, and its
+  // arena is its own (a copy would share it).
+  executor(const executor&) = delete;
+  executor& operator=(const executor&) = delete;
 
   const rt::plan& plan() const { return plan_; }
 

@@ -22,7 +22,7 @@
 #include <variant>
 #include <vector>
 
-#include "sphereocc/detail/parallel.hpp"
+#include "sphereocc/thread_pool.hpp"
 #include "sphereocc/runtime/kernels/elementwise.hpp"
 #include "sphereocc/runtime/tensor.hpp"
 

@@ -13,7 +13,7 @@
 #include <stdexcept>
 #include <vector>
 
-#include "sphereocc/detail/parallel.hpp"
+#include "sphereocc/thread_pool.hpp"
 #include "sphereocc/runtime/kernels/layout.hpp"
 #include "sphereocc/runtime/tensor.hpp"
 

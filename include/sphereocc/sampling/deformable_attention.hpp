@@ -31,7 +31,7 @@
 #include <span>
 #include <string>
 
-#include "sphereocc/detail/parallel.hpp"
+#include "sphereocc/thread_pool.hpp"
 #include "sphereocc/sampling/detail/attention_taps.hpp"
 #include "sphereocc/sampling/detail/checks.hpp"
 #include "sphereocc/sampling/detail/lanes.hpp"

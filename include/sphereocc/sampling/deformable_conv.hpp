@@ -41,7 +41,7 @@
 #include <string>
 #include <utility>
 
-#include "sphereocc/detail/parallel.hpp"
+#include "sphereocc/thread_pool.hpp"
 #include "sphereocc/sampling/detail/checks.hpp"
 #include "sphereocc/sampling/detail/lanes.hpp"
 #include "sphereocc/detail/panel_gemm.hpp"

@@ -25,7 +25,7 @@
 #include <limits>
 #include <span>
 
-#include "sphereocc/detail/parallel.hpp"
+#include "sphereocc/thread_pool.hpp"
 #include "sphereocc/sampling/detail/checks.hpp"
 #include "sphereocc/sampling/detail/lanes.hpp"
 #include "sphereocc/sampling/detail/schedule.hpp"

@@ -23,7 +23,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "sphereocc/detail/parallel.hpp"
+#include "sphereocc/thread_pool.hpp"
 #include "sphereocc/sampling/detail/checks.hpp"
 #include "sphereocc/sampling/feature_map.hpp"
 

@@ -29,13 +29,13 @@
 #include <vector>
 
 #include "sphereocc/detail/json.hpp"
-#include "sphereocc/detail/parallel.hpp"
+#include "sphereocc/thread_pool.hpp"
 #include "sphereocc/geometry/erp.hpp"
 #include "sphereocc/geometry/fov.hpp"
 #include "sphereocc/grid/sparse.hpp"
 #include "sphereocc/grid/voxel_grid.hpp"
 #include "sphereocc/grid/voxelize.hpp"
-#include "sphereocc/io/detail/file.hpp"
+#include "sphereocc/io/file.hpp"
 #include "sphereocc/io/error.hpp"
 #include "sphereocc/io/image.hpp"
 #include "sphereocc/io/npy.hpp"
@@ -168,8 +168,7 @@ inline void write_frame(const std::filesystem::path& dir, const frame& f, const 
   const std::array<std::int64_t, 2> shape{static_cast<std::int64_t>(f.gt_rows.size() / 4), 4};
   io::write_npy(dir / "gt.npy", std::span<const std::int64_t>(shape), std::span<const std::int64_t>(f.gt_rows));
   const std::string text = sphereocc::detail::json_text(detail::frame_json(f, options));
-  const std::array<std::span<const std::byte>, 1> json_bytes{std::as_bytes(std::span(text))};
-  io::detail::write_file(dir / "scene.json", json_bytes);
+  io::write_file(dir / "scene.json", text);
 }
 
 }  // namespace sphereocc::sim

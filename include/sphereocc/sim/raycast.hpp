@@ -30,7 +30,7 @@
 #include <string>
 #include <vector>
 
-#include "sphereocc/detail/parallel.hpp"
+#include "sphereocc/thread_pool.hpp"
 #include "sphereocc/geometry/spherical.hpp"
 #include "sphereocc/sim/scene.hpp"
 

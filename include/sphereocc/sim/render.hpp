@@ -20,7 +20,7 @@
 #include <stdexcept>
 #include <vector>
 
-#include "sphereocc/detail/parallel.hpp"
+#include "sphereocc/thread_pool.hpp"
 #include "sphereocc/geometry/erp.hpp"
 #include "sphereocc/geometry/fov.hpp"
 #include "sphereocc/io/image.hpp"

@@ -16,7 +16,7 @@
 #include <string>
 #include <vector>
 
-#include "sphereocc/detail/parallel.hpp"
+#include "sphereocc/thread_pool.hpp"
 #include "sphereocc/sim/lidar.hpp"
 #include "sphereocc/sim/raycast.hpp"
 #include "sphereocc/taxonomy/semantic_hierarchy.hpp"

@@ -29,7 +29,7 @@
 #include <string>
 
 #include "sphereocc/detail/panel_gemm.hpp"
-#include "sphereocc/detail/parallel.hpp"
+#include "sphereocc/thread_pool.hpp"
 
 namespace sphereocc::rt::kernels {
 

@@ -10,7 +10,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "sphereocc/detail/parallel.hpp"
+#include "sphereocc/thread_pool.hpp"
 #include "sphereocc/runtime/tensor.hpp"
 
 namespace sphereocc::rt::kernels {

@@ -7,7 +7,7 @@
 #include <limits>
 #include <vector>
 
-#include "sphereocc/detail/parallel.hpp"
+#include "sphereocc/thread_pool.hpp"
 
 namespace sphereocc::rt::kernels {
 

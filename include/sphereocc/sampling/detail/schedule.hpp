@@ -8,7 +8,7 @@
 #include <algorithm>
 #include <cstdint>
 
-#include "sphereocc/detail/parallel.hpp"
+#include "sphereocc/thread_pool.hpp"
 
 namespace sphereocc::detail {
 

@@ -1,4 +1,5 @@
-// Whole-file access for the readers and writers of sphereocc::io (POSIX).
+// Whole-file access (POSIX): what every reader and writer of sphereocc::io
+// uses, and the one writer of the command-line programs' outputs.
 //
 // Reading: a read-only private mmap of a regular file, so a parser sees the
 // file as one byte span and checks every size and offset against its length
@@ -7,8 +8,13 @@
 // price of mapping, the same as for upstream safetensors.
 //
 // Writing: into a temporary file beside the target, renamed over it at the
-// end, so that no reader ever sees a partial file and a mapping of the old
-// file (a mapped_file, or tensors viewing one) keeps the old contents.
+// end, so that no reader ever sees a partial file (a crash or a full disk
+// leaves the old file, or none) and a mapping of the old file (a
+// mapped_file, or tensors viewing one) keeps the old contents.
+//
+// Thread safety: functions and distinct objects may be used from any threads
+// at once; two writers of one path at once each leave a whole file, the later
+// rename winning.
 #pragma once
 
 #include <fcntl.h>
@@ -23,11 +29,14 @@
 #include <filesystem>
 #include <span>
 #include <string>
+#include <string_view>
 #include <utility>
 
 #include "sphereocc/io/error.hpp"
 
-namespace sphereocc::io::detail {
+namespace sphereocc::io {
+
+namespace detail {
 
 // Returns: "<what>: <strerror(errno)>", for io_error messages.
 inline std::string system_problem(const std::string& what) {
@@ -51,6 +60,8 @@ class unique_fd {
   int fd_;
 };
 
+}  // namespace detail
+
 // A read-only memory map of a whole regular file; an empty file gives an
 // empty span.
 // Throws: io_error naming the file when it cannot be opened, is not a regular
@@ -59,15 +70,15 @@ class mapped_file {
  public:
   explicit mapped_file(const std::filesystem::path& path) {
     const std::string name = path.string();
-    unique_fd fd(::open(name.c_str(), O_RDONLY | O_CLOEXEC));
-    if (fd.get() < 0) throw io_error(name, system_problem("cannot open"));
+    detail::unique_fd fd(::open(name.c_str(), O_RDONLY | O_CLOEXEC));
+    if (fd.get() < 0) throw io_error(name, detail::system_problem("cannot open"));
     struct stat status {};
-    if (::fstat(fd.get(), &status) != 0) throw io_error(name, system_problem("cannot stat"));
+    if (::fstat(fd.get(), &status) != 0) throw io_error(name, detail::system_problem("cannot stat"));
     if (!S_ISREG(status.st_mode)) throw io_error(name, "not a regular file");
     size_ = static_cast<std::size_t>(status.st_size);
     if (size_ == 0) return;
     void* address = ::mmap(nullptr, size_, PROT_READ, MAP_PRIVATE, fd.get(), 0);
-    if (address == MAP_FAILED) throw io_error(name, system_problem("cannot map"));
+    if (address == MAP_FAILED) throw io_error(name, detail::system_problem("cannot map"));
     address_ = address;
   }
 
@@ -114,10 +125,10 @@ inline void write_file(const std::filesystem::path& path,
     raw_fd = ::open(temporary.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
     if (raw_fd < 0 && errno != EEXIST) break;
   }
-  if (raw_fd < 0) throw io_error(name, system_problem("cannot create " + temporary));
-  unique_fd fd(raw_fd);
+  if (raw_fd < 0) throw io_error(name, detail::system_problem("cannot create " + temporary));
+  detail::unique_fd fd(raw_fd);
   auto fail = [&](const std::string& what) {
-    const std::string problem = system_problem(what);
+    const std::string problem = detail::system_problem(what);
     ::unlink(temporary.c_str());
     throw io_error(name, problem);
   };
@@ -134,4 +145,10 @@ inline void write_file(const std::filesystem::path& path,
   if (::rename(temporary.c_str(), name.c_str()) != 0) fail("cannot rename " + temporary);
 }
 
-}  // namespace sphereocc::io::detail
+// Writes `text` to `path`, as the pieces form above.
+inline void write_file(const std::filesystem::path& path, std::string_view text) {
+  const std::span<const std::byte> piece(reinterpret_cast<const std::byte*>(text.data()), text.size());
+  write_file(path, std::span(&piece, 1));
+}
+
+}  // namespace sphereocc::io
