@@ -1,3 +1,4 @@
 sphereocc_add_test(parity_test parity_test.cpp)
 sphereocc_add_test(parameters_test parameters_test.cpp)
 sphereocc_add_test(stages_test stages_test.cpp)
+sphereocc_add_test(limits_test limits_test.cpp)

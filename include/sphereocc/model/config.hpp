@@ -9,6 +9,7 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <numbers>
 #include <optional>
@@ -93,6 +94,16 @@ struct config {
   // Throws config_error naming the first knob out of range or inconsistent
   // (the reference's rules, in its order).
   void validate() const;
+
+  // Returns: an estimate of the bytes of float32 activations a forward pass
+  // of this configuration holds: the backbone's and FPN's maps (three maps
+  // per stage live at once), each level's volumes with their sampling
+  // offsets, weights and geometry, and the decoder's volumes stage by stage
+  // with their heads. Computed in double, so absurd sizes give a huge number,
+  // never an overflow; within a small factor of the executor's plan, which
+  // is checked exactly afterwards (model::network, docs/model.md).
+  // Precondition: validate() passed.
+  double estimated_bytes() const;
 
   // SPEC §4 defaults: ResNet-101-DCN, 2496 × 512, 200 × 200 × 16, CSRR and SER on.
   static config full() { return {}; }
@@ -188,6 +199,40 @@ inline void config::validate() const {
   }
   need(doubling == 3, "upsample_strides must hold three 2s");
   need(num_classes >= 2, "num_classes must be at least 2");
+  // Sizes the reference's rules leave unchecked: negative ones would give
+  // negative shapes and a meaningless memory estimate.
+  need(fpn_channels > 0 && csrr_dims > 0 && num_cams > 0 && num_feature_levels > 0, "channel counts must be positive");
+  for (const auto* dims : {&embed_dims, &ffn_dims, &conv_input, &conv_output})
+    for (const std::int64_t d : *dims) need(d > 0, "channel counts must be positive");
+  for (const auto& g : grid_levels)
+    for (const std::int64_t n : g) need(n > 0, "grid levels must be positive");
+}
+
+inline double config::estimated_bytes() const {
+  const double pixels = static_cast<double>(image_width) * static_cast<double>(image_height);
+  const double expansion = bottleneck() ? 4 : 1;
+  // Input, stem (stride 2) and its pooled map (stride 4).
+  double floats = pixels * (3 + static_cast<double>(stem_channels) * (1.0 / 4 + 1.0 / 16));
+  // Stage s at stride 4 · 2^s with base · expansion · 2^s channels; FPN at strides 8, 16, 32.
+  for (int s = 0; s < 4; ++s)
+    floats += 3 * pixels * static_cast<double>(base_channels) * expansion * std::pow(2.0, s) / std::pow(4.0, s + 2);
+  for (int s = 0; s < 3; ++s) floats += 2 * pixels * static_cast<double>(fpn_channels) / std::pow(4.0, s + 3);
+  auto voxels = [](const level3& g) {
+    return static_cast<double>(g[0]) * static_cast<double>(g[1]) * static_cast<double>(g[2]);
+  };
+  for (std::size_t l = 0; l < levels(); ++l) {
+    const double d = static_cast<double>(embed_dims[l]), f = static_cast<double>(ffn_dims[l]);
+    const double samples = static_cast<double>(num_heads) * static_cast<double>(num_points[l]);
+    floats += voxels(grid_levels[l]) * (6 * d + f + 3 * samples + 3 * static_cast<double>(num_points[l]) +
+                                        static_cast<double>(num_classes));
+  }
+  // Decoder: from the coarsest level, each stride-2 deblock doubling every axis.
+  double at = voxels(grid_levels.back());
+  for (std::size_t i = 0; i < conv_output.size(); ++i) {
+    if (upsample_strides[i] == 2) at *= 8;
+    floats += at * (2 * static_cast<double>(conv_output[i]) + static_cast<double>(num_classes));
+  }
+  return 4 * floats;
 }
 
 inline config config::from_json(std::string_view text) {

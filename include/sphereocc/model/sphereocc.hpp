@@ -56,6 +56,11 @@ struct options {
   // Keep the CSRR gain G = N · up(softmax(AvgPool_r(S))) of every level as
   // the output "csrr_gate.<level>", [1][Z][Y][X][1], for the gate map.
   bool keep_gates = false;
+  // The most bytes a network may need: checked against the configuration's
+  // estimate (config::estimated_bytes) before anything is built, then
+  // against the executor's exact plan before it allocates.
+  std::uint64_t max_bytes = default_max_bytes;
+  static constexpr std::uint64_t default_max_bytes = std::uint64_t{32} << 30;  // 32 GiB
 };
 
 // The paper's stage of a node name: backbone, fpn, transfer, lifting.<l>,
@@ -75,14 +80,22 @@ inline std::string stage_of(const std::string& node) {
 class network {
  public:
   // Builds the graph of `c` from `weights`.
-  // Throws config_error for an invalid config and rt::weights_error naming
-  // the tensor for a missing, mis-shaped or unexpected weight.
+  // Throws config_error for an invalid config, model_error when the
+  // configuration's estimated memory exceeds o.max_bytes (before any
+  // allocation it sizes), rt::weights_error naming the tensor for a missing,
+  // mis-shaped or unexpected weight, and std::length_error when the
+  // executor's plan exceeds o.max_bytes.
   network(const config& c, rt::weight_store& weights, options o = {}, thread_pool& pool = default_pool())
       : config_(c), options_(o) {
     config_.validate();
+    const double estimate = config_.estimated_bytes();
+    if (!(estimate <= static_cast<double>(options_.max_bytes)))
+      throw model_error("the configuration needs about " + std::to_string(estimate / double(1 << 30)) +
+                        " GiB, more than the limit of " + std::to_string(double(options_.max_bytes) / double(1 << 30)) +
+                        " GiB (options::max_bytes)");
     build(weights);
     weights.check_all_used();
-    executor_ = std::make_unique<rt::executor>(graph_, pool);
+    executor_ = std::make_unique<rt::executor>(graph_, pool, options_.max_bytes);
   }
   // Non-copyable and non-movable: the executor refers to this object's graph.
   // Hold networks by std::unique_ptr to move them.

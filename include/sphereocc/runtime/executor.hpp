@@ -18,10 +18,13 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdint>
 #include <cstring>
 #include <span>
 #include <cstdio>
+#include <limits>
 #include <map>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -50,8 +53,18 @@ struct memory_report {
 class executor {
  public:
   // Plans g and allocates the arena and scratch. The graph must outlive the executor.
-  explicit executor(const graph& g, thread_pool& pool = default_pool())
+  // Throws std::length_error, before allocating, when the plan's arena,
+  // outputs and scratch together exceed max_bytes.
+  explicit executor(const graph& g, thread_pool& pool = default_pool(),
+                    std::uint64_t max_bytes = std::numeric_limits<std::uint64_t>::max())
       : graph_(g), pool_(pool), plan_(make_plan(g)), output_storage_(g.nodes().size()), profile_(g.nodes().size()) {
+    const double scratch_bytes = static_cast<double>(pool.size()) * static_cast<double>(plan_.scratch_floats_per_thread) * 4;
+    const double planned = static_cast<double>(plan_.arena_bytes) + static_cast<double>(plan_.output_bytes) + scratch_bytes;
+    if (!(planned <= static_cast<double>(max_bytes)))
+      throw std::length_error("executor: the plan needs " + std::to_string(planned) + " bytes (arena " +
+                              std::to_string(plan_.arena_bytes) + ", outputs " + std::to_string(plan_.output_bytes) +
+                              ", scratch " + std::to_string(scratch_bytes) + "), more than the limit of " +
+                              std::to_string(max_bytes));
     arena_ = allocate_storage(static_cast<std::size_t>(plan_.arena_bytes));
     const std::size_t floats = pool.size() * static_cast<std::size_t>(plan_.scratch_floats_per_thread);
     scratch_storage_ = allocate_storage(floats * sizeof(float));
