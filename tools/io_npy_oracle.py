@@ -2,8 +2,10 @@
 
 Writes case_<k>.npy into --dir with numpy (np.save, or numpy.lib.format for
 versions 2.0 and 3.0) from arrays drawn with --seed, and emits for each case
-meta_<k> = [dtype index (u1 i4 i8 f4 f8 b1), big-endian flag, version, rank,
-dims...] and values_<k> (the elements, little-endian; bool as u1).
+meta_<k> = [dtype index (u1 i4 i8 f4 f8 b1), big-endian flag, version,
+Fortran-order flag, rank, dims...] and values_<k> (the elements in C order,
+little-endian; bool as u1). Fortran-order files come from F-contiguous arrays,
+as numpy.save writes them (np.asfortranarray, np.c_[idx, labels]).
 """
 import argparse
 import os
@@ -38,25 +40,35 @@ def main():
     cases = []
     for code in DTYPES:
         for shape in SHAPES:
-            cases.append((code, shape, False, (1, 0)))
-    cases.append(("u1", (200, 200, 16), False, (1, 0)))
+            cases.append((code, shape, False, (1, 0), False))
+            if len(shape) > 1:
+                cases.append((code, shape, False, (1, 0), True))
+    cases.append(("u1", (200, 200, 16), False, (1, 0), False))
     for code in ["i4", "i8", "f4", "f8"]:
-        cases.append((code, (5, 3), True, (1, 0)))
+        cases.append((code, (5, 3), True, (1, 0), False))
+        cases.append((code, (5, 3), True, (1, 0), True))
     for version in [(2, 0), (3, 0)]:
-        cases.append(("f4", (4, 6), False, version))
+        cases.append(("f4", (4, 6), False, version, False))
+        cases.append(("f4", (4, 6), False, version, True))
+    cases.append(("i8", (1000, 4), False, (1, 0), "c_"))  # SurroundOcc-style rows
 
-    for k, (code, shape, big, version) in enumerate(cases):
+    for k, (code, shape, big, version, fortran) in enumerate(cases):
         a = draw(rng, code, shape)
+        if fortran == "c_":
+            a = np.c_[a[:, :3], a[:, 3]]
         stored = a.astype(a.dtype.newbyteorder(">")) if big else a
+        if fortran:
+            stored = np.asfortranarray(stored)
+            assert stored.flags.f_contiguous and (not stored.flags.c_contiguous or stored.size <= 1 or 0 in shape)
         path = os.path.join(args.dir, f"case_{k}.npy")
         if version == (1, 0):
             np.save(path, stored)
         else:
             with open(path, "wb") as f:
                 np.lib.format.write_array(f, stored, version=version)
-        meta = [DTYPES.index(code), int(big), version[0], len(shape), *shape]
+        meta = [DTYPES.index(code), int(big), version[0], int(bool(fortran)), len(shape), *shape]
         emit(f"meta_{k}", np.array(meta, dtype=np.int64))
-        emit(f"values_{k}", a.astype(a.dtype.newbyteorder("<")))
+        emit(f"values_{k}", np.ascontiguousarray(a.astype(a.dtype.newbyteorder("<"))))
     emit("count", np.array([len(cases)], dtype=np.int64))
     end()
 

@@ -54,11 +54,12 @@ TEST_CASE("read_npy reads what numpy writes, write_npy writes what numpy writes"
     const auto meta = oracle.at("meta_" + std::to_string(k)).as<std::int64_t>();
     const auto& expected = oracle.at("values_" + std::to_string(k));
     const auto path = dir / ("case_" + std::to_string(k) + ".npy");
-    INFO("case " << k << ": dtype " << meta[0] << ", big-endian " << meta[1] << ", version " << meta[2]);
+    INFO("case " << k << ": dtype " << meta[0] << ", big-endian " << meta[1] << ", version " << meta[2]
+                  << ", Fortran order " << meta[3]);
 
     const io::npy_array a = io::read_npy(path);
     CHECK(a.type == static_cast<io::dtype>(meta[0]));
-    CHECK(a.shape == std::vector<std::int64_t>(meta.begin() + 4, meta.end()));
+    CHECK(a.shape == std::vector<std::int64_t>(meta.begin() + 5, meta.end()));
     CHECK(a.size() == expected.size());
     CHECK(a.source == path.string());
     // Bitwise: NaN payloads and -0.0 must survive too.
@@ -69,8 +70,9 @@ TEST_CASE("read_npy reads what numpy writes, write_npy writes what numpy writes"
                        [](bool f, unsigned char e) { return f == (e != 0); }));
     }
 
-    // Writing it again gives numpy.save's bytes (numpy writes version 1.0, little-endian).
-    if (meta[1] == 0 && meta[2] == 1) {
+    // Writing it again gives numpy.save's bytes (numpy writes version 1.0,
+    // little-endian; ours is always C order).
+    if (meta[1] == 0 && meta[2] == 1 && meta[3] == 0) {
       const auto ours = dir / ("ours_" + std::to_string(k) + ".npy");
       io::write_npy(ours, a);
       CHECK(file_bytes(ours) == file_bytes(path));
@@ -160,8 +162,8 @@ TEST_CASE("parse_npy rejects hostile files with a clear error") {
       {"object descr", npy_file(dict_of("|O", "(3, 4)"), f4_12), "unsupported descr '|O'"},
       {"structured descr", npy_file("{'descr': [('a', '<f4')], 'fortran_order': False, 'shape': (3,), }", f4_12),
        "structured dtypes are not supported"},
-      {"Fortran order", npy_file("{'descr': '<f4', 'fortran_order': True, 'shape': (3, 4), }", f4_12),
-       "Fortran-order arrays are not supported"},
+      {"Fortran order not a bool", npy_file("{'descr': '<f4', 'fortran_order': 1, 'shape': (3, 4), }", f4_12),
+       "'fortran_order' is neither True nor False"},
       {"33 dimensions", npy_file(dict_of("<f4", dims33), "\0\0\0\0"), "more than 32 dimensions"},
       {"negative dimension", npy_file(dict_of("<f4", "(-3, 4)"), f4_12), "negative dimension -3"},
       {"dimension over int64", npy_file(dict_of("<f4", "(9223372036854775808,)"), f4_12), "exceeds int64"},

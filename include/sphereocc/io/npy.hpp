@@ -3,7 +3,8 @@
 // Format (numpy.lib.format): the magic "\x93NUMPY", major and minor version
 // bytes, the header length (uint16 LE in 1.0, uint32 LE in 2.0 and 3.0), then
 // a Python dict literal {'descr': ..., 'fortran_order': ..., 'shape': (...)}
-// padded with spaces and a newline, then the elements in C order.
+// padded with spaces and a newline, then the elements in C order (Fortran
+// order, first axis fastest, when 'fortran_order' is True).
 //
 // Conventions of this library:
 // - dtypes: u1, i4, i8, f4, f8 and b1 (bool), the ones the field's files use;
@@ -178,6 +179,7 @@ inline constexpr std::string_view npy_magic = "\x93NUMPY";
 struct npy_header {
   dtype type = dtype::u1;
   bool big_endian = false;
+  bool fortran_order = false;  // elements stored first axis fastest
   std::vector<std::int64_t> shape;
   std::size_t data_offset = 0;  // where the elements start in the file
   std::uint64_t data_bytes = 0;
@@ -227,7 +229,9 @@ class npy_literal_parser {
         header.big_endian = parsed->second;
       } else if (key == "fortran_order") {
         mark(seen_order, key);
-        if (parse_word() != "False") fail("Fortran-order arrays are not supported (need 'fortran_order': False)");
+        const std::string_view order = parse_word();
+        if (order != "False" && order != "True") fail("'fortran_order' is neither True nor False");
+        header.fortran_order = order == "True";
       } else if (key == "shape") {
         mark(seen_shape, key);
         header.shape = parse_shape();
@@ -400,6 +404,32 @@ inline std::vector<std::byte> npy_header_bytes(dtype type, std::span<const std::
   return {bytes.begin(), bytes.end()};
 }
 
+// Returns: the elements of a Fortran-order array (first axis fastest) of
+// `shape` and `item`-byte elements in C order (last axis fastest).
+// Precondition: data holds exactly the shape's elements.
+inline std::vector<std::byte> c_order_of_fortran(std::span<const std::byte> data, const std::vector<std::int64_t>& shape,
+                                                 std::size_t item) {
+  std::vector<std::byte> out(data.size());
+  if (data.empty()) return out;
+  const std::size_t rank = shape.size();
+  std::vector<std::size_t> stride(rank), index(rank, 0);  // Fortran strides, in elements
+  for (std::size_t k = 0, s = 1; k < rank; s *= static_cast<std::size_t>(shape[k]), ++k) stride[k] = s;
+  std::size_t from = 0;  // the Fortran offset of `index`
+  for (std::size_t to = 0; to < data.size(); to += item) {
+    std::memcpy(out.data() + to, data.data() + from * item, item);
+    // The next index in C order: bump the last axis, carrying leftwards.
+    for (std::size_t k = rank; k-- > 0;) {
+      if (++index[k] < static_cast<std::size_t>(shape[k])) {
+        from += stride[k];
+        break;
+      }
+      from -= (index[k] - 1) * stride[k];
+      index[k] = 0;
+    }
+  }
+  return out;
+}
+
 // Returns: the index of the first b1 byte that is neither 0 nor 1, if any.
 inline std::optional<std::size_t> find_bad_bool(std::span<const std::byte> data) {
   const auto it = std::find_if(data.begin(), data.end(), [](std::byte b) { return b > std::byte(1); });
@@ -410,11 +440,12 @@ inline std::optional<std::size_t> find_bad_bool(std::span<const std::byte> data)
 }  // namespace detail
 
 // Parses a whole .npy file held in memory; `name` names it in errors.
-// Returns: the array, little-endian, owning a copy of the elements.
+// Returns: the array, little-endian and in C order (a Fortran-order file is
+// reordered), owning a copy of the elements.
 // Throws: io_error "<name>: <problem>" on a bad magic, an unsupported version,
 // a header longer than max_npy_header_bytes or running past the end, a header
 // that is not a dict with exactly descr, fortran_order and shape, an
-// unsupported descr, Fortran order, a negative dimension, more than
+// unsupported descr, a negative dimension, more than
 // max_npy_rank dimensions, a shape whose byte size overflows, data shorter or
 // longer than the shape declares, or a b1 byte other than 0 or 1. Nothing is
 // allocated before the sizes are checked against `bytes`.
@@ -422,8 +453,11 @@ inline npy_array parse_npy(std::span<const std::byte> bytes, const std::string& 
   const auto header = detail::parse_npy_header(bytes, name);
   npy_array a{header.type, header.shape, {}, name};
   const auto data = bytes.subspan(header.data_offset);
-  a.data.assign(data.begin(), data.end());
   const std::size_t item = dtype_size(a.type);
+  if (header.fortran_order && header.shape.size() > 1)
+    a.data = detail::c_order_of_fortran(data, header.shape, item);
+  else
+    a.data.assign(data.begin(), data.end());
   if (header.big_endian) {
     for (auto it = a.data.begin(); it != a.data.end(); it += static_cast<std::ptrdiff_t>(item)) {
       std::reverse(it, it + static_cast<std::ptrdiff_t>(item));
