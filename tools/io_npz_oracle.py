@@ -37,6 +37,11 @@ def main():
         "a_empty": np.zeros((0, 3), dtype=np.float32),
     }
     arrays["a_f8"] = np.array(arrays["a_f8"])
+    # SurroundOcc-style rows [i, j, k, label] built with np.c_ from np.argwhere:
+    # F-contiguous, so numpy saves them in Fortran order.
+    volume = rng.integers(0, 4, size=(3, 2, 2))
+    arrays["a_fortran"] = np.c_[np.argwhere(volume != 0), volume[volume != 0]]
+    assert arrays["a_fortran"].flags.f_contiguous and not arrays["a_fortran"].flags.c_contiguous
     np.savez(os.path.join(args.dir, "stored.npz"), **arrays)
     np.savez_compressed(os.path.join(args.dir, "deflated.npz"), **arrays)
 

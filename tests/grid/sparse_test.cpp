@@ -1,5 +1,6 @@
 #include <catch2/catch.hpp>
 
+#include <array>
 #include <limits>
 #include <random>
 #include <string>
@@ -66,4 +67,23 @@ TEST_CASE("sparse_to_dense: options, duplicates and hostile rows", "[sparse]") {
   CHECK_THROWS_WITH(sparse_to_dense(grid, std::span<const std::int64_t>(huge)), Catch::Contains("voxel index"));
   const std::vector<std::uint8_t> bytes = {3, 2, 1, 9};
   CHECK(sparse_to_dense(grid, std::span<const std::uint8_t>(bytes))[23] == 9);
+}
+
+TEMPLATE_TEST_CASE("sparse_to_dense rejects files whose every row is out of range", "[sparse][hostile]", std::int64_t,
+                   double) {
+  using T = TestType;
+  const voxel_grid<> grid({200, 200, 16}, surroundocc_range);
+  constexpr T big = std::numeric_limits<T>::max(), small = std::numeric_limits<T>::lowest();
+  std::vector<std::array<T, 4>> hostile = {{200, 0, 0, 1}, {0, 200, 0, 1}, {0, 0, 16, 1},  {-1, 0, 0, 1},
+                                           {big, 0, 0, 1}, {small, 0, 0, 1}, {0, 0, 0, 256}, {0, 0, 0, -1},
+                                           {0, 0, 0, big}, {0, 0, 0, small}};
+  if constexpr (std::is_floating_point_v<T>)
+    for (const T v : {std::numeric_limits<T>::quiet_NaN(), std::numeric_limits<T>::infinity(), T(1e300), T(0.5)})
+      hostile.push_back({v, v, v, v});
+  for (const auto& row : hostile) {
+    std::vector<T> rows;
+    for (int r = 0; r < 10000; ++r) rows.insert(rows.end(), row.begin(), row.end());
+    INFO("every row is [" << row[0] << ", " << row[1] << ", " << row[2] << ", " << row[3] << "]");
+    CHECK_THROWS_WITH(sparse_to_dense(grid, std::span<const T>(rows)), Catch::Contains("row 0: "));
+  }
 }

@@ -123,7 +123,7 @@ TEST_CASE("read_npz reads numpy's stored, deflated and zip64 archives") {
   for (const char* file : {"stored.npz", "deflated.npz", "zip64.npz"}) {
     INFO("archive " << file);
     const auto arrays = io::read_npz(dir / file);
-    CHECK(arrays.size() == 7);
+    CHECK(arrays.size() == 8);
     for (const auto& [key, a] : arrays) {
       INFO("member " << key);
       check_equal(a, oracle.at(key), oracle.at("shape_" + key).as<std::int64_t>());
@@ -131,6 +131,7 @@ TEST_CASE("read_npz reads numpy's stored, deflated and zip64 archives") {
     }
     CHECK(arrays.at("a_b1").type == io::dtype::b1);
     CHECK(arrays.at("a_f8").shape.empty());
+    CHECK(arrays.at("a_fortran").shape.size() == 2);  // read from Fortran order
   }
 }
 
