@@ -137,3 +137,19 @@ TEST_CASE("write_frame reports directories it cannot create; a reduced FoV is re
   bad.camera.width = 0;
   CHECK_THROWS_AS(simulate_frame(bad), std::invalid_argument);
 }
+
+TEST_CASE("simulate_frame rejects absurd sizes before it allocates", "[frame][limits]") {
+  frame_options o;
+  o.camera.width = 32768;
+  o.camera.height = 32768;
+  o.lidar.pattern.beams = 4096;
+  o.lidar.pattern.azimuth_step_deg = 0.001;  // 1.5 · 10^9 rays
+  CHECK(estimated_frame_bytes(o) > static_cast<double>(o.max_bytes));
+  CHECK_THROWS_AS(simulate_frame(o), std::length_error);
+  CHECK_THROWS_WITH(simulate_frame(o), Catch::Contains("GiB, more than the limit"));
+  // The limit is the caller's: the default frame fits, a tiny limit does not.
+  frame_options small;
+  CHECK(estimated_frame_bytes(small) < static_cast<double>(small.max_bytes));
+  small.max_bytes = 1000;
+  CHECK_THROWS_AS(simulate_frame(small), std::length_error);
+}

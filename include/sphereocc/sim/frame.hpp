@@ -24,6 +24,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <optional>
+#include <stdexcept>
 #include <span>
 #include <string>
 #include <vector>
@@ -60,6 +61,8 @@ struct frame_options {
   erp_camera camera = erp_camera::spheriverse();
   render_options render{};
   lidar_options lidar{};
+  // The most bytes simulate_frame may need (estimated_frame_bytes).
+  std::uint64_t max_bytes = std::uint64_t{16} << 30;  // 16 GiB
 };
 
 struct frame {
@@ -70,10 +73,28 @@ struct frame {
   std::vector<std::int64_t> gt_rows;  // SurroundOcc sparse rows [i, j, k, label], 4 per voxel
 };
 
+// Returns: an estimate of the bytes simulate_frame(options) holds at its
+// peak: per pixel the image, classes and FoV mask bytes and the PNG
+// encoder's copies (10 bytes), per LiDAR ray its point, label and compacted
+// copy (40 bytes). Computed in double: absurd sizes never overflow.
+inline double estimated_frame_bytes(const frame_options& options) {
+  const double pixels = static_cast<double>(options.camera.width) * static_cast<double>(options.camera.height);
+  const double columns = 360.0 / options.lidar.pattern.azimuth_step_deg;
+  return 10 * pixels + 40 * static_cast<double>(options.lidar.pattern.beams) * columns;
+}
+
 // Returns: the frame of `options`: the same options give the same frame,
 // whatever the pool's thread count.
-// Throws std::invalid_argument as generate_scene, render_erp and simulate_lidar.
+// Throws std::invalid_argument as generate_scene, render_erp and
+// simulate_lidar; std::length_error, before anything is allocated, when
+// estimated_frame_bytes(options) exceeds options.max_bytes.
 inline frame simulate_frame(const frame_options& options, thread_pool& pool = default_pool()) {
+  options.lidar.pattern.validate();
+  const double need = estimated_frame_bytes(options);
+  if (!(need <= static_cast<double>(options.max_bytes)))
+    throw std::length_error("simulate_frame: the frame needs about " + std::to_string(need / double(1 << 30)) +
+                            " GiB, more than the limit of " + std::to_string(double(options.max_bytes) / double(1 << 30)) +
+                            " GiB (frame_options::max_bytes)");
   frame f;
   f.scene = generate_scene(options.seed, options.kind, options.scene);
   const raycaster rc(f.scene);
