@@ -104,6 +104,9 @@ with tempfile.TemporaryDirectory() as tmp:
         r = run(*args)
         check(r.returncode == 2 and needle in r.stderr and "usage:" in r.stderr,
               f"{args}: exit 2 with '{needle}', got {r.returncode}: {r.stderr.strip()}")
+    # Sizes past the memory limit fail before anything is allocated.
+    r = run("--out", out, "--width", "32768", "--height", "32768", "--beams", "4096", "--azimuth-step", "0.001")
+    check(r.returncode == 1 and "more than the limit" in r.stderr, f"absurd sizes: exit 1, got {r.returncode}: {r.stderr}")
     blocker = os.path.join(tmp, "file")
     open(blocker, "w").write("x")
     r = run("--out", os.path.join(blocker, "sub"), "--width", "64", "--height", "16", "--beams", "4")
