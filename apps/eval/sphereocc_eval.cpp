@@ -15,7 +15,10 @@
 // 0..255), SurroundOcc sparse (N, 4) .npy rows (label 0 = empty), or for
 // occ3d an .npz with a `semantics` member. The grid is 200 × 200 × 16 over
 // the protocol's range (SurroundOcc's, Occ3D's). Every ground-truth frame
-// needs a prediction; extra predictions are reported and skipped.
+// needs a prediction; extra predictions are reported and skipped; no
+// ground-truth frame at all is an error. --threads N (1..1024) evaluates up
+// to N frames at once, fewer when their state (about 32 bytes per voxel
+// each) would pass 16 GiB; the report does not depend on it.
 // --shard k/n (1 ≤ k ≤ n) evaluates the k-th of n contiguous slices of the
 // frames sorted by key; `merge` adds shard reports into one, identical to a
 // single run over all frames. --scenes names each frame's fine scene: lines
@@ -327,8 +330,13 @@ int evaluate(const options& o) {
   const std::vector<std::pair<std::string, fs::path>> frames(all.begin() + static_cast<std::ptrdiff_t>(n * k / shards),
                                                              all.begin() + static_cast<std::ptrdiff_t>(n * (k + 1) / shards));
 
-  // One accumulator per task of contiguous frames, merged in task order.
-  const std::size_t tasks = std::max<std::size_t>(1, std::min(o.threads, frames.size()));
+  // One accumulator per task of contiguous frames, merged in task order (so
+  // the counts do not depend on the number of tasks). Each task's state, its
+  // accumulator's scratch and the frame it reads, takes about 32 bytes per
+  // voxel: tasks are capped so that they fit in max_task_bytes.
+  constexpr std::size_t max_task_bytes = std::size_t{16} << 30;
+  const std::size_t per_task = 32 * static_cast<std::size_t>(grid.size());
+  const std::size_t tasks = std::max<std::size_t>(1, std::min({o.threads, frames.size(), max_task_bytes / per_task}));
   std::vector<occupancy_accumulator> accs(tasks, occupancy_accumulator(protocol, grid, partitions));
   progress_bar bar(frames.size(), o.progress);
   thread_pool pool(o.threads);
