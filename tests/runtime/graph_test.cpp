@@ -3,7 +3,10 @@
 // executor reports is the memory it allocates.
 #include <catch2/catch.hpp>
 
+#include <limits>
 #include <random>
+#include <stdexcept>
+#include <vector>
 
 #include "sphereocc/runtime.hpp"
 
@@ -186,4 +189,21 @@ TEST_CASE("reshape shares its buffer; reshaped outputs are copied out", "[runtim
   REQUIRE(out.at("y").shape() == shape{12});
   for (std::size_t i = 0; i < 12; ++i)
     CHECK(out.at("y").values<float>()[i] == Approx(1 / (1 + std::exp(-std::max(x_in.values<float>()[i], 0.0f)))));
+}
+
+TEST_CASE("gather_rows and scatter_rows reject index tensors entirely out of range", "[runtime][hostile]") {
+  thread_pool pool(2);
+  const std::int64_t rows = 4, c = 3;
+  for (const std::int64_t bad : {std::int64_t{-1}, rows, std::numeric_limits<std::int64_t>::max(),
+                                 std::numeric_limits<std::int64_t>::min()}) {
+    INFO("every index " << bad);
+    const std::vector<std::int64_t> index(64, bad);
+    const std::vector<float> x(static_cast<std::size_t>(64 * c), 1.0f);
+    std::vector<float> y(static_cast<std::size_t>(64 * c), 7.0f);
+    CHECK_THROWS_AS(kernels::gather_rows(rows, c, x.data(), index, y.data(), pool), std::out_of_range);
+    CHECK(y == std::vector<float>(y.size(), 7.0f));  // untouched
+    std::vector<float> z(static_cast<std::size_t>(rows * c), 7.0f);
+    CHECK_THROWS_AS(kernels::scatter_rows(rows, c, x.data(), index, z.data(), pool), std::out_of_range);
+    CHECK(z == std::vector<float>(z.size(), 7.0f));
+  }
 }
