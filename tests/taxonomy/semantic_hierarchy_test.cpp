@@ -166,3 +166,13 @@ TEST_CASE("semantic hierarchy: benchmark names and colours of the paper's tables
     CHECK(unified_class_by_id(*id).name == test::plain(names[0][static_cast<std::size_t>(k + 3)]));
   }
 }
+
+TEST_CASE("semantic hierarchy: relabelling a volume whose every label is invalid", "[taxonomy][hostile]") {
+  for (int value = 34; value < 255; ++value) {
+    std::vector<std::uint8_t> labels(4096, static_cast<std::uint8_t>(value));
+    const auto before = labels;
+    INFO("every label " << value);
+    CHECK_THROWS_WITH(fine_to_unified_labels(labels), Catch::Contains("label " + std::to_string(value) + " at position 0"));
+    CHECK(labels == before);  // unchanged
+  }
+}
