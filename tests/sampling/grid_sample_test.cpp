@@ -285,3 +285,22 @@ TEST_CASE("grid_sample rejects inconsistent shapes and paddings", "[grid_sample]
   CHECK_NOTHROW(grid_sample<float>(input, shape, none, 0, 5, none));
   CHECK_NOTHROW(grid_sample<float>(none, {0, 2, 3, 4}, none, 1, 5, none));
 }
+
+TEMPLATE_TEST_CASE("grid_sample: a grid entirely hostile reads nothing under zeros padding", "[grid_sample][hostile]",
+                   float, double) {
+  using T = TestType;
+  const feature_map_shape shape{2, 5, 6, 10};
+  const std::vector<T> map(static_cast<std::size_t>(shape.elements("test")), T(1));
+  for (const T bad : {std::numeric_limits<T>::quiet_NaN(), std::numeric_limits<T>::infinity(),
+                      -std::numeric_limits<T>::infinity(), std::numeric_limits<T>::max(),
+                      std::numeric_limits<T>::lowest(), T(-1.5), T(1.5)})
+    for (const auto mode : {interpolation::bilinear, interpolation::nearest})
+      for (const auto layout : {channel_layout::channels_first, channel_layout::channels_last}) {
+        INFO("every grid value " << bad << (mode == interpolation::nearest ? ", nearest " : ", bilinear ")
+                                 << layout_name(layout));
+        const std::vector<T> grid(static_cast<std::size_t>(2 * 33 * 17 * 2), bad);
+        std::vector<T> out(static_cast<std::size_t>(2 * 5 * 33 * 17), T(-1));
+        grid_sample<T>(map, shape, grid, 33, 17, out, {mode, sampling_padding::zeros(), false, layout});
+        CHECK(out == std::vector<T>(out.size(), T(0)));
+      }
+}
