@@ -180,3 +180,21 @@ TEST_CASE("deformable attention rejects inconsistent shapes and levels", "[msda]
   multi_scale_deformable_attention<float>(value, levels_t{{0, 3, 6}}, loc, attn, out, shape);
   CHECK(out == std::vector<float>(8, 0.0f));
 }
+
+TEMPLATE_TEST_CASE("deformable attention: every location hostile reads nothing", "[msda][hostile]", float, double) {
+  using T = TestType;
+  const std::vector<attention_level> levels = {{8, 12, 0}, {4, 6, 96}};
+  const deformable_attention_shape shape{1, 300, 2, 8, 4, 96 + 24};
+  const auto samples = static_cast<std::size_t>(300 * 2 * 2 * 4);
+  const std::vector<T> value(static_cast<std::size_t>(shape.value_rows * 2 * 8), T(1));
+  const std::vector<T> weights(samples, T(1));
+  for (const T bad : {std::numeric_limits<T>::quiet_NaN(), std::numeric_limits<T>::infinity(),
+                      -std::numeric_limits<T>::infinity(), std::numeric_limits<T>::max(),
+                      std::numeric_limits<T>::lowest(), T(-1.5), T(2.5)}) {
+    INFO("every coordinate " << bad);
+    const std::vector<T> locations(2 * samples, bad);
+    std::vector<T> out(static_cast<std::size_t>(300 * 2 * 8), T(-1));
+    multi_scale_deformable_attention<T>(value, levels, locations, weights, out, shape);
+    CHECK(out == std::vector<T>(out.size(), T(0)));
+  }
+}
