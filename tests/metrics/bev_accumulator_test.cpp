@@ -81,3 +81,16 @@ TEST_CASE("BEV: shapes, labels and hostile reports", "[bev]") {
   rejected("\"extents\": [4, 3]", "\"extents\": [4, 0]", "integer in [1,");
   rejected("\"Participant\", ", "", "7 counts for 6 classes");
 }
+
+TEST_CASE("BEV masks of maps and volumes whose every label is invalid", "[bev][hostile]") {
+  const voxel_grid<> grid({20, 20, 4}, surroundocc_range);
+  for (const int value : {8, 10, 100, 254}) {
+    INFO("every label " << value);
+    const std::vector<std::uint8_t> map(400, static_cast<std::uint8_t>(value));
+    CHECK_THROWS_WITH(bev_masks_from_labels(map, 7), Catch::Contains("cell 0 has label " + std::to_string(value)));
+    if (value < 10) continue;  // 8 and 9 are unified classes
+    const std::vector<std::uint8_t> volume(1600, static_cast<std::uint8_t>(value));
+    CHECK_THROWS_WITH(bev_masks_from_occupancy(grid, volume),
+                      Catch::Contains("voxel (0, 0, 0) has label " + std::to_string(value)));
+  }
+}
