@@ -88,9 +88,12 @@ with tempfile.TemporaryDirectory() as tmp:
     for args, needle in [
         ([], "--out DIR is required"),
         (["--out", out, "--category", "suburb"], "unknown category"),
-        (["--out", out, "--seed", "-1"], "--seed needs an integer"),
-        (["--out", out, "--width", "0"], "--width needs an integer"),
-        (["--out", out, "--height", "12x"], "--height needs an integer"),
+        (["--out", out, "--seed", "-1"], "--seed needs a whole number"),
+        (["--out", out, "--width", "0"], "--width needs a whole number"),
+        (["--out", out, "--height", "12x"], "--height needs a whole number"),
+        (["--out", out, "--beams", "4294967297"], "--beams needs a whole number in [1, 4096]"),
+        (["--out", out, "--threads", "1025"], "--threads needs a whole number in [1, 1024]"),
+        (["--out", out, "--threads", "0"], "--threads needs a whole number in [1, 1024]"),
         (["--out", out, "--fov", "400,50"], "--fov needs"),
         (["--out", out, "--fov", "180"], "--fov needs H,V"),
         (["--out", out, "--azimuth-step", "0.7"], "divide 360"),
@@ -101,6 +104,9 @@ with tempfile.TemporaryDirectory() as tmp:
         r = run(*args)
         check(r.returncode == 2 and needle in r.stderr and "usage:" in r.stderr,
               f"{args}: exit 2 with '{needle}', got {r.returncode}: {r.stderr.strip()}")
+    # Sizes past the memory limit fail before anything is allocated.
+    r = run("--out", out, "--width", "32768", "--height", "32768", "--beams", "4096", "--azimuth-step", "0.001")
+    check(r.returncode == 1 and "more than the limit" in r.stderr, f"absurd sizes: exit 1, got {r.returncode}: {r.stderr}")
     blocker = os.path.join(tmp, "file")
     open(blocker, "w").write("x")
     r = run("--out", os.path.join(blocker, "sub"), "--width", "64", "--height", "16", "--beams", "4")

@@ -4,7 +4,9 @@
 # README's quick start, whose output the checker compares with numpy.
 set(stage "${CMAKE_CURRENT_BINARY_DIR}/stage")
 set(flags "")
-if(SPHEREOCC_SANITIZE)
+if(SPHEREOCC_SANITIZE STREQUAL "thread")
+  set(flags "-fsanitize=thread")
+elseif(SPHEREOCC_SANITIZE)
   set(flags "-fsanitize=address,undefined -fno-sanitize-recover=all")
 endif()
 set(check ${SPHEREOCC_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/quickstart_check.py)

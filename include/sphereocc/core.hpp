@@ -1,4 +1,5 @@
-// The vocabulary every area shares: enum names.
+// The vocabulary every area shares: the thread pool, enum names.
 #pragma once
 
 #include "sphereocc/core/enum_names.hpp"
+#include "sphereocc/core/thread_pool.hpp"

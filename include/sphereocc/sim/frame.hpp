@@ -30,18 +30,19 @@
 #include <cstdint>
 #include <filesystem>
 #include <optional>
+#include <stdexcept>
 #include <span>
 #include <string>
 #include <vector>
 
 #include "sphereocc/detail/json.hpp"
-#include "sphereocc/detail/parallel.hpp"
+#include "sphereocc/core/thread_pool.hpp"
 #include "sphereocc/geometry/erp.hpp"
 #include "sphereocc/geometry/fov.hpp"
 #include "sphereocc/grid/sparse.hpp"
 #include "sphereocc/grid/voxel_grid.hpp"
 #include "sphereocc/grid/voxelize.hpp"
-#include "sphereocc/io/detail/file.hpp"
+#include "sphereocc/io/file.hpp"
 #include "sphereocc/io/error.hpp"
 #include "sphereocc/io/image.hpp"
 #include "sphereocc/io/npy.hpp"
@@ -68,6 +69,8 @@ struct frame_options {
   render_options render{};
   lidar_options lidar{};
   scene_voxel_options complete{};
+  // The most bytes simulate_frame may need (estimated_frame_bytes).
+  std::uint64_t max_bytes = std::uint64_t{16} << 30;  // 16 GiB
 };
 
 struct frame {
@@ -81,10 +84,28 @@ struct frame {
   std::vector<std::uint8_t> camera_mask;          // dense [x][y][z], 1 = seen by the camera
 };
 
+// Returns: an estimate of the bytes simulate_frame(options) holds at its
+// peak: per pixel the image, classes and FoV mask bytes and the PNG
+// encoder's copies (10 bytes), per LiDAR ray its point, label and compacted
+// copy (40 bytes). Computed in double: absurd sizes never overflow.
+inline double estimated_frame_bytes(const frame_options& options) {
+  const double pixels = static_cast<double>(options.camera.width) * static_cast<double>(options.camera.height);
+  const double columns = 360.0 / options.lidar.pattern.azimuth_step_deg;
+  return 10 * pixels + 40 * static_cast<double>(options.lidar.pattern.beams) * columns;
+}
+
 // Returns: the frame of `options`: the same options give the same frame,
 // whatever the pool's thread count.
-// Throws std::invalid_argument as generate_scene, render_erp and simulate_lidar.
+// Throws std::invalid_argument as generate_scene, render_erp and
+// simulate_lidar; std::length_error, before anything is allocated, when
+// estimated_frame_bytes(options) exceeds options.max_bytes.
 inline frame simulate_frame(const frame_options& options, thread_pool& pool = default_pool()) {
+  options.lidar.pattern.validate();
+  const double need = estimated_frame_bytes(options);
+  if (!(need <= static_cast<double>(options.max_bytes)))
+    throw std::length_error("simulate_frame: the frame needs about " + std::to_string(need / double(1 << 30)) +
+                            " GiB, more than the limit of " + std::to_string(double(options.max_bytes) / double(1 << 30)) +
+                            " GiB (frame_options::max_bytes)");
   frame f;
   f.scene = generate_scene(options.seed, options.kind, options.scene);
   const raycaster rc(f.scene);
@@ -203,8 +224,7 @@ inline void write_frame(const std::filesystem::path& dir, const frame& f, const 
   io::write_npy(dir / "camera_mask.npy", std::span<const std::int64_t>(mask_shape),
                 std::span<const std::uint8_t>(f.camera_mask));
   const std::string text = sphereocc::detail::json_text(detail::frame_json(f, options));
-  const std::array<std::span<const std::byte>, 1> json_bytes{std::as_bytes(std::span(text))};
-  io::detail::write_file(dir / "scene.json", json_bytes);
+  io::write_file(dir / "scene.json", text);
 }
 
 }  // namespace sphereocc::sim

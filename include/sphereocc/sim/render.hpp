@@ -22,7 +22,7 @@
 #include <stdexcept>
 #include <vector>
 
-#include "sphereocc/detail/parallel.hpp"
+#include "sphereocc/core/thread_pool.hpp"
 #include "sphereocc/geometry/erp.hpp"
 #include "sphereocc/geometry/fov.hpp"
 #include "sphereocc/geometry/point_set.hpp"

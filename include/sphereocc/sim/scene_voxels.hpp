@@ -41,7 +41,7 @@
 #include <string>
 #include <vector>
 
-#include "sphereocc/detail/parallel.hpp"
+#include "sphereocc/core/thread_pool.hpp"
 #include "sphereocc/geometry/erp.hpp"
 #include "sphereocc/geometry/point_set.hpp"
 #include "sphereocc/grid/voxel_grid.hpp"

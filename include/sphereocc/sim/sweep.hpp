@@ -18,8 +18,8 @@
 #include <string>
 #include <vector>
 
-#include "sphereocc/detail/parallel.hpp"
 #include "sphereocc/geometry/point_set.hpp"
+#include "sphereocc/core/thread_pool.hpp"
 #include "sphereocc/sim/lidar.hpp"
 #include "sphereocc/sim/raycast.hpp"
 #include "sphereocc/taxonomy/semantic_hierarchy.hpp"
