@@ -224,13 +224,8 @@ void deformable_attention_fast(const T* value, std::span<const attention_level> 
       // Head h0 + h is head m of query bq.
       std::int64_t bq = h0 / M, m = h0 % M;
       for (std::int64_t h = 0; h < heads; ++h) {
-        lane_tile<T, Dim> acc[4];
-        for (auto j = static_cast<std::size_t>(h * per_head); j < static_cast<std::size_t>((h + 1) * per_head); ++j)
-          for (std::size_t t = 0; t < 4; ++t) acc[t].add(w.row[t * stride + j], weight[t * stride + j]);
-        acc[0].add(acc[1]);
-        acc[0].add(acc[2]);
-        acc[0].add(acc[3]);
-        acc[0].store(output + bq * rs + m * D);
+        sum_slot_taps<Dim>(w.row, weight, stride, static_cast<std::size_t>(h * per_head),
+                           static_cast<std::size_t>((h + 1) * per_head), output + bq * rs + m * D);
         if (++m == M) {
           m = 0;
           ++bq;

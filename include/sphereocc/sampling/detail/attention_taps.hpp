@@ -124,6 +124,22 @@ void attention_taps(const T* px_in, const T* py_in, const T* a, std::size_t n, c
     }
   }
 }
+
+// Writes to out the sum over slots [j0, j1) of their four taps, row[t · stride
+// + j] weighted by weight[t · stride + j]: one register tile per tap corner,
+// the four added at the end. A tap that reads nothing points at a row of
+// zeros with weight 0, so the sum has no branches.
+template <std::size_t Dim, class T>
+inline void sum_slot_taps(const T* const* row, const T* weight, std::size_t stride, std::size_t j0, std::size_t j1,
+                          T* out) {
+  lane_tile<T, Dim> acc[4];
+  for (std::size_t j = j0; j < j1; ++j)
+    for (std::size_t t = 0; t < 4; ++t) acc[t].add(row[t * stride + j], weight[t * stride + j]);
+  acc[0].add(acc[1]);
+  acc[0].add(acc[2]);
+  acc[0].add(acc[3]);
+  acc[0].store(out);
+}
 #endif
 
 }  // namespace sphereocc::detail
