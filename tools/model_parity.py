@@ -36,7 +36,7 @@ def main():
     model = store.load(args.weights)
     c = model.config
     image = images.synthetic_image(c.image_width, c.image_height, args.seed)
-    x = images.normalise(image)
+    x = images.normalise(image, c)
     f32 = run(model, x)
     model = model.double()
     model._geometry = [{k: (v.double() if v.dtype == torch.float32 else v) for k, v in g.items()}

@@ -65,7 +65,7 @@ class ReferencePoints(unittest.TestCase):
             self.check(c, level)
 
     def test_full_levels(self):
-        c = cfg.full()
+        c = cfg.baseline()
         for level in range(3):
             self.check(c, level)
 

@@ -8,6 +8,7 @@ import numpy as np
 import torch
 
 import support
+from sphereocc_ref import config as cfg
 from sphereocc_ref import images
 
 
@@ -93,13 +94,20 @@ class Synthetic(unittest.TestCase):
             with self.assertRaises(images.ImageError):
                 images.synthetic_image(w, h, support.SEED)
 
-    def test_normalise_is_caffe_bgr(self):
+    def test_normalise_is_caffe_bgr_for_resnet(self):
         image = np.zeros((2, 3, 3), dtype=np.uint8)
         image[..., 0], image[..., 1], image[..., 2] = 10, 20, 30  # R, G, B
-        x = images.normalise(image)
+        x = images.normalise(image, cfg.baseline())
         self.assertEqual(tuple(x.shape), (1, 3, 2, 3))
         expect = torch.tensor([30 - 103.530, 20 - 116.280, 10 - 123.675], dtype=torch.float32)
         self.assertTrue(torch.equal(x[0, :, 1, 2], expect))
+
+    def test_normalise_is_imagenet_rgb_for_internimage(self):
+        image = np.zeros((2, 3, 3), dtype=np.uint8)
+        image[..., 0], image[..., 1], image[..., 2] = 10, 20, 255  # R, G, B
+        x = images.normalise(image, cfg.sphereocc())
+        expect = np.array([(10 - 123.675) / 58.395, (20 - 116.28) / 57.12, (255 - 103.53) / 57.375])
+        np.testing.assert_allclose(x[0, :, 1, 2].numpy(), expect, rtol=1e-6)
 
 
 if __name__ == "__main__":

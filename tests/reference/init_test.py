@@ -19,7 +19,7 @@ def build(seed):
 
 def forward(model, seed):
     out = {}
-    x = images.normalise(images.synthetic_image(256, 64, seed))
+    x = images.normalise(images.synthetic_image(256, 64, seed), model.config)
     with torch.no_grad():
         model(x, lambda name, t: out.__setitem__(name, t.clone()))
     return out
@@ -66,7 +66,7 @@ class Initialisation(unittest.TestCase):
         c = dataclasses.replace(cfg.tiny(), depth=101, stem_channels=64, base_channels=64)
         m = SphereOcc(c)
         init.initialise(m, support.SEED)
-        x = images.normalise(images.synthetic_image(256, 64, support.SEED))
+        x = images.normalise(images.synthetic_image(256, 64, support.SEED), c)
         backbone = m.img_backbone.eval()
         with torch.no_grad():
             single = backbone(x)

@@ -13,6 +13,10 @@ from sphereocc_ref.model import (FrozenBatchNorm2d, ModulatedDeformConv2dPack, S
                                  queries_to_volume, volume_to_queries)
 
 
+# The paper's SurroundOcc baseline: ResNet-101-DCN without CSRR and SER.
+SURROUNDOCC = dataclasses.replace(cfg.baseline(), csrr=False, ser=False)
+
+
 def count(config):
     return sum(p.numel() for p in SphereOcc(config, device="meta").parameters())
 
@@ -20,21 +24,21 @@ def count(config):
 class ParameterCounts(unittest.TestCase):
     """The paper's counts (Table 'parameter efficiency'), exact: they pin down the architecture."""
 
-    def test_baseline(self):
-        self.assertEqual(count(cfg.baseline()), 90_069_582)
+    def test_surroundocc(self):
+        self.assertEqual(count(SURROUNDOCC), 90_069_582)
 
     def test_csrr_adds_1283(self):
-        self.assertEqual(count(dataclasses.replace(cfg.baseline(), csrr=True)) - 90_069_582, 1_283)
+        self.assertEqual(count(dataclasses.replace(SURROUNDOCC, csrr=True)) - 90_069_582, 1_283)
 
     def test_ser_adds_326480(self):
-        self.assertEqual(count(dataclasses.replace(cfg.baseline(), ser=True)) - 90_069_582, 326_480)
+        self.assertEqual(count(dataclasses.replace(SURROUNDOCC, ser=True)) - 90_069_582, 326_480)
 
     def test_full_is_the_sum(self):
-        self.assertEqual(count(cfg.full()), 90_069_582 + 1_283 + 326_480)
+        self.assertEqual(count(cfg.baseline()), 90_069_582 + 1_283 + 326_480)
 
     def test_xyz_descriptor_has_one_input_fewer(self):
-        xyz = dataclasses.replace(cfg.full(), ser_descriptor="xyz")
-        self.assertEqual(count(cfg.full()) - count(xyz), 64 + 128 + 256)
+        xyz = dataclasses.replace(cfg.baseline(), ser_descriptor="xyz")
+        self.assertEqual(count(cfg.baseline()) - count(xyz), 64 + 128 + 256)
 
 
 # Names read off upstream's code (mmdet ResNet / FPN, SurroundOcc OccHead, PerceptionTransformer,
@@ -77,19 +81,19 @@ UPSTREAM = {
 
 class Names(unittest.TestCase):
     def test_upstream_names_and_shapes(self):
-        state = SphereOcc(cfg.full(), device="meta").state_dict()
+        state = SphereOcc(cfg.baseline(), device="meta").state_dict()
         for name, shape in UPSTREAM.items():
             self.assertIn(name, state)
             self.assertEqual(tuple(state[name].shape), shape, name)
 
     def test_nothing_upstream_does_not_use(self):
-        state = SphereOcc(cfg.full(), device="meta").state_dict()
+        state = SphereOcc(cfg.baseline(), device="meta").state_dict()
         self.assertFalse([k for k in state if "reference_points" in k or "num_batches_tracked" in k])
         self.assertFalse([k for k in state if k.endswith(".bias") and (".occ." in k or ".deblocks." in k
                                                                        and k.split(".")[3] == "0")])
 
     def test_csrr_and_ser_names(self):
-        state = SphereOcc(cfg.full(), device="meta").state_dict()
+        state = SphereOcc(cfg.baseline(), device="meta").state_dict()
         self.assertEqual(tuple(state["pts_bbox_head.csrr.2.coord_embed.weight"].shape), (16, 6, 1, 1, 1))
         self.assertEqual(tuple(state["pts_bbox_head.csrr.2.saliency.weight"].shape), (1, 272, 1, 1, 1))
         self.assertEqual(tuple(state["pts_bbox_head.csrr.0.region_bias"].shape), (64,))
@@ -269,7 +273,7 @@ class Forward(unittest.TestCase):
         cls.model = SphereOcc(cls.config)
         init.initialise(cls.model, support.SEED)
         cls.model.eval()
-        cls.image = images.normalise(images.synthetic_image(256, 64, support.SEED))
+        cls.image = images.normalise(images.synthetic_image(256, 64, support.SEED), cls.config)
 
     def blocks(self, model=None):
         out = {}

@@ -83,7 +83,7 @@ def main():
         init.initialise(model, args.seed)
         model.eval()
     c = model.config
-    x = images.normalise(images.synthetic_image(c.image_width, c.image_height, args.seed))
+    x = images.normalise(images.synthetic_image(c.image_width, c.image_height, args.seed), c)
     rss_weights = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
     layout = args.channels_last

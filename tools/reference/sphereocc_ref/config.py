@@ -18,13 +18,37 @@ RESNET_STAGES = {18: ("basic", (2, 2, 2, 2)), 34: ("basic", (3, 4, 6, 3)),
                  50: ("bottleneck", (3, 4, 6, 3)), 101: ("bottleneck", (3, 4, 23, 3))}
 
 
+BACKBONES = ("resnet", "internimage")
+CAFFE_MEAN_BGR = (103.530, 116.280, 123.675)
+IMAGENET_MEAN_RGB = (123.675, 116.28, 103.53)
+IMAGENET_STD_RGB = (58.395, 57.12, 57.375)
+
+
 @dataclass
 class Config:
-    # Backbone (mmdet ResNet, caffe style, frozen BN, outputs of stages 2-4).
+    # Backbone: 'resnet' (mmdet ResNet, caffe style, frozen BN, DCNv2) or
+    # 'internimage' (OpenGVLab InternImage, DCNv3); three outputs at strides 8, 16, 32.
+    backbone: str = "resnet"
+    # Preprocessing: the channel order of the network input ('bgr' or 'rgb'),
+    # and per-channel mean and std in that order: input = (pixel - mean) / std.
+    pixel_order: str = "bgr"
+    pixel_mean: Tuple[float, float, float] = CAFFE_MEAN_BGR
+    pixel_std: Tuple[float, float, float] = (1.0, 1.0, 1.0)
+    # ResNet (outputs of stages 2-4).
     depth: int = 101
     stem_channels: int = 64
     base_channels: int = 64
     stage_with_dcn: Tuple[bool, bool, bool, bool] = (False, False, True, True)
+    # InternImage (upstream's knobs; layer_scale None is off, post_norm drops
+    # the stage-output norms); out_indices pick the three levels the FPN takes.
+    internimage_channels: int = 64
+    internimage_depths: Tuple[int, ...] = (4, 4, 18, 4)
+    internimage_groups: Tuple[int, ...] = (4, 8, 16, 32)
+    internimage_mlp_ratio: float = 4.0
+    internimage_layer_scale: Optional[float] = None
+    internimage_post_norm: bool = True
+    internimage_offset_scale: float = 1.0
+    internimage_out_indices: Tuple[int, ...] = (1, 2, 3)
     # Input image and camera (SPEC §1): network input size, elevation range.
     image_width: int = 2496
     image_height: int = 512
@@ -72,7 +96,9 @@ class Config:
         return len(self.grid_levels)
 
     def backbone_channels(self) -> List[int]:
-        """Returns: the channels of C3, C4, C5."""
+        """Returns: the channels of the three backbone outputs (C3, C4, C5)."""
+        if self.backbone == "internimage":
+            return [self.internimage_channels * 2 ** i for i in self.internimage_out_indices]
         block, _ = RESNET_STAGES[self.depth]
         expansion = 4 if block == "bottleneck" else 1
         return [self.base_channels * 2 ** i * expansion for i in (1, 2, 3)]
@@ -86,6 +112,14 @@ class Config:
         def need(ok, what):
             if not ok:
                 raise ValueError(f"config: {what}")
+        need(self.backbone in BACKBONES, f"backbone '{self.backbone}' is not one of {list(BACKBONES)}")
+        need(self.pixel_order in ("bgr", "rgb"), f"pixel_order '{self.pixel_order}' is not bgr or rgb")
+        need(len(self.pixel_mean) == 3 and len(self.pixel_std) == 3
+             and all(math.isfinite(v) for v in self.pixel_mean)
+             and all(math.isfinite(v) and v > 0 for v in self.pixel_std),
+             "pixel_mean and pixel_std need 3 finite values, std positive")
+        if self.backbone == "internimage":
+            self._validate_internimage(need)
         need(self.depth in RESNET_STAGES, f"depth {self.depth} is not one of {sorted(RESNET_STAGES)}")
         need(len(self.stage_with_dcn) == 4, "stage_with_dcn needs 4 flags")
         need(RESNET_STAGES[self.depth][0] == "bottleneck" or not any(self.stage_with_dcn),
@@ -135,6 +169,25 @@ class Config:
              "upsample_strides must hold 1s and three 2s")
         need(self.num_classes >= 2, "num_classes must be at least 2")
 
+    def _validate_internimage(self, need):
+        d, g = self.internimage_depths, self.internimage_groups
+        need(self.internimage_channels > 0 and self.internimage_channels % 2 == 0,
+             "internimage_channels must be positive and even")
+        need(len(d) >= 3 and len(g) == len(d), "internimage_depths and internimage_groups need one entry per level")
+        need(all(n >= 1 for n in d), "internimage_depths must be positive")
+        for i, groups in enumerate(g):
+            need(groups >= 1 and (self.internimage_channels * 2 ** i) % groups == 0,
+                 f"internimage_groups[{i}] = {groups} does not divide the level's channels")
+        need(self.internimage_mlp_ratio > 0 and int(self.internimage_channels * self.internimage_mlp_ratio) > 0,
+             "internimage_mlp_ratio must be positive")
+        need(self.internimage_layer_scale is None or math.isfinite(self.internimage_layer_scale),
+             "internimage_layer_scale must be finite or null")
+        need(math.isfinite(self.internimage_offset_scale), "internimage_offset_scale must be finite")
+        o = tuple(self.internimage_out_indices)
+        need(len(o) == 3 and all(0 <= i < len(d) for i in o) and list(o) == sorted(set(o))
+             and all(b == a + 1 for a, b in zip(o, o[1:])) and o[0] >= 1,
+             "internimage_out_indices must be 3 consecutive levels from level 1 on (strides 8, 16, 32)")
+
     def to_json(self) -> str:
         return json.dumps(dataclasses.asdict(self), sort_keys=True)
 
@@ -152,6 +205,8 @@ class Config:
         for key, value in data.items():
             data[key] = _as_tuples(value) if isinstance(getattr(defaults, key), tuple) or (
                 key == "content_size") else value
+            if key == "internimage_layer_scale" and value is not None:
+                data[key] = float(value)
         config = Config(**data)
         config.validate()
         return config
@@ -163,14 +218,20 @@ def _as_tuples(value):
     return value
 
 
-def full() -> Config:
+def baseline() -> Config:
     """SPEC §4 defaults: ResNet-101-DCN, 2496x512, 200x200x16 output, CSRR and SER on."""
     return Config()
 
 
-def baseline() -> Config:
-    """SPEC §4 defaults without CSRR and SER: the SurroundOcc baseline of the paper."""
-    return dataclasses.replace(Config(), csrr=False, ser=False)
+def sphereocc() -> Config:
+    """The paper's final SphereOcc: baseline() with the InternImage-T backbone, ImageNet RGB normalisation.
+
+    InternImage-T (channels 64, depths 4-4-18-4, groups 4-8-16-32, mlp_ratio 4,
+    offset_scale 1) with layer_scale off and post_norm on, no head; the FPN
+    takes levels 1-3 (128, 256, 512 channels) to 512.
+    """
+    return dataclasses.replace(Config(), backbone="internimage", pixel_order="rgb",
+                               pixel_mean=IMAGENET_MEAN_RGB, pixel_std=IMAGENET_STD_RGB)
 
 
 def tiny() -> Config:
@@ -190,11 +251,21 @@ def tiny() -> Config:
         conv_input=(64, 32, 32, 16, 16, 16, 16), conv_output=(32, 32, 16, 16, 16, 16, 16))
 
 
-PRESETS = {"full": full, "baseline": baseline, "tiny": tiny}
+def tiny_sphereocc() -> Config:
+    """tiny() with an InternImage backbone: channels 16, depths 1-1-2-1, groups 2-4-8-16, RGB ImageNet input."""
+    return dataclasses.replace(
+        tiny(), backbone="internimage", pixel_order="rgb", pixel_mean=IMAGENET_MEAN_RGB,
+        pixel_std=IMAGENET_STD_RGB, internimage_channels=16, internimage_depths=(1, 1, 2, 1),
+        internimage_groups=(2, 4, 8, 16))
+
+
+# "full" is the former name of "baseline".
+PRESETS = {"sphereocc": sphereocc, "baseline": baseline, "full": baseline, "tiny": tiny,
+           "tiny_sphereocc": tiny_sphereocc}
 
 
 def load(name_or_path: str) -> Config:
-    """Returns: a preset by name (full, baseline, tiny) or the Config in a JSON file."""
+    """Returns: a preset by name (sphereocc, baseline, full, tiny, tiny_sphereocc) or the Config in a JSON file."""
     if name_or_path in PRESETS:
         config = PRESETS[name_or_path]()
         config.validate()

@@ -13,8 +13,6 @@ import torch
 
 MAX_SIDE = 1 << 14
 MAX_FILE_BYTES = 1 << 30
-# Caffe normalisation of upstream's img_norm_cfg: BGR, these means, std 1.
-CAFFE_MEAN_BGR = (103.530, 116.280, 123.675)
 
 
 class ImageError(ValueError):
@@ -136,11 +134,14 @@ def synthetic_image(width, height, seed):
     return np.clip(np.rint(image), 0, 255).astype(np.uint8)
 
 
-def normalise(image):
-    """Returns: the network input (1, 3, H, W) float32: BGR minus CAFFE_MEAN_BGR (std 1).
+def normalise(image, config):
+    """Returns: the network input (1, 3, H, W) float32 of an RGB uint8 (H, W, 3) image:
+    the channels in config.pixel_order, (pixel - pixel_mean) / pixel_std.
 
     Every uint8 value is valid; an empty image gives an empty tensor.
     """
-    bgr = torch.from_numpy(np.ascontiguousarray(image[..., ::-1])).to(torch.float32)
-    bgr = bgr - torch.tensor(CAFFE_MEAN_BGR, dtype=torch.float32)
-    return bgr.permute(2, 0, 1)[None].contiguous()
+    ordered = image[..., ::-1] if config.pixel_order == "bgr" else image
+    x = torch.from_numpy(np.ascontiguousarray(ordered)).to(torch.float32)
+    x = (x - torch.tensor(config.pixel_mean, dtype=torch.float32)) / torch.tensor(config.pixel_std,
+                                                                                 dtype=torch.float32)
+    return x.permute(2, 0, 1)[None].contiguous()

@@ -19,6 +19,8 @@ Every tensor is drawn from one torch.Generator, in module order:
   running_var to its input's per-channel mean and variance, jittered
   (mean + 0.1 std N(0, 1), var exp(0.2 N(0, 1)), var at least 1e-3), so the
   backbone sees the caffe-normalised pixel range and still normalises;
+- DCNv3 offset Linears (InternImage): weight N(0, 0.01/fan_in), bias
+  N(0, 0.5^2), for the same reason; layer_scale gammas U(0.5, 1.5);
 - GroupNorm / LayerNorm weight U(0.5, 1.5), bias N(0, 0.1^2);
 - CSRR region_bias N(0, 0.5^2).
 Float64 single-threaded calibration makes the weights bit-identical from run
@@ -30,6 +32,7 @@ import torch
 import torch.nn as nn
 
 from . import images
+from .internimage import DCNv3, InternImageLayer
 from .model import Bottleneck, BasicBlock, FrozenBatchNorm2d, ModulatedDeformConv2dPack
 
 
@@ -56,6 +59,8 @@ def initialise(model, seed):
     for m in model.modules():
         if isinstance(m, ModulatedDeformConv2dPack):
             offset_convs.add(id(m.conv_offset))
+        if isinstance(m, DCNv3):
+            offset_convs.add(id(m.offset))
         if isinstance(m, Bottleneck):
             last_bn.add(id(m.bn3))
         elif isinstance(m, BasicBlock):
@@ -63,6 +68,12 @@ def initialise(model, seed):
     for m in model.modules():
         if id(m) in offset_convs:
             continue  # drawn with its DCN
+        if isinstance(m, DCNv3):
+            normal(m.offset.weight, 0.1 / math.sqrt(_fan_in(m.offset.weight, False)))
+            normal(m.offset.bias, 0.5)
+        elif isinstance(m, InternImageLayer) and m.layer_scale:
+            uniform(m.gamma1, 0.5, 1.5)
+            uniform(m.gamma2, 0.5, 1.5)
         if isinstance(m, (nn.Conv2d, nn.Conv3d, nn.ConvTranspose3d, nn.Linear)):
             normal(m.weight, 1 / math.sqrt(_fan_in(m.weight, isinstance(m, nn.ConvTranspose3d))))
             if m.bias is not None:
@@ -111,7 +122,7 @@ def _add_offset_pattern(attention):
 def _calibrate_backbone(model, g, seed):
     c = model.config
     width, height = min(c.image_width, 512), min(c.image_height, 128)
-    x = images.normalise(images.synthetic_image(width, height, seed + 1)).double()
+    x = images.normalise(images.synthetic_image(width, height, seed + 1), c).double()
     backbone = model.img_backbone
 
     def hook(bn, inputs):

@@ -20,6 +20,7 @@ import torchvision
 
 from . import geometry
 from .config import RESNET_STAGES
+from .internimage import InternImage
 from .sampling import deformable_sample
 
 
@@ -388,13 +389,14 @@ class OccHead(nn.Module):
 
 
 class SphereOcc(nn.Module):
-    """ERP image (1, 3, H, W), caffe-normalised BGR -> four logits (1, C + 1, X, Y, Z)."""
+    """ERP image (1, 3, H, W), normalised as the config says (images.normalise) -> four logits (1, C + 1, X, Y, Z)."""
 
     def __init__(self, config, device=None):
         super().__init__()
         config.validate()
         self.config = config
-        self.img_backbone = ResNet(config, device)
+        self.img_backbone = (InternImage(config, device) if config.backbone == "internimage"
+                             else ResNet(config, device))
         self.img_neck = FPN(config.backbone_channels(), config.fpn_channels, device)
         self.pts_bbox_head = OccHead(config, device)
         self._geometry = [self._level_geometry(l) for l in range(config.levels)]
@@ -419,7 +421,8 @@ class SphereOcc(nn.Module):
         record = dump or (lambda name, tensor: None)
 
         # Backbone and neck: C3, C4, C5 -> P0, P1, P2 (strides 8, 16, 32).
-        feats = self.img_backbone(image)
+        feats = (self.img_backbone(image, record) if c.backbone == "internimage"
+                 else self.img_backbone(image))
         for i, f in enumerate(feats):
             record(f"backbone.c{i + 3}", f)
         pyramid = self.img_neck(feats)

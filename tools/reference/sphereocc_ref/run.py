@@ -95,7 +95,7 @@ def input_image(args, config):
 def run_forward(model, image, prefixes):
     """Returns: {name: numpy array}: image, input and the blocks whose names start with one of `prefixes`."""
     arrays = {"image": image}
-    x = images.normalise(image)
+    x = images.normalise(image, model.config)
     arrays["input"] = x.numpy()
 
     def record(name, tensor):
