@@ -131,15 +131,17 @@ double check_against(const std::vector<T>& ours, const std::vector<double>& ref,
   return cmp.max_error;
 }
 
-// Returns: mag widened for a wrap reference computed on a map tiled five
+// Returns: mag widened for a wrap reference computed on a map tiled `tiles`
 // times: moving the grid to the centre tile by a float64 division puts the
-// reference's own pixel coordinate up to 4 ulp(5 W) off, which shifts a
+// reference's own pixel coordinate up to 4 ulp(tiles · W) off, which shifts a
 // sample by at most that times the difference of two taps (≤ 2 max |input|).
 template <class T>
-std::vector<double> with_tiling_shift(std::vector<double> mag, const std::vector<T>& input, std::int64_t width) {
+std::vector<double> with_tiling_shift(std::vector<double> mag, const std::vector<T>& input, std::int64_t width,
+                                      std::int64_t tiles = 5) {
   double max_abs = 0;
   for (const T v : input) max_abs = std::max(max_abs, std::abs(static_cast<double>(v)));
-  const double shift = 4 * std::numeric_limits<double>::epsilon() * 5.0 * static_cast<double>(width);
+  const double shift =
+      4 * std::numeric_limits<double>::epsilon() * static_cast<double>(tiles) * static_cast<double>(width);
   for (auto& m : mag) m += 2 * max_abs * shift / sampler_rtol<T>;
   return mag;
 }
