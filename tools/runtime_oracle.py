@@ -15,6 +15,7 @@ import torch.nn.functional as F
 import torchvision
 
 from oracle_io import emit, end
+from sampling_dcnv3 import dcnv3_core
 
 # op code: parameter list
 OPS = {
@@ -25,13 +26,14 @@ OPS = {
     5: "layer_norm: rows c",
     6: "group_norm: n c groups s0 s1 s2 (s2 = 0 for 2D)",
     7: "softmax: rows n",
-    8: "unary: kind (0 relu, 1 silu, 2 sigmoid) count",
+    8: "unary: kind (0 relu, 1 silu, 2 sigmoid, 3 gelu) count",
     9: "binary: kind (0 add, 1 sub, 2 mul) rank_a a.. rank_b b..",
     10: "max_pool2d: n c h w k stride padding",
     11: "upsample_nearest: n c factor s0 s1 [s2]",
     12: "composite: n c d0 d1 d2 hidden",
     13: "avg_pool3d: n c d0 d1 d2 k0 k1 k2 s0 s1 s2",
     14: "deform_conv2d (torchvision, mmcv layout): n c_in c_out h w k stride padding dilation groups deform_groups bias",
+    15: "dcnv3 core (InternImage's dcnv3_core_pytorch, tools/sampling_dcnv3.py; channels-last in and out): n h w c groups",
 }
 
 
@@ -49,6 +51,8 @@ def cases(full):
         (1, [1, 16, 16, 9, 10, 1, 2, 0, 1, 1, 0]),
         (1, [1, 300, 40, 7, 9, 3, 1, 1, 1, 1, 1]),    # C_in > 256: a tap split in depth chunks; a panel tail
         (1, [2, 33, 45, 9, 8, 3, 2, 2, 2, 3, 1]),     # groups of 11 -> 15, stride 2, dilation 2
+        (1, [1, 64, 64, 13, 17, 3, 1, 1, 1, 64, 1]),  # depthwise (DCNv3's offset branch)
+        (1, [2, 12, 12, 9, 7, 3, 2, 2, 2, 12, 0]),    # depthwise, stride 2, dilation 2
         (2, [1, 8, 16, 6, 7, 5, 3, 1, 0]),
         (2, [1, 6, 10, 4, 5, 3, 1, 0, 1]),
         (2, [2, 3, 4, 3, 3, 3, 3, 1, 1]),
@@ -68,6 +72,7 @@ def cases(full):
         (8, [0, 1000]),
         (8, [1, 1000]),
         (8, [2, 1000]),
+        (8, [3, 1000]),
         (9, [0, 3, 4, 5, 6, 1, 6]),
         (9, [2, 4, 7, 8, 1, 2, 4, 7, 1, 3, 2]),
         (9, [1, 2, 3, 1, 3, 2, 1, 1]),
@@ -81,6 +86,8 @@ def cases(full):
         (14, [1, 8, 12, 9, 11, 3, 1, 1, 1, 1, 1, 0]),
         (14, [2, 8, 8, 7, 6, 3, 2, 1, 1, 2, 2, 1]),
         (14, [1, 6, 4, 10, 9, 3, 1, 2, 2, 1, 3, 1]),
+        (15, [1, 9, 13, 64, 4]),
+        (15, [2, 5, 7, 48, 3]),
     ]
     if full:
         c += [
@@ -92,6 +99,7 @@ def cases(full):
             (4, [80000, 64, 64, 1]),                         # lifting linear, level 0
             (5, [80000, 64]),
             (14, [1, 256, 256, 32, 156, 3, 1, 1, 1, 1, 1, 0]),  # DCN, backbone stage 3
+            (15, [1, 64, 312, 128, 8]),                       # DCNv3, InternImage-T stage 2
         ]
     return c
 
@@ -139,7 +147,7 @@ def run_case(code, p, g):
         kind, count = p
         x = randn(g, count, scale=6.0)
         x[:4] = torch.tensor([0.0, -0.0, 80.0, -80.0])
-        fn = [torch.relu, F.silu, torch.sigmoid][kind]
+        fn = [torch.relu, F.silu, torch.sigmoid, F.gelu][kind]
         return [x], fn(x)
     if code == 9:
         kind, ra = p[0], p[1]
@@ -183,6 +191,12 @@ def run_case(code, p, g):
         b = randn(g, co) if bias else None
         out = torchvision.ops.deform_conv2d(x, offset, wt, b, stride=s, padding=pad, dilation=dil, mask=mask)
         return [x, offset, mask, wt] + ([b] if bias else []), out
+    if code == 15:
+        n, h, w, c, groups = p
+        x = randn(g, n, h, w, c)
+        offset = randn(g, n, h, w, groups * 18, scale=2.0)
+        mask = torch.softmax(randn(g, n, h, w, groups, 9), -1).reshape(n, h, w, -1)
+        return [x, offset, mask], dcnv3_core(x, offset, mask, (3, 3), (1, 1), (1, 1), (1, 1), groups, 1.0, 0)
     raise ValueError(code)
 
 

@@ -145,6 +145,13 @@ built build_case(const test::oracle_result& r, int k) {
       g.output(modulated_deform_conv(g, x, offset, mask, w, bias, "dcn", dp), "out");
       break;
     }
+    case 15: {
+      dcnv3_params dp;
+      dp.groups = p[5];
+      g.output(dcnv3(g, feed(in(0)), feed(in(1)), feed(in(2)), dp, "dcnv3"), "out");
+      b.channels_first_output = false;
+      break;
+    }
     default:
       FAIL("unknown op code " << p[0]);
   }

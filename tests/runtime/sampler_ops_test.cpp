@@ -93,3 +93,21 @@ TEST_CASE("grid_sample graph op rejects inconsistent shapes naming the node", "[
                     Catch::Contains("'s5' (grid_sample): sampling_padding: unsupported"));
   CHECK(g.at(rt::grid_sample(g, x, good, {}, "ok")).shape == shape{1, 2, 2, 3});
 }
+
+TEST_CASE("dcnv3 graph op rejects inconsistent shapes naming the node", "[runtime][sampler_ops]") {
+  graph g;
+  const node_id x = g.input("x", dtype::f32, {1, 4, 5, 8});
+  const node_id offset = g.input("offset", dtype::f32, {1, 4, 5, 36});
+  const node_id mask = g.input("mask", dtype::f32, {1, 4, 5, 18});
+  const node_id flat = g.input("flat", dtype::f32, {4, 8});
+  dcnv3_params p;
+  p.groups = 2;
+  CHECK_THROWS_WITH(rt::dcnv3(g, x, mask, mask, p, "d1"), Catch::Contains("'d1' (dcnv3): offset is [1, 4, 5, 18]"));
+  CHECK_THROWS_WITH(rt::dcnv3(g, x, offset, offset, p, "d2"), Catch::Contains("'d2' (dcnv3): mask is"));
+  CHECK_THROWS_WITH(rt::dcnv3(g, flat, offset, mask, p, "d3"), Catch::Contains("is not [N][H][W][C]"));
+  CHECK_THROWS_WITH(rt::dcnv3(g, x, offset, 99, p, "d4"), Catch::Contains("dangling"));
+  p.groups = 3;
+  CHECK_THROWS_WITH(rt::dcnv3(g, x, offset, mask, p, "d5"), Catch::Contains("'d5' (dcnv3): dcnv3_core: 8 channels"));
+  p.groups = 2;
+  CHECK(g.at(rt::dcnv3(g, x, offset, mask, p, "ok")).shape == shape{1, 4, 5, 8});
+}

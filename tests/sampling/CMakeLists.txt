@@ -3,3 +3,7 @@ sphereocc_add_test(deformable_attention_test deformable_attention_test.cpp)
 sphereocc_add_test(region_gate_test region_gate_test.cpp)
 sphereocc_add_test(deformable_conv_test deformable_conv_test.cpp)
 sphereocc_add_test(dcnv3_test dcnv3_test.cpp)
+
+# The same with SIMD disabled: the scalar path.
+sphereocc_add_test(dcnv3_scalar_test dcnv3_test.cpp)
+target_compile_definitions(sampling_dcnv3_scalar_test PRIVATE SPHEREOCC_NO_SIMD)

@@ -192,10 +192,15 @@ class executor {
   void execute(const node& n, const std::vector<tensor>& v, tensor& out) {
     const auto& x = v[n.inputs.empty() ? 0 : n.inputs[0]];
     switch (n.kind) {
-      case op_kind::conv2d:
-        kernels::conv<2>(conv_problem_of<2>(graph_, n), x.data<float>(), packed_[index(n)],
-                         optional(v, n.inputs[2]), out.data<float>(), pool_);
+      case op_kind::conv2d: {
+        const auto p = conv_problem_of<2>(graph_, n);
+        if (kernels::is_depthwise(p))
+          kernels::depthwise_conv2d(p, x.data<float>(), v[n.inputs[1]].data<float>(), optional(v, n.inputs[2]),
+                                    out.data<float>(), pool_);
+        else
+          kernels::conv<2>(p, x.data<float>(), packed_[index(n)], optional(v, n.inputs[2]), out.data<float>(), pool_);
         break;
+      }
       case op_kind::conv3d:
         kernels::conv<3>(conv_problem_of<3>(graph_, n), x.data<float>(), packed_[index(n)],
                          optional(v, n.inputs[2]), out.data<float>(), pool_);
@@ -304,11 +309,14 @@ class executor {
   }
 
   // The packed layout of a conv, conv-transpose or linear node's weight
-  // (blocks == 0 for other nodes).
+  // (blocks == 0 for other nodes and depthwise convolutions, whose kernel
+  // reads the weight as it is).
   kernels::packed_weights packed_layout(const node& n) const {
     switch (n.kind) {
-      case op_kind::conv2d:
-        return kernels::conv_weight_layout(conv_problem_of<2>(graph_, n));
+      case op_kind::conv2d: {
+        const auto p = conv_problem_of<2>(graph_, n);
+        return kernels::is_depthwise(p) ? kernels::packed_weights{} : kernels::conv_weight_layout(p);
+      }
       case op_kind::conv3d:
         return kernels::conv_weight_layout(conv_problem_of<3>(graph_, n));
       case op_kind::conv_transpose3d: {

@@ -196,6 +196,7 @@ class graph {
   node_id relu(node_id x, std::string name) { return unary(kernels::unary_op::relu, x, std::move(name)); }
   node_id silu(node_id x, std::string name) { return unary(kernels::unary_op::silu, x, std::move(name)); }
   node_id sigmoid(node_id x, std::string name) { return unary(kernels::unary_op::sigmoid, x, std::move(name)); }
+  node_id gelu(node_id x, std::string name) { return unary(kernels::unary_op::gelu, x, std::move(name)); }
 
   // a op b with numpy broadcasting.
   node_id binary(kernels::binary_op op, node_id a, node_id b, std::string name) {

@@ -9,6 +9,9 @@
 // locations [Q][M][L][P][2] normalised (x, y) ∈ [0, 1], attention weights
 // [Q][M][L][P]; output [Q][M·D]. The semantics (mmcv's, with optional
 // wrap_x) and edge cases are those of sampling/deformable_attention.hpp.
+// dcnv3: x [N][H][W][C], offset [N][H_o][W_o][G·P·2], mask [N][H_o][W_o][G·P]
+// → [N][H_o][W_o][C], InternImage's dcnv3_core_pytorch with optional wrap_x
+// (sampling/dcnv3.hpp).
 #pragma once
 
 #include <algorithm>
@@ -16,6 +19,7 @@
 #include <vector>
 
 #include "sphereocc/runtime/graph.hpp"
+#include "sphereocc/sampling/dcnv3.hpp"
 #include "sphereocc/sampling/deformable_conv.hpp"
 #include "sphereocc/sampling/deformable_attention.hpp"
 #include "sphereocc/sampling/grid_sample.hpp"
@@ -148,6 +152,37 @@ inline node_id modulated_deform_conv(graph& g, node_id x, node_id offset, node_i
   if (has_bias) inputs.push_back(bias);
   return g.custom(std::move(op), std::move(inputs), shape{sx[0], geo.out_h, geo.out_w, p.out_channels},
                   std::move(name));
+}
+
+// The DCNv3 core of x at its offsets, weighted by mask (the softmax already
+// taken).
+// Throws graph_error naming the node for inconsistent shapes or parameters.
+inline node_id dcnv3(graph& g, node_id x, node_id offset, node_id mask, const dcnv3_params& p, std::string name) {
+  const auto fail = [&](const std::string& what) { throw graph_error("graph: node '" + name + "' (dcnv3): " + what); };
+  for (auto id : {x, offset, mask})
+    if (id >= g.nodes().size()) fail("an input is missing or dangling");
+  const auto& sx = g.at(x).shape;
+  if (sx.rank() != 4) fail("x " + sx.str() + " is not [N][H][W][C]");
+  const feature_map_shape in{sx[0], sx[3], sx[1], sx[2]};
+  dcnv3_geometry geo;
+  try {
+    geo = dcnv3_output_shape(in, p);
+  } catch (const std::invalid_argument& e) {
+    fail(e.what());
+  }
+  const std::int64_t gp = p.groups * geo.points;
+  const shape want_offset{sx[0], geo.out_h, geo.out_w, 2 * gp}, want_mask{sx[0], geo.out_h, geo.out_w, gp};
+  if (!(g.at(offset).shape == want_offset)) fail("offset is " + g.at(offset).shape.str() + ", needs " + want_offset.str());
+  if (!(g.at(mask).shape == want_mask)) fail("mask is " + g.at(mask).shape.str() + ", needs " + want_mask.str());
+  custom_op op;
+  op.kind = "dcnv3";
+  // Per sample and channel: 4 taps (multiply, add).
+  op.flops = sx[0] * geo.out_h * geo.out_w * gp * (sx[3] / p.groups) * 8;
+  op.run = [in, p](std::span<const tensor* const> ins, tensor& out, thread_pool& pool, std::span<float>) {
+    dcnv3_core<float>(ins[0]->values<float>(), in, ins[1]->values<float>(), ins[2]->values<float>(),
+                      out.values<float>(), p, pool);
+  };
+  return g.custom(std::move(op), {x, offset, mask}, shape{sx[0], geo.out_h, geo.out_w, sx[3]}, std::move(name));
 }
 
 }  // namespace sphereocc::rt

@@ -23,6 +23,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <span>
 #include <stdexcept>
@@ -314,6 +315,43 @@ inline void linear(std::int64_t rows, std::int64_t k, std::int64_t n, const floa
         for (std::int64_t r = 0; r < m; ++r) table[r] = x + (row0 + r) * k + c.offset;
       },
       [&](std::int64_t row, std::int64_t) { return y + row * n; }, pool);
+}
+
+// Returns: whether p is a depthwise 2-D convolution (groups = C_in = C_out),
+// which depthwise_conv2d runs instead of the packed product (its per-group
+// products would be one column wide).
+inline bool is_depthwise(const conv_problem<2>& p) { return p.groups == p.c_in && p.c_out == p.c_in && p.groups > 1; }
+
+// out = depthwise conv(x, w) + bias with w [kH][kW][1][C] unpacked (the
+// layout of conv weights with groups = C). Per output pixel the taps inside
+// the map are added onto the bias in tap order, every channel at once (zero
+// padding: taps outside are skipped). Output rows are split between threads,
+// so results do not depend on their number. NaN and Inf propagate.
+// Precondition: is_depthwise(p), validate() passed.
+inline void depthwise_conv2d(const conv_problem<2>& p, const float* x, const float* w, const float* bias, float* out,
+                             thread_pool& pool) {
+  const auto o = p.out();
+  const std::int64_t C = p.c_in;
+  pool.parallel_for(static_cast<std::size_t>(p.batch * o[0]), [&](std::size_t r0, std::size_t r1) {
+    for (auto r = static_cast<std::int64_t>(r0); r < static_cast<std::int64_t>(r1); ++r) {
+      const std::int64_t n = r / o[0], oy = r % o[0];
+      for (std::int64_t ox = 0; ox < o[1]; ++ox) {
+        float* y = out + (r * o[1] + ox) * C;
+        for (std::int64_t c = 0; c < C; ++c) y[c] = bias ? bias[c] : 0.0f;
+        for (std::int64_t i = 0; i < p.kernel[0]; ++i) {
+          const std::int64_t iy = oy * p.stride[0] - p.padding[0] + i * p.dilation[0];
+          if (iy < 0 || iy >= p.in[0]) continue;
+          for (std::int64_t j = 0; j < p.kernel[1]; ++j) {
+            const std::int64_t ix = ox * p.stride[1] - p.padding[1] + j * p.dilation[1];
+            if (ix < 0 || ix >= p.in[1]) continue;
+            const float* v = x + ((n * p.in[0] + iy) * p.in[1] + ix) * C;
+            const float* k = w + (i * p.kernel[1] + j) * C;
+            for (std::int64_t c = 0; c < C; ++c) y[c] = std::fma(v[c], k[c], y[c]);
+          }
+        }
+      }
+    }
+  });
 }
 
 }  // namespace sphereocc::rt::kernels

@@ -2,7 +2,9 @@
 // broadcasting (shapes aligned at the last axis; an extent of 1 stretches).
 // Non-finite values follow PyTorch's CPU kernels: relu(NaN) = NaN,
 // sigmoid(±Inf) = 1 / 0, silu(x) = x / (1 + exp(−x)) so silu(+Inf) = +Inf and
-// silu(−Inf) = NaN; binary operations are IEEE arithmetic.
+// silu(−Inf) = NaN, gelu (the exact erf form, torch.nn.GELU's default)
+// x · 0.5 · (1 + erf(x / √2)) so gelu(+Inf) = +Inf and gelu(−Inf) = NaN;
+// binary operations are IEEE arithmetic.
 #pragma once
 
 #include <array>
@@ -17,7 +19,7 @@
 
 namespace sphereocc::rt::kernels {
 
-enum class unary_op : std::uint8_t { relu, silu, sigmoid };
+enum class unary_op : std::uint8_t { relu, silu, sigmoid, gelu };
 enum class binary_op : std::uint8_t { add, sub, mul };
 
 inline const char* op_name(unary_op op) {
@@ -28,6 +30,8 @@ inline const char* op_name(unary_op op) {
       return "silu";
     case unary_op::sigmoid:
       return "sigmoid";
+    case unary_op::gelu:
+      return "gelu";
   }
   return "?";
 }
@@ -51,6 +55,8 @@ inline float apply(unary_op op, float x) {
       return x / (1.0f + std::exp(-x));
     case unary_op::sigmoid:
       return 1.0f / (1.0f + std::exp(-x));
+    case unary_op::gelu:
+      return x * 0.5f * (1.0f + std::erf(x * 0.70710678118654752f));
   }
   return x;
 }
