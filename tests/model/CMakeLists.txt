@@ -1,3 +1,5 @@
 sphereocc_add_test(parity_test parity_test.cpp)
 sphereocc_add_test(parameters_test parameters_test.cpp)
+sphereocc_add_test(config_test config_test.cpp)
 sphereocc_add_test(stages_test stages_test.cpp)
+sphereocc_add_test(dcnv3_test dcnv3_test.cpp)

@@ -1,8 +1,10 @@
-// The parameter counts of SPEC §4's defaults reproduce the paper's: the
-// SurroundOcc baseline (ResNet-101-DCN, D = [64, 128, 256]) 90,069,582 =
-// 90.070 M, CSRR +1,283 = +0.001 M, SER +326,480 = +0.327 M. The reference
-// writes a full-size weights file; the C++ report counts it by block, and the
-// C++ network must accept every tensor in it (names and shapes).
+// The parameter counts of the presets reproduce the paper's: the SurroundOcc
+// baseline (ResNet-101-DCN, D = [64, 128, 256]) 90,069,582 = 90.070 M, CSRR
+// +1,283 = +0.001 M, SER +326,480 = +0.327 M; the final SphereOcc
+// (InternImage-T, post_norm, no layer_scale) 73,141,184 = 73.141 M, with
+// CSRR 73,142,467 = 73.142 M, with CSRR and SER 73,468,947 = 73.469 M. The
+// reference writes a full-size weights file; the C++ report counts it by
+// block, and the C++ network must accept every tensor in it (names and shapes).
 #include <catch2/catch.hpp>
 
 #include <filesystem>
@@ -31,8 +33,32 @@ TEST_CASE("the full configuration has the paper's parameter counts", "[model][pa
 
   // Every tensor of the file is one the network reads, with the shape it expects.
   const auto config = model::network::config_of(weights);
-  CHECK(config.to_json() == model::config::full().to_json());
+  CHECK(config.to_json() == model::config::baseline().to_json());
   CHECK_NOTHROW(model::network(config, weights));
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("the sphereocc configuration has the paper's parameter counts", "[model][parameters]") {
+  const auto dir = std::filesystem::temp_directory_path() / "sphereocc_parameters_ii_test";
+  std::filesystem::create_directories(dir);
+  const auto path = dir / "sphereocc.safetensors";
+  test::run_python("tools/reference/sphereocc_ref/run.py", "--config sphereocc --seed 1 --write-weights " + path.string());
+
+  rt::weight_store weights(path);
+  const auto report = model::count_parameters(weights.file());
+  INFO(report.table());
+  const auto csrr = report.blocks.at("pts_bbox_head.csrr"), ser = report.blocks.at("pts_bbox_head.ser");
+  CHECK(csrr == 1'283);
+  CHECK(ser == 326'480);
+  CHECK(report.total - csrr - ser == 73'141'184);
+  CHECK(report.total - ser == 73'142'467);
+  CHECK(report.total == 73'468'947);
+  CHECK(report.buffers == 0);  // LayerNorms only: no running statistics
+  CHECK(report.blocks.count("other") == 0);
+  CHECK_THAT(report.table(), Catch::Contains("73.469"));
+
+  const auto config = model::network::config_of(weights);
+  CHECK(config.to_json() == model::config::sphereocc().to_json());
   std::filesystem::remove_all(dir);
 }
 

@@ -141,6 +141,6 @@ TEST_CASE("the tiny network matches the PyTorch reference block by block (wrap_x
 #ifdef NDEBUG
 // SPEC §4's full size: ResNet-101-DCN, 2496 × 512, 200 × 200 × 16 (optimised builds only).
 TEST_CASE("the full-size network matches the PyTorch reference block by block", "[model][parity][full]") {
-  check_parity(model::config::full(), "full");
+  check_parity(model::config::baseline(), "full");
 }
 #endif

@@ -9,7 +9,9 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <cstdint>
+#include <fstream>
 #include <numbers>
 #include <optional>
 #include <stdexcept>
@@ -28,11 +30,29 @@ class config_error : public std::invalid_argument {
 using level3 = std::array<std::int64_t, 3>;
 
 struct config {
-  // Backbone: mmdet ResNet, caffe style, frozen BN, C3–C5.
+  // Backbone: "resnet" (mmdet ResNet, caffe style, frozen BN, DCNv2) or
+  // "internimage" (OpenGVLab InternImage, DCNv3); three outputs at strides 8, 16, 32.
+  std::string backbone = "resnet";
+  // Preprocessing: the channel order of the network input ("bgr" or "rgb")
+  // and the per-channel mean and std in that order: input = (pixel − mean) / std.
+  std::string pixel_order = "bgr";
+  std::array<double, 3> pixel_mean{103.530, 116.280, 123.675};
+  std::array<double, 3> pixel_std{1, 1, 1};
+  // ResNet: C3–C5.
   int depth = 101;
   std::int64_t stem_channels = 64;
   std::int64_t base_channels = 64;
   std::array<bool, 4> stage_with_dcn{false, false, true, true};
+  // InternImage (upstream's knobs; no layer_scale is off, post_norm drops the
+  // stage-output norms); out_indices pick the three levels the FPN takes.
+  std::int64_t internimage_channels = 64;
+  std::vector<std::int64_t> internimage_depths{4, 4, 18, 4};
+  std::vector<std::int64_t> internimage_groups{4, 8, 16, 32};
+  double internimage_mlp_ratio = 4;
+  std::optional<double> internimage_layer_scale;
+  bool internimage_post_norm = true;
+  double internimage_offset_scale = 1;
+  std::vector<std::int64_t> internimage_out_indices{1, 2, 3};
   // Input image and camera (SPEC §1).
   std::int64_t image_width = 2496;
   std::int64_t image_height = 512;
@@ -83,8 +103,13 @@ struct config {
     }
     throw config_error("config: depth " + std::to_string(depth) + " is not one of 18, 34, 50, 101");
   }
-  // Returns: the channels of C3, C4, C5.
+  bool internimage() const { return backbone == "internimage"; }
+  // Returns: the channels of the three backbone outputs (C3, C4, C5).
   std::array<std::int64_t, 3> backbone_channels() const {
+    if (internimage()) {
+      const auto& o = internimage_out_indices;
+      return {internimage_channels << o[0], internimage_channels << o[1], internimage_channels << o[2]};
+    }
     const std::int64_t e = bottleneck() ? 4 : 1;
     return {base_channels * 2 * e, base_channels * 4 * e, base_channels * 8 * e};
   }
@@ -95,11 +120,15 @@ struct config {
   void validate() const;
 
   // SPEC §4 defaults: ResNet-101-DCN, 2496 × 512, 200 × 200 × 16, CSRR and SER on.
-  static config full() { return {}; }
-  // The paper's SurroundOcc baseline: full() without CSRR and SER.
-  static config baseline() {
+  static config baseline() { return {}; }
+  // The paper's final SphereOcc: baseline() with InternImage-T (channels 64,
+  // depths 4-4-18-4, groups 4-8-16-32, mlp_ratio 4, offset_scale 1,
+  // layer_scale off, post_norm on, no head; the FPN takes levels 1–3) and
+  // ImageNet RGB normalisation.
+  static config sphereocc() {
     config c;
-    c.csrr = c.ser = false;
+    c.backbone = "internimage";
+    set_imagenet_rgb(c);
     return c;
   }
   // The CI parity configuration of the reference (config.py tiny()).
@@ -120,6 +149,38 @@ struct config {
     c.conv_output = {32, 32, 16, 16, 16, 16, 16};
     return c;
   }
+  // tiny() with an InternImage backbone (config.py tiny_sphereocc()):
+  // channels 16, depths 1-1-2-1, groups 2-4-8-16, ImageNet RGB input.
+  static config tiny_sphereocc() {
+    config c = tiny();
+    c.backbone = "internimage";
+    set_imagenet_rgb(c);
+    c.internimage_channels = 16;
+    c.internimage_depths = {1, 1, 2, 1};
+    c.internimage_groups = {2, 4, 8, 16};
+    return c;
+  }
+  // Returns: the preset of that name (sphereocc, baseline, full = baseline,
+  // tiny, tiny_sphereocc), or nullopt.
+  static std::optional<config> preset(std::string_view name) {
+    if (name == "sphereocc") return sphereocc();
+    if (name == "baseline" || name == "full") return baseline();
+    if (name == "tiny") return tiny();
+    if (name == "tiny_sphereocc") return tiny_sphereocc();
+    return std::nullopt;
+  }
+
+  // Returns: the preset of that name, or the configuration in that JSON file
+  // (at most 1 MiB). Throws config_error naming the file when it cannot be
+  // read, is malformed or invalid.
+  static config load(const std::string& name_or_path);
+  // Returns: "ResNet-101" or "InternImage (channels 64, depths 4-4-18-4)".
+  std::string backbone_name() const {
+    if (!internimage()) return "ResNet-" + std::to_string(depth);
+    std::string d;
+    for (const auto n : internimage_depths) d += (d.empty() ? "" : "-") + std::to_string(n);
+    return "InternImage (channels " + std::to_string(internimage_channels) + ", depths " + d + ")";
+  }
 
   // Returns: the configuration in a JSON object with the reference's keys
   // (unknown keys are an error; absent keys keep their defaults).
@@ -128,12 +189,49 @@ struct config {
   // Returns: the configuration as a JSON object with the reference's keys
   // (sorted, as the reference writes them); from_json reads it back.
   std::string to_json() const;
+
+ private:
+  static void set_imagenet_rgb(config& c) {
+    c.pixel_order = "rgb";
+    c.pixel_mean = {123.675, 116.28, 103.53};
+    c.pixel_std = {58.395, 57.12, 57.375};
+  }
+  void validate_internimage() const;
 };
+
+inline void config::validate_internimage() const {
+  auto need = [](bool ok, const std::string& what) {
+    if (!ok) throw config_error("config: " + what);
+  };
+  const auto& d = internimage_depths;
+  const auto& g = internimage_groups;
+  need(internimage_channels > 0 && internimage_channels % 2 == 0, "internimage_channels must be positive and even");
+  need(d.size() >= 3 && g.size() == d.size() && d.size() < 16,
+       "internimage_depths and internimage_groups need one entry per level");
+  for (const auto n : d) need(n >= 1, "internimage_depths must be positive");
+  for (std::size_t i = 0; i < g.size(); ++i)
+    need(g[i] >= 1 && (internimage_channels << i) % g[i] == 0,
+         "internimage_groups[" + std::to_string(i) + "] = " + std::to_string(g[i]) + " does not divide the level's channels");
+  need(std::isfinite(internimage_mlp_ratio) && internimage_mlp_ratio > 0 &&
+           static_cast<std::int64_t>(static_cast<double>(internimage_channels) * internimage_mlp_ratio) > 0,
+       "internimage_mlp_ratio must be positive");
+  need(!internimage_layer_scale || std::isfinite(*internimage_layer_scale), "internimage_layer_scale must be finite or null");
+  need(std::isfinite(internimage_offset_scale), "internimage_offset_scale must be finite");
+  const auto& o = internimage_out_indices;
+  need(o.size() == 3 && o[0] >= 1 && o[1] == o[0] + 1 && o[2] == o[1] + 1 && o[2] < static_cast<std::int64_t>(d.size()),
+       "internimage_out_indices must be 3 consecutive levels from level 1 on (strides 8, 16, 32)");
+}
 
 inline void config::validate() const {
   auto need = [](bool ok, const std::string& what) {
     if (!ok) throw config_error("config: " + what);
   };
+  need(backbone == "resnet" || backbone == "internimage", "backbone '" + backbone + "' is not one of ['resnet', 'internimage']");
+  need(pixel_order == "bgr" || pixel_order == "rgb", "pixel_order '" + pixel_order + "' is not bgr or rgb");
+  for (int i = 0; i < 3; ++i)
+    need(std::isfinite(pixel_mean[i]) && std::isfinite(pixel_std[i]) && pixel_std[i] > 0,
+         "pixel_mean and pixel_std need 3 finite values, std positive");
+  if (internimage()) validate_internimage();
   stage_blocks();
   need(bottleneck() || !(stage_with_dcn[0] || stage_with_dcn[1] || stage_with_dcn[2] || stage_with_dcn[3]),
        "DCN needs a Bottleneck ResNet (depth 50 or 101)");
@@ -222,6 +320,23 @@ inline config config::from_json(std::string_view text) {
   for (const auto& [key, v] : *members) {
     try {
       if (key == "depth") c.depth = v.integer<int>();
+      else if (key == "backbone") c.backbone = v.string();
+      else if (key == "pixel_order") c.pixel_order = v.string();
+      else if (key == "pixel_mean" || key == "pixel_std") {
+        const auto& a = v.array();
+        if (a.size() != 3) throw sphereocc::detail::json_error("expected 3 numbers");
+        auto& dst = key == "pixel_mean" ? c.pixel_mean : c.pixel_std;
+        for (std::size_t i = 0; i < 3; ++i) dst[i] = a[i].real();
+      } else if (key == "internimage_channels") c.internimage_channels = v.integer<std::int64_t>();
+      else if (key == "internimage_depths") c.internimage_depths = integers(v);
+      else if (key == "internimage_groups") c.internimage_groups = integers(v);
+      else if (key == "internimage_mlp_ratio") c.internimage_mlp_ratio = v.real();
+      else if (key == "internimage_layer_scale") {
+        if (v.is_null()) c.internimage_layer_scale.reset();
+        else c.internimage_layer_scale = v.real();
+      } else if (key == "internimage_post_norm") c.internimage_post_norm = v.as<bool>("a boolean");
+      else if (key == "internimage_offset_scale") c.internimage_offset_scale = v.real();
+      else if (key == "internimage_out_indices") c.internimage_out_indices = integers(v);
       else if (key == "stem_channels") c.stem_channels = v.integer<std::int64_t>();
       else if (key == "base_channels") c.base_channels = v.integer<std::int64_t>();
       else if (key == "stage_with_dcn") {
@@ -275,6 +390,22 @@ inline config config::from_json(std::string_view text) {
   return c;
 }
 
+inline config config::load(const std::string& name_or_path) {
+  if (auto c = preset(name_or_path)) return *c;
+  std::ifstream in(name_or_path, std::ios::binary);
+  if (!in) throw config_error("config: '" + name_or_path + "' is neither a preset (sphereocc, baseline, full, tiny, tiny_sphereocc) nor a readable file");
+  constexpr std::size_t max_bytes = 1 << 20;
+  std::string text(max_bytes + 1, '\0');
+  in.read(text.data(), static_cast<std::streamsize>(text.size()));
+  text.resize(static_cast<std::size_t>(in.gcount()));
+  if (text.size() > max_bytes) throw config_error(name_or_path + ": config file larger than 1 MiB");
+  try {
+    return from_json(text);
+  } catch (const config_error& e) {
+    throw config_error(name_or_path + ": " + e.what());
+  }
+}
+
 inline std::string config::to_json() const {
   using sphereocc::detail::json_array;
   using sphereocc::detail::json_object;
@@ -290,6 +421,7 @@ inline std::string config::to_json() const {
     return json_value(std::move(a));
   };
   json_object o{
+      {"backbone", backbone},
       {"base_channels", base_channels},
       {"content_size", content_size ? list(*content_size) : json_value()},
       {"conv_input", list(conv_input)},
@@ -306,6 +438,14 @@ inline std::string config::to_json() const {
       {"grid_levels", triples(grid_levels)},
       {"image_height", image_height},
       {"image_width", image_width},
+      {"internimage_channels", internimage_channels},
+      {"internimage_depths", list(internimage_depths)},
+      {"internimage_groups", list(internimage_groups)},
+      {"internimage_layer_scale", internimage_layer_scale ? json_value(*internimage_layer_scale) : json_value()},
+      {"internimage_mlp_ratio", internimage_mlp_ratio},
+      {"internimage_offset_scale", internimage_offset_scale},
+      {"internimage_out_indices", list(internimage_out_indices)},
+      {"internimage_post_norm", internimage_post_norm},
       {"num_cams", num_cams},
       {"num_classes", num_classes},
       {"num_feature_levels", num_feature_levels},
@@ -316,6 +456,9 @@ inline std::string config::to_json() const {
       {"padding", padding},
       {"phi_max", phi_max},
       {"phi_min", phi_min},
+      {"pixel_mean", list(pixel_mean)},
+      {"pixel_order", pixel_order},
+      {"pixel_std", list(pixel_std)},
       {"point_cloud_range", list(point_cloud_range)},
       {"ser", ser},
       {"ser_descriptor", ser_descriptor},

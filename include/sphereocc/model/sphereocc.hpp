@@ -118,14 +118,14 @@ class network {
   const rt::graph& graph() const { return graph_; }
   rt::executor& executor() { return *executor_; }
 
-  // Runs the network on `input`: [1][H][W][3] float, BGR minus the caffe mean
-  // (preprocess() makes it from an RGB image).
+  // Runs the network on `input`: [1][H][W][3] float, normalised as the
+  // configuration says (preprocess() makes it from an RGB image).
   // Throws model_error for an input of another size or channel count.
   run_result run(const rt::tensor& input) {
     const rt::shape want{1, config_.image_height, config_.image_width, 3};
     if (input.type() != rt::dtype::f32 || !(input.shape() == want))
       throw model_error("input image is " + std::string(rt::dtype_name(input.type())) + input.shape().str() +
-                        ", the network needs f32" + want.str() + " ([N][H][W][BGR])");
+                        ", the network needs f32" + want.str() + " ([N][H][W][" + config_.pixel_order + "])");
     auto outputs = executor_->run({{"image", input}});
     run_result r;
     for (std::size_t s = 0; s < 4; ++s) r.logits[s] = outputs.at("logits." + std::to_string(s));
@@ -144,8 +144,11 @@ class network {
     return r;
   }
 
-  // Returns: [1][H][W][3] BGR minus the caffe mean [103.530, 116.280,
-  // 123.675], std 1, from an interleaved 8-bit RGB image of the network's size.
+  // Returns: [1][H][W][3], the channels in config.pixel_order, (pixel −
+  // pixel_mean) / pixel_std in float (the reference's arithmetic), from an
+  // interleaved 8-bit RGB image of the network's size. Caffe BGR for the
+  // ResNet presets (means 103.530, 116.280, 123.675, std 1), ImageNet RGB
+  // for InternImage.
   // Throws model_error for another size or channel count.
   rt::tensor preprocess(std::span<const std::uint8_t> rgb, std::int64_t width, std::int64_t height,
                         std::int64_t channels) const {
@@ -156,9 +159,15 @@ class network {
                         "x" + std::to_string(config_.image_height) + " RGB");
     rt::tensor t = rt::tensor::empty(rt::dtype::f32, {1, height, width, 3}, "image");
     float* out = t.data<float>();
-    constexpr float mean_bgr[3] = {103.530f, 116.280f, 123.675f};
+    const bool bgr = config_.pixel_order == "bgr";
+    float mean[3], std[3];
+    for (int c = 0; c < 3; ++c) {
+      mean[c] = static_cast<float>(config_.pixel_mean[c]);
+      std[c] = static_cast<float>(config_.pixel_std[c]);
+    }
     for (std::int64_t p = 0; p < width * height; ++p)
-      for (int c = 0; c < 3; ++c) out[p * 3 + c] = static_cast<float>(rgb[p * 3 + (2 - c)]) - mean_bgr[c];
+      for (int c = 0; c < 3; ++c)
+        out[p * 3 + c] = (static_cast<float>(rgb[p * 3 + (bgr ? 2 - c : c)]) - mean[c]) / std[c];
     return t;
   }
 
