@@ -1,10 +1,13 @@
 // sphereocc-run: SphereOcc on one ERP image.
 //
 //   sphereocc-run --weights W.safetensors --image pano.(png|ppm) --out pred.npy
-//                 [--sparse pred_sparse.npy] [--logits logits.npy] [--profile] [--threads N]
+//                 [--config PRESET|cfg.json] [--sparse pred_sparse.npy] [--logits logits.npy]
+//                 [--profile] [--threads N]
 //
 // The configuration comes from the weights file's "sphereocc_config"
-// metadata; the image must have the network's input size (RGB or RGBA; alpha
+// metadata, or from --config (a preset: sphereocc, baseline, tiny,
+// tiny_sphereocc; or a JSON file), whose network the weights must then
+// fit tensor by tensor; the image must have the network's input size (RGB or RGBA; alpha
 // is dropped). pred.npy holds the dense uint8 labels [X][Y][Z] (0 = empty);
 // --sparse writes SurroundOcc's (N, 4) int64 [x, y, z, label] rows of the
 // occupied voxels; --logits the float32 (C+1, X, Y, Z) logits of the finest
@@ -28,7 +31,8 @@ using namespace sphereocc;
 
 constexpr const char* usage_text =
     "usage: sphereocc-run --weights W.safetensors --image pano.(png|ppm) --out pred.npy\n"
-    "                     [--sparse sparse.npy] [--logits logits.npy] [--profile] [--threads N]\n";
+    "                     [--config PRESET|cfg.json] [--sparse sparse.npy] [--logits logits.npy]\n"
+    "                     [--profile] [--threads N]\n";
 
 [[noreturn]] void usage(const std::string& problem) { cli::usage_exit("sphereocc-run", usage_text, problem); }
 
@@ -42,7 +46,7 @@ int main(int argc, char** argv) {
     if (a == "--profile") {
       profile = true;
     } else if (a == "--weights" || a == "--image" || a == "--out" || a == "--sparse" || a == "--logits" ||
-               a == "--threads") {
+               a == "--threads" || a == "--config") {
       if (i + 1 >= argc) usage(a + " needs a value");
       args[a] = argv[++i];
     } else {
@@ -62,7 +66,7 @@ int main(int argc, char** argv) {
     using clock = std::chrono::steady_clock;
     const auto t0 = clock::now();
     rt::weight_store weights(args["--weights"]);
-    const auto config = model::network::config_of(weights);
+    const auto config = args.count("--config") ? model::config::load(args["--config"]) : model::network::config_of(weights);
     model::network net(config, weights, {}, pool);
     const auto t1 = clock::now();
     const io::image im = io::read_image(args["--image"]);

@@ -64,6 +64,13 @@ def main():
         run("--weights", weights, "--image", image, code=2, contains="--out is required")
         run("--weights", weights, "--image", image, "--out", pred, "--threads", "0", code=2, contains="--threads")
         run("--bogus", code=2, contains="unknown argument --bogus")
+        # --config by preset name: the preset of the weights runs, another preset names the first misfit.
+        r = run("--weights", weights, "--image", image, "--out", pred, "--config", "tiny", "--threads", "2")
+        check(np.array_equal(np.load(pred), labels), "--config tiny gave other labels than the file's config")
+        run("--weights", weights, "--image", image, "--out", pred, "--config", "baseline", code=1,
+            contains="w.safetensors")
+        run("--weights", weights, "--image", image, "--out", pred, "--config", "resnet", code=1,
+            contains="neither a preset")
     CHECKS.finish()
 
 

@@ -1,22 +1,24 @@
 #!/usr/bin/env bash
-# The full-size SphereOcc forward (SPEC §4: ResNet-101-DCN, 2496 × 512,
-# 200 × 200 × 16, CSRR and SER on) in C++ and in the PyTorch reference, same
-# seeded weights and synthetic image, 2 threads each, in one run.
+# The full-size SphereOcc forward of a preset (baseline: ResNet-101-DCN;
+# sphereocc: InternImage-T; both 2496 × 512, 200 × 200 × 16, CSRR and SER on)
+# in C++ and in the PyTorch reference, same seeded weights and synthetic
+# image, 2 threads each, in one run.
 # PyTorch runs at its best (no_grad, contiguous layout, which docs/reference.md
 # measured fastest here) with glibc malloc kept from returning memory;
 # OPENBLAS_CORETYPE and OPENBLAS_L2_SIZE are unset for the PyTorch command only.
-# Usage: bench/model/run.sh [build-dir]   (default build/release)
+# Usage: bench/model/run.sh [build-dir] [preset]   (default build/release baseline)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 build=${1:-build/release}
+preset=${2:-baseline}
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 cmake --build "$build" --target bench_model_forward -j "$(nproc)" >/dev/null
-/usr/bin/python3 tools/reference/sphereocc_ref/run.py --config full --seed 0 --write-weights "$work/full.safetensors" \
+/usr/bin/python3 tools/reference/sphereocc_ref/run.py --config "$preset" --seed 0 --write-weights "$work/w.safetensors" \
   --synthetic-image --write-image "$work/pano.ppm" >/dev/null
-echo "== sphereocc (C++), 3 iterations after a warm-up run"
-"$build/bench/model/bench_model_forward" --weights="$work/full.safetensors" --image="$work/pano.ppm" \
+echo "== sphereocc (C++), preset $preset, 3 iterations after a warm-up run"
+"$build/bench/model/bench_model_forward" --weights="$work/w.safetensors" --image="$work/pano.ppm" \
   --benchmark_filter='/2/' --benchmark_counters_tabular=true
 echo "== PyTorch reference"
 MALLOC_MMAP_MAX_=0 MALLOC_TRIM_THRESHOLD_=100000000000 env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE \
-  /usr/bin/python3 tools/reference/bench_forward.py --weights "$work/full.safetensors" --threads 2 --repeat 3
+  /usr/bin/python3 tools/reference/bench_forward.py --weights "$work/w.safetensors" --threads 2 --repeat 3

@@ -7,8 +7,8 @@
 PyTorch at its best on CPU: torch.no_grad, `--threads` intra-op threads,
 contiguous layout (channels_last for backbone and neck measured no faster on
 this machine, docs/reference.md; --channels-last on forces it, auto picks
-by a timed trial). The default is the full configuration
-(ResNet-101-DCN, 2496x512, 200x200x16), seeded weights (or --weights W) and
+by a timed trial). The default is the baseline configuration
+(ResNet-101-DCN, 2496x512, 200x200x16; --config sphereocc for InternImage-T), seeded weights (or --weights W) and
 the seeded synthetic image. Stages are timed between the model's block
 boundaries: backbone, FPN, lifting per level (transfer conv + encoder),
 CSRR (all levels), SER (all levels), decoder (deblocks and heads).
@@ -68,7 +68,7 @@ def timed_forward(model, x):
 
 def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--config", default="full")
+    p.add_argument("--config", default="baseline")
     p.add_argument("--weights")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--threads", type=int, default=2)
@@ -110,7 +110,7 @@ def main():
     runs = [timed_forward(model, x) for _ in range(args.repeat)]
     rss_peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
-    print(f"config {args.config}: ResNet-{c.depth}, {c.image_width}x{c.image_height}, output "
+    print(f"config {args.config}: {c.backbone_name()}, {c.image_width}x{c.image_height}, output "
           f"{'x'.join(map(str, c.output_size()))}, CSRR {'on' if c.csrr else 'off'}, SER {'on' if c.ser else 'off'}, "
           f"padding {c.padding}")
     print(f"torch {torch.__version__}, {args.threads} threads, channels_last {layout}, "

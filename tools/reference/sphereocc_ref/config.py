@@ -103,6 +103,13 @@ class Config:
         expansion = 4 if block == "bottleneck" else 1
         return [self.base_channels * 2 ** i * expansion for i in (1, 2, 3)]
 
+    def backbone_name(self) -> str:
+        """Returns: "ResNet-101" or "InternImage (channels 64, depths 4-4-18-4)"."""
+        if self.backbone != "internimage":
+            return f"ResNet-{self.depth}"
+        depths = "-".join(str(n) for n in self.internimage_depths)
+        return f"InternImage (channels {self.internimage_channels}, depths {depths})"
+
     def output_size(self) -> Tuple[int, int, int]:
         """Returns: the voxel counts of the finest decoder output (2 x level 0)."""
         return tuple(2 * n for n in self.grid_levels[0])
