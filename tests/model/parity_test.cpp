@@ -1,7 +1,8 @@
 // The C++ SphereOcc against the PyTorch reference (tools/reference), block by
-// block: a tiny configuration with every block present (ResNet-50 with DCN,
-// CSRR and SER on) in both padding modes, and (optimised builds) SPEC §4's
-// full size. The reference writes seeded weights; tools/model_parity.py runs
+// block: tiny configurations with every block present (ResNet-50 with DCN,
+// CSRR and SER on, in both padding modes; the same with an InternImage
+// backbone), and (optimised builds) the full-size baseline and sphereocc
+// presets. The reference writes seeded weights; tools/model_parity.py runs
 // them on a synthetic image in float32 and in float64. The C++ model loads
 // the same file and preprocesses the same image. At every block boundary and
 // at the logits it must be within 1e-4 (max |a − b| / max |b|) of PyTorch's
@@ -95,7 +96,11 @@ void check_parity(model::config c, const std::string& label) {
   };
   for (const auto& [name, ours] : result.blocks)
     if (r.count(name + ".f64")) compare(name, reference_layout(name, ours, c));
-  CHECK(compared == 3 + 3 + 3 + 9 + 3 + 7);  // backbone, fpn, transfer, lifting/csrr/ser, CSRR gates, decoder
+  // backbone, fpn, transfer, lifting/csrr/ser, CSRR gates, decoder; InternImage: its stem and blocks
+  std::size_t internimage_blocks = 0;
+  if (c.internimage())
+    for (const auto n : c.internimage_depths) internimage_blocks += static_cast<std::size_t>(n);
+  CHECK(compared == 3 + 3 + 3 + 9 + 3 + 7 + (c.internimage() ? 1 + internimage_blocks : 0));
   for (std::size_t s = 0; s < 4; ++s) compare("logits." + std::to_string(s), result.logits[s]);
   // Labels: the argmax of the float64 logits is the exact answer.
   const rt::tensor exact = from_oracle(r.at("logits.3.f64"));
@@ -138,9 +143,26 @@ TEST_CASE("the tiny network matches the PyTorch reference block by block (wrap_x
   check_parity(c, "tiny_wrap_x");
 }
 
+TEST_CASE("the tiny InternImage network matches the PyTorch reference block by block", "[model][parity]") {
+  check_parity(model::config::tiny_sphereocc(), "tiny_sphereocc");
+}
+
+TEST_CASE("InternImage with layer_scale and stage norms matches the PyTorch reference", "[model][parity]") {
+  auto c = model::config::tiny_sphereocc();
+  c.internimage_layer_scale = 1.0;
+  c.internimage_post_norm = false;
+  check_parity(c, "tiny_internimage_upstream");
+}
+
 #ifdef NDEBUG
-// SPEC §4's full size: ResNet-101-DCN, 2496 × 512, 200 × 200 × 16 (optimised builds only).
+// docs/spec.md §4's full size: ResNet-101-DCN, 2496 × 512, 200 × 200 × 16 (optimised builds only).
 TEST_CASE("the full-size network matches the PyTorch reference block by block", "[model][parity][full]") {
   check_parity(model::config::baseline(), "full");
+}
+
+// The paper's final model at full size: InternImage-T, CSRR, SER (optimised builds only).
+TEST_CASE("the full-size sphereocc network matches the PyTorch reference block by block",
+          "[model][parity][full][sphereocc]") {
+  check_parity(model::config::sphereocc(), "sphereocc");
 }
 #endif

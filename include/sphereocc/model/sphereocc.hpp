@@ -2,7 +2,8 @@
 // occupancy logits and the labels of the finest.
 //
 // Weights are read by upstream SurroundOcc's state_dict names (mmdet ResNet
-// and FPN, OccHead, PerceptionTransformer, OccEncoder, OccLayer, mmcv FFN),
+// or InternImage (model/internimage.hpp, selected by config.backbone), FPN,
+// OccHead, PerceptionTransformer, OccEncoder, OccLayer, mmcv FFN),
 // CSRR under pts_bbox_head.csrr.{l}, SER under pts_bbox_head.ser.{l}
 // (docs/reference.md lists every name and shape). They are converted to the
 // runtime's layouts once, at load: frozen BN folded into its convolution,
@@ -25,6 +26,7 @@
 #include "sphereocc/detail/parallel.hpp"
 #include "sphereocc/model/config.hpp"
 #include "sphereocc/model/geometry.hpp"
+#include "sphereocc/model/internimage.hpp"
 #include "sphereocc/runtime.hpp"
 #include "sphereocc/runtime/sampler_ops.hpp"
 #include "sphereocc/runtime/torch_layout.hpp"
@@ -300,6 +302,12 @@ class network {
 
   std::array<node_id, 3> backbone(node_id image) {
     const auto& c = config_;
+    if (c.internimage()) {
+      internimage_builder ii(graph_, *w_, c, [this](node_id x, const std::string& name) { dump(x, name); });
+      const auto out = ii.build(image);
+      for (std::size_t i = 0; i < 3; ++i) dump(out[i], "backbone.c" + std::to_string(i + 3));
+      return out;
+    }
     node_id x = conv_bn(image, "img_backbone.conv1", "img_backbone.bn1", c.stem_channels, 7, 2, true);
     x = graph_.max_pool2d(x, {3, 2, 1}, "img_backbone.maxpool");
     const auto blocks = c.stage_blocks();
