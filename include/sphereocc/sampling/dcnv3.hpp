@@ -267,13 +267,20 @@ void dcnv3_fast(const T* input, const feature_map_shape& in, const T* offset, co
                     for (std::int64_t j = n; j < rounded; ++j) w->x[j] = w->y[j] = w->a[j] = T(0);  // pad lanes
                     attention_taps<RX>(w->x, w->y, w->a, static_cast<std::size_t>(rounded), table, 0, w->offset,
                                        w->weight, stride, C);
+                    // The taps' rows, fetched for the whole block before
+                    // any is summed: they are scattered over some ten input
+                    // rows, more than L2 holds, and the sums otherwise wait
+                    // on one miss after another.
                     for (std::int64_t r = 0; r < count; ++r) {
                       const T* image = input + (q0 + r) / per_image * in.height * in.width * C;
                       for (std::int64_t t = 0; t < 4; ++t)
                         for (std::int64_t j = r * GP; j < (r + 1) * GP; ++j) {
                           const offset_t o = w->offset[t * stride + j];
                           w->row[t * stride + j] = o >= 0 ? image + o : zero_row;
+                          __builtin_prefetch(w->row[t * stride + j]);
                         }
+                    }
+                    for (std::int64_t r = 0; r < count; ++r) {
                       for (std::int64_t grp = 0; grp < p.groups; ++grp)
                         sum_slot_taps<Dim>(w->row, w->weight, stride, static_cast<std::size_t>(r * GP + grp * P),
                                            static_cast<std::size_t>(r * GP + (grp + 1) * P),
