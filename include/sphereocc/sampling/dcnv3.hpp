@@ -131,6 +131,9 @@ namespace detail {
 inline constexpr std::int64_t dcnv3_task = 32;
 // Sample slots whose taps are computed at once: whole pixels, at least one.
 inline constexpr std::int64_t dcnv3_slot_block = 512;
+// The fast path's units: tiles of this many output rows by about this many
+// columns (whole blocks of pixels).
+inline constexpr std::int64_t dcnv3_tile_rows = 8, dcnv3_tile_columns = 32;
 
 // The per-point and per-column constants of the sampling points, in T as
 // upstream computes them (header comment).
@@ -233,7 +236,6 @@ void dcnv3_fast(const T* input, const feature_map_shape& in, const T* offset, co
   constexpr std::int64_t width = xsimd::batch<T>::size;
   alignas(64) static constexpr T zero_row[Dim] = {};
   const std::int64_t C = in.channels, P = g.points, GP = p.groups * P;
-  const std::int64_t per_image = g.out_h * g.out_w, pixels = in.batch * per_image;
   const std::int64_t pixels_per_block = dcnv3_slot_block / GP;
   // Slot constants, periodic in the pixel's G · P slots.
   attention_slots<T> table;
@@ -253,39 +255,42 @@ void dcnv3_fast(const T* input, const feature_map_shape& in, const T* offset, co
     alignas(64) offset_t offset[4 * stride];
     alignas(64) const T* row[4 * stride];
   };
-  for_each_unit(pool, (pixels + dcnv3_task - 1) / dcnv3_task, [](std::int64_t) { return std::make_unique<scratch>(); },
+  // Units are tiles of dcnv3_tile_rows output rows by a few blocks of
+  // pixels: a tile's samples fall on some twenty input rows of a few dozen
+  // pixels, which stay in L2 while the tile is summed, where a run along one
+  // output row would sweep ten whole input rows through it.
+  const std::int64_t tile_w = pixels_per_block * std::max<std::int64_t>(1, dcnv3_tile_columns / pixels_per_block);
+  const std::int64_t tiles_y = (g.out_h + dcnv3_tile_rows - 1) / dcnv3_tile_rows, tiles_x = (g.out_w + tile_w - 1) / tile_w;
+  for_each_unit(pool, in.batch * tiles_y * tiles_x, [](std::int64_t) { return std::make_unique<scratch>(); },
                 [&](std::unique_ptr<scratch>& w, std::int64_t u) {
-                  const std::int64_t end = std::min(pixels, (u + 1) * dcnv3_task);
-                  for (std::int64_t q0 = u * dcnv3_task; q0 < end; q0 += pixels_per_block) {
-                    const std::int64_t count = std::min(pixels_per_block, end - q0), n = count * GP;
+                  const std::int64_t n_img = u / (tiles_y * tiles_x), ty = u / tiles_x % tiles_y, tx = u % tiles_x;
+                  const T* image = input + n_img * in.height * in.width * C;
+                  const std::int64_t x_end = std::min(g.out_w, (tx + 1) * tile_w);
+                  for (std::int64_t y = ty * dcnv3_tile_rows; y < std::min(g.out_h, (ty + 1) * dcnv3_tile_rows); ++y)
+                  for (std::int64_t x0 = tx * tile_w; x0 < x_end; x0 += pixels_per_block) {
+                    const std::int64_t q0 = (n_img * g.out_h + y) * g.out_w + x0;
+                    const std::int64_t count = std::min(pixels_per_block, x_end - x0), n = count * GP;
                     const std::int64_t rounded = (n + width - 1) / width * width;
-                    for (std::int64_t r = 0; r < count; ++r) {
-                      const std::int64_t q = q0 + r, y = (q % per_image) / g.out_w, x = q % g.out_w;
-                      pts.pixel(y, x, offset + q * GP * 2, GP, w->x + r * GP, w->y + r * GP);
-                    }
+                    for (std::int64_t r = 0; r < count; ++r)
+                      pts.pixel(y, x0 + r, offset + (q0 + r) * GP * 2, GP, w->x + r * GP, w->y + r * GP);
                     std::copy_n(mask + q0 * GP, n, w->a);
                     for (std::int64_t j = n; j < rounded; ++j) w->x[j] = w->y[j] = w->a[j] = T(0);  // pad lanes
                     attention_taps<RX>(w->x, w->y, w->a, static_cast<std::size_t>(rounded), table, 0, w->offset,
                                        w->weight, stride, C);
-                    // The taps' rows, fetched for the whole block before
-                    // any is summed: they are scattered over some ten input
-                    // rows, more than L2 holds, and the sums otherwise wait
-                    // on one miss after another.
-                    for (std::int64_t r = 0; r < count; ++r) {
-                      const T* image = input + (q0 + r) / per_image * in.height * in.width * C;
-                      for (std::int64_t t = 0; t < 4; ++t)
-                        for (std::int64_t j = r * GP; j < (r + 1) * GP; ++j) {
-                          const offset_t o = w->offset[t * stride + j];
-                          w->row[t * stride + j] = o >= 0 ? image + o : zero_row;
-                          __builtin_prefetch(w->row[t * stride + j]);
-                        }
-                    }
-                    for (std::int64_t r = 0; r < count; ++r) {
+                    // The taps' rows, fetched for the whole block before any
+                    // is summed, so that the misses overlap instead of each
+                    // sum waiting on the next.
+                    for (std::int64_t t = 0; t < 4; ++t)
+                      for (std::int64_t j = 0; j < n; ++j) {
+                        const offset_t o = w->offset[t * stride + j];
+                        w->row[t * stride + j] = o >= 0 ? image + o : zero_row;
+                        __builtin_prefetch(w->row[t * stride + j]);
+                      }
+                    for (std::int64_t r = 0; r < count; ++r)
                       for (std::int64_t grp = 0; grp < p.groups; ++grp)
                         sum_slot_taps<Dim>(w->row, w->weight, stride, static_cast<std::size_t>(r * GP + grp * P),
                                            static_cast<std::size_t>(r * GP + (grp + 1) * P),
                                            output + (q0 + r) * C + grp * static_cast<std::int64_t>(Dim));
-                    }
                   }
                 });
 }
