@@ -15,6 +15,7 @@
 #include <string>
 
 #include "sphereocc/detail/parallel.hpp"
+#include "sphereocc/detail/simd.hpp"
 #include "sphereocc/runtime/tensor.hpp"
 
 namespace sphereocc::rt::kernels {
@@ -70,6 +71,19 @@ inline void unary(unary_op op, std::int64_t n, const float* x, float* y, thread_
       case unary_op::relu:
         for (auto i = begin; i < end; ++i) y[i] = x[i] < 0.0f ? 0.0f : x[i];
         break;
+      case unary_op::gelu: {
+        auto i = begin;
+#if SPHEREOCC_HAS_SIMD
+        // xsimd's erf: within 2 ulp of std::erf, the same form.
+        using batch = xsimd::batch<float>;
+        for (; i + static_cast<std::int64_t>(batch::size) <= end; i += batch::size) {
+          const batch v = batch::load_unaligned(x + i);
+          (v * 0.5f * (1.0f + xsimd::erf(v * 0.70710678118654752f))).store_unaligned(y + i);
+        }
+#endif
+        for (; i < end; ++i) y[i] = apply(op, x[i]);
+        break;
+      }
       default:
         for (auto i = begin; i < end; ++i) y[i] = apply(op, x[i]);
     }
