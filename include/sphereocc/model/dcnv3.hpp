@@ -58,7 +58,7 @@ inline rt::node_id dcnv3_module(rt::graph& g, rt::weight_store& w, rt::node_id x
   if (c.center_feature_scale) throw config_error("config: " + p + "DCNv3: center_feature_scale is not supported");
   if (c.dw_kernel_size < 1 || c.dw_kernel_size % 2 == 0)
     throw config_error("config: " + p + "DCNv3: dw_kernel_size " + std::to_string(c.dw_kernel_size) + " is not odd");
-  const auto& sx = g.at(x).shape;
+  const rt::shape sx = g.at(x).shape;  // a copy: adding nodes moves the graph's node storage
   if (sx.rank() != 4 || sx[3] != c.channels)
     throw rt::graph_error("graph: " + p + "DCNv3: input " + sx.str() + " is not [N][H][W][" +
                           std::to_string(c.channels) + "]");
