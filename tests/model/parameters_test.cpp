@@ -59,6 +59,7 @@ TEST_CASE("the sphereocc configuration has the paper's parameter counts", "[mode
 
   const auto config = model::network::config_of(weights);
   CHECK(config.to_json() == model::config::sphereocc().to_json());
+  CHECK_NOTHROW(model::network(config, weights));
   std::filesystem::remove_all(dir);
 }
 
