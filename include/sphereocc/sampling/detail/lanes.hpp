@@ -171,7 +171,9 @@ class lane_tile {
 #if SPHEREOCC_HAS_SIMD
   using batch = typename divisor_batch<T, N>::type;
 #else
-  using batch = void;
+  // void, spelled as a dependent type so that the batch branches below are
+  // discarded, not checked.
+  using batch = std::conditional_t<sizeof(T) == 0, T, void>;
 #endif
   static constexpr bool scalar = std::is_void_v<batch>;
   using element = std::conditional_t<scalar, T, batch>;
