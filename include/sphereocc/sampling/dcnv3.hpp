@@ -127,7 +127,8 @@ inline dcnv3_geometry dcnv3_output_shape(const feature_map_shape& input, const d
 
 namespace detail {
 
-// Output pixels per unit of work (sampling/detail/schedule.hpp).
+// Output pixels per unit of work of the scalar path
+// (sampling/detail/schedule.hpp).
 inline constexpr std::int64_t dcnv3_task = 32;
 // Sample slots whose taps are computed at once: whole pixels, at least one.
 inline constexpr std::int64_t dcnv3_slot_block = 512;
