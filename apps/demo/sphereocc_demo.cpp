@@ -6,8 +6,10 @@
 //   sphereocc-demo --weights W.safetensors --out DIR [--seed N] [--category C] [--threads N]
 //   sphereocc-demo --weights W.safetensors --out DIR --image pano.png
 //                  [--points sweep.bin [--labels sweep.label]] [--threads N]
+//   (either form: [--config PRESET|cfg.json])
 //
-// The network's configuration comes from the weights file; the scene is
+// The network's configuration comes from the weights file, or from --config
+// (a preset name or a JSON file) when given; the scene is
 // rendered at its input size and camera. Given inputs replace the scene: the
 // image must have the network's size, the points are KITTI float32 records
 // (x, y, z, intensity) in the camera's frame, the labels SemanticKITTI
@@ -54,6 +56,7 @@ constexpr const char* usage_text =
     "usage: sphereocc-demo --weights W.safetensors --out DIR [--seed N] [--category C] [--threads N]\n"
     "       sphereocc-demo --weights W.safetensors --out DIR --image pano.(png|ppm)\n"
     "                      [--points sweep.bin [--labels sweep.label]] [--threads N]\n"
+    "       either form takes --config PRESET|cfg.json (default: the weights file's configuration)\n"
     "categories: urban, expressway, functional, structural, rural\n";
 
 [[noreturn]] void usage(const std::string& problem) { cli::usage_exit("sphereocc-demo", usage_text, problem); }
@@ -82,7 +85,7 @@ options parse_options(int argc, char** argv) {
       std::exit(0);
     }
     static const char* known[] = {"--weights", "--out", "--seed", "--category", "--image", "--points", "--labels",
-                                  "--threads"};
+                                  "--threads", "--config"};
     if (std::find(std::begin(known), std::end(known), a) == std::end(known)) usage("unknown argument " + a);
     if (i + 1 >= argc) usage(a + " needs a value");
     o.values[a] = argv[++i];
@@ -187,11 +190,11 @@ int run(const options& o) {
 
   step.start("loading SphereOcc from " + o["--weights"]);
   rt::weight_store weights(o["--weights"]);
-  const model::config config = model::network::config_of(weights);
+  const model::config config = o.has("--config") ? model::config::load(o["--config"]) : model::network::config_of(weights);
   model::network net(config, weights, {.keep_gates = config.csrr}, pool);
   const bool trained = model::network::trained(weights);
   const auto grid = output_grid(config);
-  step.done("ResNet-" + std::to_string(config.depth) + ", input " + std::to_string(config.image_width) + "x" +
+  step.done(config.backbone_name() + ", input " + std::to_string(config.image_width) + "x" +
             std::to_string(config.image_height) + ", output " + std::to_string(grid.extent(0)) + "x" +
             std::to_string(grid.extent(1)) + "x" + std::to_string(grid.extent(2)) + "; weights: " +
             model::network::provenance_of(weights));

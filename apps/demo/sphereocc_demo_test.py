@@ -127,6 +127,13 @@ def main():
         run("--weights", weights, "--out", bad, "--category", "lunar", code=2, contains="unknown category 'lunar'")
         run("--weights", weights, "--out", bad, "--seed", "-1", code=2, contains="--seed needs")
         run("--weights", weights, code=2, contains="--out is required")
+        # The InternImage backbone, its preset named by --config.
+        ii = os.path.join(tmp, "tiny_sphereocc.safetensors")
+        subprocess.run([sys.executable, os.path.join(ROOT, "tools/reference/sphereocc_ref/run.py"), "--config",
+                        "tiny_sphereocc", "--seed", "7", "--write-weights", ii], check=True, capture_output=True)
+        r = run("--weights", ii, "--config", "tiny_sphereocc", "--out", os.path.join(tmp, "ii"), "--threads", "2")
+        check("InternImage (channels 16, depths 1-1-2-1)" in r.stdout, f"backbone not named: {r.stdout}")
+        run("--weights", ii, "--config", "tiny", "--out", bad, code=1, contains="tiny_sphereocc.safetensors")
         run("--weights", weights, "--out", bad, "--image", image, "--seed", "2", code=2, contains="do not go with")
     CHECKS.finish()
 
