@@ -110,7 +110,7 @@ def main():
     runs = [timed_forward(model, x) for _ in range(args.repeat)]
     rss_peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
-    print(f"config {args.config}: {c.backbone_name()}, {c.image_width}x{c.image_height}, output "
+    print(f"config {args.weights or args.config}: {c.backbone_name()}, {c.image_width}x{c.image_height}, output "
           f"{'x'.join(map(str, c.output_size()))}, CSRR {'on' if c.csrr else 'off'}, SER {'on' if c.ser else 'off'}, "
           f"padding {c.padding}")
     print(f"torch {torch.__version__}, {args.threads} threads, channels_last {layout}, "
