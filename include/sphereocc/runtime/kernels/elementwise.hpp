@@ -2,7 +2,9 @@
 // broadcasting (shapes aligned at the last axis; an extent of 1 stretches).
 // Non-finite values follow PyTorch's CPU kernels: relu(NaN) = NaN,
 // sigmoid(±Inf) = 1 / 0, silu(x) = x / (1 + exp(−x)) so silu(+Inf) = +Inf and
-// silu(−Inf) = NaN; binary operations are IEEE arithmetic.
+// silu(−Inf) = NaN, gelu (the exact erf form, torch.nn.GELU's default)
+// x · 0.5 · (1 + erf(x / √2)) so gelu(+Inf) = +Inf and gelu(−Inf) = NaN;
+// binary operations are IEEE arithmetic.
 #pragma once
 
 #include <array>
@@ -13,11 +15,12 @@
 #include <string>
 
 #include "sphereocc/core/thread_pool.hpp"
+#include "sphereocc/detail/simd.hpp"
 #include "sphereocc/runtime/tensor.hpp"
 
 namespace sphereocc::rt::kernels {
 
-enum class unary_op : std::uint8_t { relu, silu, sigmoid };
+enum class unary_op : std::uint8_t { relu, silu, sigmoid, gelu };
 enum class binary_op : std::uint8_t { add, sub, mul };
 
 inline const char* op_name(unary_op op) {
@@ -28,6 +31,8 @@ inline const char* op_name(unary_op op) {
       return "silu";
     case unary_op::sigmoid:
       return "sigmoid";
+    case unary_op::gelu:
+      return "gelu";
   }
   return "?";
 }
@@ -51,6 +56,8 @@ inline float apply(unary_op op, float x) {
       return x / (1.0f + std::exp(-x));
     case unary_op::sigmoid:
       return 1.0f / (1.0f + std::exp(-x));
+    case unary_op::gelu:
+      return x * 0.5f * (1.0f + std::erf(x * 0.70710678118654752f));
   }
   return x;
 }
@@ -64,6 +71,19 @@ inline void unary(unary_op op, std::int64_t n, const float* x, float* y, thread_
       case unary_op::relu:
         for (auto i = begin; i < end; ++i) y[i] = x[i] < 0.0f ? 0.0f : x[i];
         break;
+      case unary_op::gelu: {
+        auto i = begin;
+#if SPHEREOCC_HAS_SIMD
+        // xsimd's erf: within 2 ulp of std::erf, the same form.
+        using batch = xsimd::batch<float>;
+        for (; i + static_cast<std::int64_t>(batch::size) <= end; i += batch::size) {
+          const batch v = batch::load_unaligned(x + i);
+          (v * 0.5f * (1.0f + xsimd::erf(v * 0.70710678118654752f))).store_unaligned(y + i);
+        }
+#endif
+        for (; i < end; ++i) y[i] = apply(op, x[i]);
+        break;
+      }
       default:
         for (auto i = begin; i < end; ++i) y[i] = apply(op, x[i]);
     }
