@@ -76,7 +76,7 @@ inline constexpr std::size_t detection_scene_slots = num_scenes + 1;  // 0 = no 
 
 struct detection_class_counts {
   std::array<std::int64_t, detection_scene_slots> gt{};  // evaluated ground-truth boxes per scene slot
-  std::vector<detection_record> records;
+  std::vector<detection_record> records;  // ascending (order, index)
   bool operator==(const detection_class_counts&) const = default;
 };
 
@@ -222,8 +222,8 @@ class detection_accumulator {
   }
 
   // Restores a saved state. Throws std::invalid_argument when the counts do
-  // not fit the configuration (records of unknown thresholds or scenes,
-  // orders not ascending and distinct, negative counts).
+  // not fit the configuration (records of unknown thresholds, scenes or
+  // samples, orders or records not ascending and distinct, negative counts).
   detection_accumulator(detection_config config, detection_counts counts) : detection_accumulator(std::move(config)) {
     check_counts(counts);
     counts_ = std::move(counts);
@@ -288,8 +288,11 @@ class detection_accumulator {
     ++counts_.frames[slot];
     for (std::size_t c = 0; c < added.size(); ++c) {
       counts_.classes[c].gt[slot] += added[c].gt[slot];
+      auto& rs = added[c].records;
+      std::sort(rs.begin(), rs.end(), position_less);
       auto& into = counts_.classes[c].records;
-      into.insert(into.end(), added[c].records.begin(), added[c].records.end());
+      into.insert(std::upper_bound(into.begin(), into.end(), rs.empty() ? detection_record{} : rs.front(), position_less),
+                  rs.begin(), rs.end());
     }
   }
 
@@ -310,7 +313,9 @@ class detection_accumulator {
       auto& mine = counts_.classes[c];
       const auto& theirs = other.counts_.classes[c];
       for (std::size_t s = 0; s < detection_scene_slots; ++s) mine.gt[s] += theirs.gt[s];
+      const auto middle = static_cast<std::ptrdiff_t>(mine.records.size());
       mine.records.insert(mine.records.end(), theirs.records.begin(), theirs.records.end());
+      std::inplace_merge(mine.records.begin(), mine.records.begin() + middle, mine.records.end(), position_less);
     }
   }
 
@@ -342,6 +347,11 @@ class detection_accumulator {
   }
 
  private:
+  // Records are kept in (order, index) order, so the state depends only on the samples added.
+  static bool position_less(const detection_record& a, const detection_record& b) {
+    return a.order != b.order ? a.order < b.order : a.index < b.index;
+  }
+
   std::array<double, num_tp_errors> tp_errors(const detection_box& gt, const detection_box& pred,
                                               const detection_class& k) const {
     return {center_distance(gt, pred), 1 - scale_iou(gt, pred), yaw_diff(gt, pred, k.orientation_period),
@@ -447,6 +457,8 @@ class detection_accumulator {
     for (const auto& k : c.classes) {
       for (const auto n : k.gt)
         if (n < 0) fail("a negative ground-truth count");
+      for (std::size_t i = 1; i < k.records.size(); ++i)
+        if (!position_less(k.records[i - 1], k.records[i])) fail("records are not in ascending (order, index)");
       for (const auto& r : k.records) {
         if (r.scene >= detection_scene_slots || (r.matched & ~thresholds) != 0 || !std::isfinite(r.score) ||
             !std::binary_search(c.orders.begin(), c.orders.end(), r.order) || r.index < 0)

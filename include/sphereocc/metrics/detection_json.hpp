@@ -257,6 +257,32 @@ inline std::string read_detection_text(const std::string& path) {
   return text;
 }
 
+// Adds the samples [first, last) of the results file, in its order (each
+// sample's order is its position there), with their ground truth.
+// Throws std::runtime_error naming the files when they do not hold the same
+// samples (the devkit's requirement), or naming the file and sample token
+// when a sample is invalid (detection_accumulator::add); the samples before
+// it stay added. Throws std::invalid_argument when gt was not read as ground truth.
+inline void add_samples(detection_accumulator& acc, const detection_file& gt, const std::string& gt_source,
+                        const detection_file& results, const std::string& results_source, std::size_t first,
+                        std::size_t last) {
+  if (gt.scenes.size() != gt.tokens.size()) throw std::invalid_argument(gt_source + ": not read as ground truth");
+  std::size_t missing = 0;
+  for (const auto& token : gt.tokens) missing += !results.index.count(token);
+  if (missing > 0 || gt.tokens.size() != results.tokens.size())
+    throw std::runtime_error(results_source + ": the samples differ from those of " + gt_source + " (" +
+                             std::to_string(results.tokens.size()) + " results, " + std::to_string(gt.tokens.size()) +
+                             " ground truth, " + std::to_string(missing) + " of which without results)");
+  for (std::size_t i = first; i < last && i < results.tokens.size(); ++i) {
+    const std::size_t g = gt.index.at(results.tokens[i]);
+    try {
+      acc.add({gt.boxes[g], results.boxes[i], static_cast<std::int64_t>(i), gt.scenes[g], gt.ego_translation[g]});
+    } catch (const std::invalid_argument& e) {
+      throw std::runtime_error(results_source + " / " + gt_source + ": sample " + results.tokens[i] + ": " + e.what());
+    }
+  }
+}
+
 namespace detail {
 
 inline json_value config_to_json(const detection_config& c) {
