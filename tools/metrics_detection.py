@@ -17,15 +17,12 @@ As a script:
       the wire format of tests/support/python_oracle.hpp: frames [P],
       mean_ap [P], nds [P], tp_errors [P, 5], ap [P, C, T], class_tp [P, C, 5]
       with P = overall, the 5 major scene categories, the 13 fine scenes.
-  --time DIR [--class-set ...] [--repeat R]
-      evaluates DIR's files R times and prints the median seconds as JSON.
 """
 import argparse
 import json
 import math
 import os
 import sys
-import time
 
 import numpy as np
 
@@ -419,27 +416,13 @@ def emit_figures(figures, n_classes):
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("--write")
-    ap.add_argument("--time")
+    ap.add_argument("--write", required=True)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--case", default="random", choices=["random", "ties"])
     ap.add_argument("--class-set", default="nuscenes", choices=["nuscenes", "taxonomy"])
     ap.add_argument("--samples", type=int, default=40)
-    ap.add_argument("--repeat", type=int, default=3)
-    ap.add_argument("--no-figures", action="store_true")
     args = ap.parse_args()
-    if args.time:
-        gt_path, res_path = os.path.join(args.time, "gt.json"), os.path.join(args.time, "results.json")
-        times = []
-        for _ in range(args.repeat):
-            start = time.perf_counter()
-            evaluate_files(gt_path, res_path, args.class_set)
-            times.append(time.perf_counter() - start)
-        print(json.dumps({"seconds": float(np.median(times))}))
-        return
     gt_path, res_path = write_case(args.write, args.seed, args.case, args.class_set, args.samples)
-    if args.no_figures:
-        return
     with np.errstate(invalid="ignore"):
         figures = evaluate_files(gt_path, res_path, args.class_set)
     emit_figures(figures, len(class_set(args.class_set)[0]))

@@ -6,3 +6,5 @@ install(TARGETS sphereocc-eval)
 # numpy oracle, shards merged, hostile inputs rejected.
 add_test(NAME eval/sphereocc_eval_test
          COMMAND ${SPHEREOCC_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/sphereocc_eval_test.py $<TARGET_FILE:sphereocc-eval>)
+add_test(NAME eval/detection_eval_test
+         COMMAND ${SPHEREOCC_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/detection_eval_test.py $<TARGET_FILE:sphereocc-eval>)

@@ -4,6 +4,8 @@
 //   sphereocc-eval --protocol surroundocc|occ3d --gt DIR --pred DIR [--json FILE] [--shard k/n]
 //                  [--classes C] [--scenes FILE] [--fov H,V]... [--azimuth-origin heading|image_left]
 //                  [--threads N] [--progress | --quiet]
+//   sphereocc-eval --protocol detection --gt GT.json --pred RESULTS.json [--class-set nuscenes|taxonomy]
+//                  [--json FILE] [--shard k/n]
 //   sphereocc-eval merge --json OUT SHARD.json...
 //
 // Frames are matched by key: a file's name up to its first '.', except that
@@ -25,6 +27,9 @@
 // serialize.hpp) in --json. A progress bar goes to stderr when it is a
 // terminal (--progress forces it, --quiet silences it). Errors print one line
 // naming the file and the problem and exit 1; usage errors exit 2.
+// detection: nuScenes' detection protocol (metrics/detection_json.hpp) on a
+// results file and a ground-truth file of the same shape; --shard k/n takes
+// the k-th of n contiguous slices of the results file's samples.
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -46,6 +51,7 @@
 #include <sphereocc/io/npy.hpp>
 #include <sphereocc/io/npz.hpp>
 #include <sphereocc/io/occ3d.hpp>
+#include <sphereocc/metrics/detection_json.hpp>
 #include <sphereocc/metrics/report.hpp>
 #include <sphereocc/metrics/serialize.hpp>
 
@@ -60,12 +66,14 @@ constexpr const char* usage_text =
     "usage: sphereocc-eval --protocol surroundocc|occ3d --gt DIR --pred DIR [--json FILE] [--shard k/n]\n"
     "                      [--classes C] [--scenes FILE] [--fov H,V]... [--azimuth-origin heading|image_left]\n"
     "                      [--threads N] [--progress | --quiet]\n"
+    "       sphereocc-eval --protocol detection --gt GT.json --pred RESULTS.json [--class-set nuscenes|taxonomy]\n"
+    "                      [--json FILE] [--shard k/n]\n"
     "       sphereocc-eval merge --json OUT SHARD.json...\n";
 
 [[noreturn]] void usage(const std::string& problem) { cli::usage_exit("sphereocc-eval", usage_text, problem); }
 
 struct options {
-  std::string protocol, gt, pred, json, scenes;
+  std::string protocol, gt, pred, json, scenes, class_set = "nuscenes";
   int shard = 1, shards = 1, classes = num_unified_classes;
   std::vector<reduced_fov> fovs;
   azimuth_origin origin = azimuth_origin::heading;
@@ -93,6 +101,7 @@ options parse_options(int argc, char** argv) {
     else if (a == "--pred") o.pred = value();
     else if (a == "--json") o.json = value();
     else if (a == "--scenes") o.scenes = value();
+    else if (a == "--class-set") o.class_set = value();
     else if (a == "--progress") o.progress = true;
     else if (a == "--quiet") o.progress = false;
     else if (a == "--classes") {
@@ -126,7 +135,9 @@ options parse_options(int argc, char** argv) {
       usage("unknown argument " + a);
     }
   }
-  if (o.protocol != "surroundocc" && o.protocol != "occ3d") usage("--protocol surroundocc|occ3d is required");
+  if (o.protocol != "surroundocc" && o.protocol != "occ3d" && o.protocol != "detection")
+    usage("--protocol is required: surroundocc, occ3d or detection");
+  if (o.class_set != "nuscenes" && o.class_set != "taxonomy") usage("--class-set is nuscenes or taxonomy");
   if (o.gt.empty() || o.pred.empty()) usage("--gt and --pred are required");
   return o;
 }
@@ -315,7 +326,28 @@ void write_file(const std::string& path, const std::string& text) {
   }
 }
 
+std::string shard_title(const options& o) {
+  std::string title = "sphereocc-eval";
+  if (o.shards > 1) title += " (shard " + std::to_string(o.shard) + "/" + std::to_string(o.shards) + ")";
+  return title;
+}
+
+// The detection protocol: the k-th slice of the results file's samples.
+int evaluate_detection(const options& o) {
+  const detection_config cfg = detection_config_by_name(o.class_set);
+  const detection_file gt = read_detection_file(read_detection_text(o.gt), o.gt, cfg, true);
+  const detection_file results = read_detection_file(read_detection_text(o.pred), o.pred, cfg, false);
+  const std::size_t n = results.tokens.size(), k = static_cast<std::size_t>(o.shard - 1),
+                    shards = static_cast<std::size_t>(o.shards);
+  detection_accumulator acc(cfg);
+  add_samples(acc, gt, o.gt, results, o.pred, n * k / shards, n * (k + 1) / shards);
+  if (!o.json.empty()) write_file(o.json, to_json(acc));
+  std::fputs(report_text(acc, shard_title(o)).c_str(), stdout);
+  return 0;
+}
+
 int evaluate(const options& o) {
+  if (o.protocol == "detection") return evaluate_detection(o);
   const bool occ3d = o.protocol == "occ3d";
   const protocol_spec protocol = protocol_by_name(o.protocol, o.classes);
   const voxel_grid<> grid(occ3d ? voxel_grid<>(occ3d_grid()) : voxel_grid<>(occupancy_grid()));
@@ -365,11 +397,31 @@ int evaluate(const options& o) {
   });
   for (std::size_t t = 1; t < tasks; ++t) accs[0].merge(accs[t]);
 
-  std::string title = "sphereocc-eval";
-  if (o.shards > 1) title += " (shard " + std::to_string(o.shard) + "/" + std::to_string(o.shards) + ")";
   if (!o.json.empty()) write_file(o.json, to_json(accs[0]));
-  std::fputs(report_text(accs[0], title).c_str(), stdout);
+  std::fputs(report_text(accs[0], shard_title(o)).c_str(), stdout);
   return 0;
+}
+
+// Returns: the "format" member of a report, read from the first 4 KiB
+// of the file (our reports write it first), or "" when there is none.
+std::string report_format(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::string head(4096, '\0');
+  in.read(head.data(), static_cast<std::streamsize>(head.size()));
+  head.resize(static_cast<std::size_t>(in.gcount()));
+  io::detail::json_reader r(head);
+  std::string format;
+  struct found {};
+  try {
+    r.read_object(0, [&](const std::string& key) {
+      if (key != "format") return r.skip_value(1);
+      format = r.read_string();
+      throw found{};
+    });
+  } catch (const found&) {
+  } catch (const io::detail::json_error&) {
+  }
+  return format;
 }
 
 int merge(int argc, char** argv) {
@@ -387,6 +439,20 @@ int merge(int argc, char** argv) {
     }
   }
   if (out.empty() || inputs.empty()) usage("merge needs --json OUT and at least one shard report");
+  const std::string merged_title = "sphereocc-eval merge of " + std::to_string(inputs.size()) + " reports";
+  if (report_format(inputs.front()) == detection_json_format) {
+    detection_accumulator total = load_detection_json(inputs.front());
+    for (std::size_t i = 1; i < inputs.size(); ++i) {
+      try {
+        total.merge(load_detection_json(inputs[i]));
+      } catch (const std::invalid_argument& e) {
+        throw std::runtime_error(inputs[i] + ": " + e.what());
+      }
+    }
+    write_file(out, to_json(total));
+    std::fputs(report_text(total, merged_title).c_str(), stdout);
+    return 0;
+  }
   occupancy_accumulator total = load_occupancy_json(inputs.front());
   for (std::size_t i = 1; i < inputs.size(); ++i) {
     try {
@@ -396,7 +462,7 @@ int merge(int argc, char** argv) {
     }
   }
   write_file(out, to_json(total));
-  std::fputs(report_text(total, "sphereocc-eval merge of " + std::to_string(inputs.size()) + " reports").c_str(), stdout);
+  std::fputs(report_text(total, merged_title).c_str(), stdout);
   return 0;
 }
 

@@ -200,7 +200,7 @@ def test_occ3d(root):
 
 
 def test_usage():
-    run(code=2, contains="--protocol surroundocc|occ3d is required")
+    run(code=2, contains="--protocol is required")
     run("--protocol", "kitti", "--gt", "a", "--pred", "b", code=2)
     run("--protocol", "occ3d", "--gt", "a", "--pred", "b", "--shard", "0/3", code=2, contains="1 <= k <= n")
     run("--protocol", "occ3d", "--gt", "a", "--pred", "b", "--shard", "4/3", code=2)

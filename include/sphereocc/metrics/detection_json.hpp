@@ -522,13 +522,15 @@ inline detection_accumulator load_detection_json(const std::string& path) {
 inline std::string report_text(const detection_accumulator& a, const std::string& title) {
   const detection_report rep = a.evaluate();
   const detection_config& c = a.config();
-  auto number = [](double x) {
-    if (std::isnan(x)) return std::string("    -  ");
+  std::string out;
+  // Appends a space and x in 7 characters.
+  auto number = [&out](double x) {
     char b[32];
-    std::snprintf(b, sizeof b, "%7.4f", x);
-    return std::string(b);
+    if (std::isnan(x)) std::snprintf(b, sizeof b, " %7s", "-  ");
+    else std::snprintf(b, sizeof b, " %7.4f", x);
+    out += b;
   };
-  std::string out = title + ": detection protocol (" + c.name + " classes), " + std::to_string(a.frames()) +
+  out = title + ": detection protocol (" + c.name + " classes), " + std::to_string(a.frames()) +
                     " frames\n\n";
   out += "class                   ";
   char line[128];
@@ -540,13 +542,21 @@ inline std::string report_text(const detection_accumulator& a, const std::string
   for (std::size_t k = 0; k < c.classes.size(); ++k) {
     std::snprintf(line, sizeof line, "%-24s", c.classes[k].name.c_str());
     out += line;
-    for (const double ap : rep.overall.classes[k].ap) out += " " + number(ap);
-    for (const double e : rep.overall.classes[k].tp_errors) out += " " + number(e);
+    for (const double ap : rep.overall.classes[k].ap) number(ap);
+    for (const double e : rep.overall.classes[k].tp_errors) number(e);
     out += '\n';
   }
   constexpr const char* means[num_tp_errors] = {"mATE", "mASE", "mAOE", "mAVE", "mAAE"};
-  out += "\nmAP  " + number(rep.overall.mean_ap) + "\nNDS  " + number(rep.overall.nds) + "\n";
-  for (int e = 0; e < num_tp_errors; ++e) out += std::string(means[e]) + " " + number(rep.overall.tp_errors[e]) + "\n";
+  out += "\nmAP ";
+  number(rep.overall.mean_ap);
+  out += "\nNDS ";
+  number(rep.overall.nds);
+  out += '\n';
+  for (int e = 0; e < num_tp_errors; ++e) {
+    out += means[e];
+    number(rep.overall.tp_errors[e]);
+    out += '\n';
+  }
   auto section = [&](const char* heading, const std::vector<named_detection_figures>& entries) {
     bool any = false;
     for (const auto& e : entries) {
@@ -556,8 +566,11 @@ inline std::string report_text(const detection_accumulator& a, const std::string
         out += line;
         any = true;
       }
-      std::snprintf(line, sizeof line, "%-46s %7lld ", e.name.c_str(), static_cast<long long>(e.figures.frames));
-      out += line + number(e.figures.mean_ap) + " " + number(e.figures.nds) + "\n";
+      std::snprintf(line, sizeof line, "%-46s %7lld", e.name.c_str(), static_cast<long long>(e.figures.frames));
+      out += line;
+      number(e.figures.mean_ap);
+      number(e.figures.nds);
+      out += '\n';
     }
   };
   section("scene (major)", rep.categories);
