@@ -335,8 +335,10 @@ std::string shard_title(const options& o) {
 // The detection protocol: the k-th slice of the results file's samples.
 int evaluate_detection(const options& o) {
   const detection_config cfg = detection_config_by_name(o.class_set);
-  const detection_file gt = read_detection_file(read_detection_text(o.gt), o.gt, cfg, true);
-  const detection_file results = read_detection_file(read_detection_text(o.pred), o.pred, cfg, false);
+  const auto read = [&](const std::string& path, bool ground_truth) {
+    return read_detection_file(read_metrics_file(path, max_detection_file_bytes), path, cfg, ground_truth);
+  };
+  const detection_file gt = read(o.gt, true), results = read(o.pred, false);
   const std::size_t n = results.tokens.size(), k = static_cast<std::size_t>(o.shard - 1),
                     shards = static_cast<std::size_t>(o.shards);
   detection_accumulator acc(cfg);

@@ -1,9 +1,13 @@
 // Occupancy and BEV mapping metrics: protocols, confusion matrices,
-// partitions, accumulators and their JSON form.
+// partitions, accumulators and their JSON form; nuScenes 3D detection metrics.
 #pragma once
 
 #include "sphereocc/metrics/bev_accumulator.hpp"
 #include "sphereocc/metrics/confusion_matrix.hpp"
+#include "sphereocc/metrics/detection_accumulator.hpp"
+#include "sphereocc/metrics/detection_box.hpp"
+#include "sphereocc/metrics/detection_config.hpp"
+#include "sphereocc/metrics/detection_json.hpp"
 #include "sphereocc/metrics/occupancy_accumulator.hpp"
 #include "sphereocc/metrics/partitions.hpp"
 #include "sphereocc/metrics/protocol.hpp"

@@ -28,8 +28,11 @@ struct files {
 
 files read_case(const fs::path& dir, const detection_config& cfg) {
   files f{{}, {}, (dir / "gt.json").string(), (dir / "results.json").string()};
-  f.gt = read_detection_file(read_detection_text(f.gt_path), f.gt_path, cfg, true);
-  f.results = read_detection_file(read_detection_text(f.results_path), f.results_path, cfg, false);
+  const auto read = [&](const std::string& path, bool ground_truth) {
+    return read_detection_file(read_metrics_file(path, max_detection_file_bytes), path, cfg, ground_truth);
+  };
+  f.gt = read(f.gt_path, true);
+  f.results = read(f.results_path, false);
   return f;
 }
 
@@ -144,12 +147,14 @@ TEST_CASE("detection: hand-made cases", "[detection]") {
 
   SECTION("a centre exactly at the threshold is no match; strict class range") {
     detection_accumulator acc(cfg);
-    std::vector<detection_box> gt{box(car, 10, 0), box(car, 50, 0)}, pred{box(car, 12, 0, 0.9), box(car, 50, 0, 0.8)};
+    // The ground truth at 50 m (the car range) is dropped, the prediction at 49.99 m kept: a false positive.
+    std::vector<detection_box> gt{box(car, 10, 0), box(car, 50, 0)}, pred{box(car, 12, 0, 0.9), box(car, 49.99, 0, 0.8)};
     acc.add({gt, pred, 0, std::nullopt, {}});
     const auto f = acc.evaluate().overall;
     CHECK(f.classes[car].ap[0] == 0);  // 0.5 m: no match, AP 0
     CHECK(f.classes[car].ap[2] == 0);  // 2 m: distance exactly 2, no match
-    CHECK(near(f.classes[car].ap[3], 1, 1e-12));  // 4 m; the boxes at 50 m (the car range) are dropped
+    // 4 m: precision 1 below recall 1, 1/2 at recall 1: (89 · 0.9 + 0.4) / 90 / 0.9.
+    CHECK(near(f.classes[car].ap[3], 80.5 / 81, 1e-12));
     CHECK(f.classes[car].tp_errors[0] == 1);  // no match at 2 m
   }
 

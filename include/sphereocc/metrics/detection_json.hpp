@@ -50,6 +50,7 @@
 #include "sphereocc/detail/json.hpp"
 #include "sphereocc/io/detail/json.hpp"
 #include "sphereocc/metrics/detection_accumulator.hpp"
+#include "sphereocc/metrics/serialize.hpp"
 
 namespace sphereocc {
 
@@ -173,17 +174,17 @@ inline sample_info read_sample_info(json_reader& r, std::string_view text, int d
   return s;
 }
 
+// Returns: parse(), with io's JSON errors rethrown as std::runtime_error
+// "offset N: problem" and every error prefixed by "<source>: ".
 template <class F>
 auto with_json_source(const std::string& source, F&& parse) {
-  try {
-    return parse();
-  } catch (const io::detail::json_error& e) {
-    throw std::runtime_error(source + ": offset " + std::to_string(e.offset) + ": " + e.message);
-  } catch (const std::runtime_error& e) {
-    throw std::runtime_error(source + ": " + e.what());
-  } catch (const std::logic_error& e) {
-    throw std::runtime_error(source + ": " + e.what());
-  }
+  return with_source(source, [&] {
+    try {
+      return parse();
+    } catch (const io::detail::json_error& e) {
+      throw std::runtime_error("offset " + std::to_string(e.offset) + ": " + e.message);
+    }
+  });
 }
 
 }  // namespace detail
@@ -238,23 +239,6 @@ inline detection_file read_detection_file(std::string_view text, const std::stri
     }
     return f;
   });
-}
-
-// Returns: the contents of a detection file.
-// Throws std::runtime_error naming the file when it cannot be read or is
-// larger than max_detection_file_bytes.
-inline std::string read_detection_text(const std::string& path) {
-  std::ifstream in(path, std::ios::binary | std::ios::ate);
-  if (!in) throw std::runtime_error(path + ": cannot open");
-  const std::streamoff size = in.tellg();
-  if (size < 0) throw std::runtime_error(path + ": cannot determine the size");
-  if (static_cast<std::uintmax_t>(size) > max_detection_file_bytes)
-    throw std::runtime_error(path + ": " + std::to_string(size) + " bytes is more than the limit of " +
-                             std::to_string(max_detection_file_bytes));
-  std::string text(static_cast<std::size_t>(size), '\0');
-  in.seekg(0);
-  if (!in.read(text.data(), size)) throw std::runtime_error(path + ": read failed");
-  return text;
 }
 
 // Adds the samples [first, last) of the results file, in its order (each
@@ -513,7 +497,7 @@ inline detection_accumulator detection_from_json(std::string_view text, const st
 
 // Returns: the accumulator saved in a report file (detection_from_json).
 inline detection_accumulator load_detection_json(const std::string& path) {
-  return detection_from_json(read_detection_text(path), path);
+  return detection_from_json(read_metrics_file(path, max_detection_file_bytes), path);
 }
 
 // Returns: the text report: per class AP at each threshold and the TP

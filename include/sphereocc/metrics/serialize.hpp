@@ -302,15 +302,15 @@ inline bev_accumulator bev_from_json(std::string_view text, const std::string& s
 
 // Returns: the contents of a metrics file.
 // Throws std::runtime_error naming the file when it cannot be read or is
-// larger than max_metrics_file_bytes.
-inline std::string read_metrics_file(const std::string& path) {
+// larger than max_bytes.
+inline std::string read_metrics_file(const std::string& path, std::uintmax_t max_bytes = max_metrics_file_bytes) {
   std::ifstream in(path, std::ios::binary | std::ios::ate);
   if (!in) throw std::runtime_error(path + ": cannot open");
   const std::streamoff size = in.tellg();
   if (size < 0) throw std::runtime_error(path + ": cannot determine the size");
-  if (static_cast<std::uintmax_t>(size) > max_metrics_file_bytes)
+  if (static_cast<std::uintmax_t>(size) > max_bytes)
     throw std::runtime_error(path + ": " + std::to_string(size) + " bytes is more than the limit of " +
-                             std::to_string(max_metrics_file_bytes));
+                             std::to_string(max_bytes));
   std::string text(static_cast<std::size_t>(size), '\0');
   in.seekg(0);
   if (!in.read(text.data(), size)) throw std::runtime_error(path + ": read failed");
