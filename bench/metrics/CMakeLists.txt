@@ -1,1 +1,2 @@
 sphereocc_add_benchmark(accumulate accumulate_bench.cpp)
+sphereocc_add_benchmark(detection detection_bench.cpp)
