@@ -15,3 +15,4 @@ target_link_libraries(io_read_image_test PRIVATE ZLIB::ZLIB)
 # Every header compiles on its own and with the others (the umbrella).
 sphereocc_add_test(io_test io_test.cpp)
 target_link_libraries(io_io_test PRIVATE ZLIB::ZLIB)
+sphereocc_add_test(ego_poses_test ego_poses_test.cpp)
