@@ -8,3 +8,5 @@ add_test(NAME eval/sphereocc_eval_test
          COMMAND ${SPHEREOCC_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/sphereocc_eval_test.py $<TARGET_FILE:sphereocc-eval>)
 add_test(NAME eval/detection_eval_test
          COMMAND ${SPHEREOCC_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/detection_eval_test.py $<TARGET_FILE:sphereocc-eval>)
+add_test(NAME eval/rayiou_eval_test
+         COMMAND ${SPHEREOCC_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/rayiou_eval_test.py $<TARGET_FILE:sphereocc-eval>)

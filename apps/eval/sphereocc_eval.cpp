@@ -6,6 +6,8 @@
 //                  [--threads N] [--progress | --quiet]
 //   sphereocc-eval --protocol detection --gt GT.json --pred RESULTS.json [--class-set nuscenes|taxonomy]
 //                  [--json FILE] [--shard k/n]
+//   sphereocc-eval --protocol rayiou --gt DIR --pred DIR --poses POSES.json [--labels occ3d|surroundocc]
+//                  [--classes C] [--json FILE] [--shard k/n] [--threads N] [--progress | --quiet]
 //   sphereocc-eval merge --json OUT SHARD.json...
 //
 // Frames are matched by key: a file's name up to its first '.', except that
@@ -30,6 +32,12 @@
 // detection: nuScenes' detection protocol (metrics/detection_json.hpp) on a
 // results file and a ground-truth file of the same shape; --shard k/n takes
 // the k-th of n contiguous slices of the results file's samples.
+// rayiou: SparseOcc's RayIoU (metrics/rayiou_accumulator.hpp) of the same
+// directories, with occ3d labels on Occ3D's grid (default) or surroundocc
+// labels on the 200 × 200 × 16 grid of docs/spec.md §3; each frame's ray
+// origins come from the ego poses of its scene in POSES.json
+// (io/ego_poses.hpp), which must have every ground-truth frame's key; masks
+// are not used.
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -51,6 +59,9 @@
 #include <sphereocc/io/npy.hpp>
 #include <sphereocc/io/npz.hpp>
 #include <sphereocc/io/occ3d.hpp>
+#include <sphereocc/metrics/rayiou_report.hpp>
+#include <sphereocc/metrics/rayiou_serialize.hpp>
+#include <sphereocc/metrics/temporal_origins.hpp>
 #include <sphereocc/metrics/detection_json.hpp>
 #include <sphereocc/metrics/report.hpp>
 #include <sphereocc/metrics/serialize.hpp>
@@ -68,12 +79,14 @@ constexpr const char* usage_text =
     "                      [--threads N] [--progress | --quiet]\n"
     "       sphereocc-eval --protocol detection --gt GT.json --pred RESULTS.json [--class-set nuscenes|taxonomy]\n"
     "                      [--json FILE] [--shard k/n]\n"
+    "       sphereocc-eval --protocol rayiou --gt DIR --pred DIR --poses POSES.json [--labels occ3d|surroundocc]\n"
+    "                      [--classes C] [--json FILE] [--shard k/n] [--threads N] [--progress | --quiet]\n"
     "       sphereocc-eval merge --json OUT SHARD.json...\n";
 
 [[noreturn]] void usage(const std::string& problem) { cli::usage_exit("sphereocc-eval", usage_text, problem); }
 
 struct options {
-  std::string protocol, gt, pred, json, scenes, class_set = "nuscenes";
+  std::string protocol, gt, pred, json, scenes, class_set = "nuscenes", poses, labels = "occ3d";
   int shard = 1, shards = 1, classes = num_unified_classes;
   std::vector<reduced_fov> fovs;
   azimuth_origin origin = azimuth_origin::heading;
@@ -102,6 +115,8 @@ options parse_options(int argc, char** argv) {
     else if (a == "--json") o.json = value();
     else if (a == "--scenes") o.scenes = value();
     else if (a == "--class-set") o.class_set = value();
+    else if (a == "--poses") o.poses = value();
+    else if (a == "--labels") o.labels = value();
     else if (a == "--progress") o.progress = true;
     else if (a == "--quiet") o.progress = false;
     else if (a == "--classes") {
@@ -135,8 +150,10 @@ options parse_options(int argc, char** argv) {
       usage("unknown argument " + a);
     }
   }
-  if (o.protocol != "surroundocc" && o.protocol != "occ3d" && o.protocol != "detection")
-    usage("--protocol is required: surroundocc, occ3d or detection");
+  if (o.protocol != "surroundocc" && o.protocol != "occ3d" && o.protocol != "detection" && o.protocol != "rayiou")
+    usage("--protocol is required: surroundocc, occ3d, detection or rayiou");
+  if (o.protocol == "rayiou" && o.poses.empty()) usage("--protocol rayiou needs --poses");
+  if (o.labels != "occ3d" && o.labels != "surroundocc") usage("--labels is occ3d or surroundocc");
   if (o.class_set != "nuscenes" && o.class_set != "taxonomy") usage("--class-set is nuscenes or taxonomy");
   if (o.gt.empty() || o.pred.empty()) usage("--gt and --pred are required");
   return o;
@@ -348,16 +365,14 @@ int evaluate_detection(const options& o) {
   return 0;
 }
 
-int evaluate(const options& o) {
-  if (o.protocol == "detection") return evaluate_detection(o);
-  const bool occ3d = o.protocol == "occ3d";
-  const protocol_spec protocol = protocol_by_name(o.protocol, o.classes);
-  const voxel_grid<> grid(occ3d ? voxel_grid<>(occ3d_grid()) : voxel_grid<>(occupancy_grid()));
-  partition_options partitions;
-  partitions.origin = o.origin;
-  partitions.fovs = o.fovs;
-  const auto scenes = o.scenes.empty() ? std::map<std::string, int>{} : read_scenes(o.scenes);
+// This shard's frames: its contiguous slice of the ground-truth frames sorted
+// by key, each with its prediction (every one needs one).
+struct matched_frames {
+  std::vector<std::pair<std::string, fs::path>> frames;  // key, ground truth
+  std::map<std::string, fs::path> pred;                   // key → prediction
+};
 
+matched_frames shard_frames(const options& o, bool occ3d) {
   const auto gt = frames_in(o.gt, occ3d ? role::occ3d_gt : role::surroundocc_gt);
   const auto pred = frames_in(o.pred, role::prediction);
   std::vector<std::pair<std::string, fs::path>> all(gt.begin(), gt.end());
@@ -373,8 +388,64 @@ int evaluate(const options& o) {
 
   // This shard's contiguous slice of the frames sorted by key.
   const std::size_t n = all.size(), k = static_cast<std::size_t>(o.shard - 1), shards = static_cast<std::size_t>(o.shards);
-  const std::vector<std::pair<std::string, fs::path>> frames(all.begin() + static_cast<std::ptrdiff_t>(n * k / shards),
-                                                             all.begin() + static_cast<std::ptrdiff_t>(n * (k + 1) / shards));
+  return {{all.begin() + static_cast<std::ptrdiff_t>(n * k / shards),
+           all.begin() + static_cast<std::ptrdiff_t>(n * (k + 1) / shards)},
+          pred};
+}
+
+// The rayiou protocol: every frame cast from the origins of its scene's poses.
+int evaluate_rayiou(const options& o) {
+  const bool occ3d = o.labels == "occ3d";
+  const protocol_spec protocol = protocol_by_name(o.labels, o.classes);
+  const voxel_grid<> grid(occ3d ? voxel_grid<>(occ3d_grid()) : voxel_grid<>(occupancy_grid()));
+  const ego_pose_index poses(io::read_ego_poses(o.poses));
+  const matched_frames matched = shard_frames(o, occ3d);
+  const auto& frames = matched.frames;
+  const auto& pred = matched.pred;
+  for (const auto& [key, path] : frames)
+    if (!poses.contains(key)) throw std::runtime_error(o.poses + ": no ego pose for frame '" + key + "'");
+
+  // One accumulator per task of contiguous frames, merged in task order.
+  const std::size_t tasks = std::max<std::size_t>(1, std::min(o.threads, frames.size()));
+  std::vector<rayiou_accumulator> accs(tasks, rayiou_accumulator(protocol, grid));
+  progress_bar bar(frames.size(), o.progress);
+  thread_pool pool(o.threads);
+  pool.parallel_for(tasks, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t t = begin; t < end; ++t) {
+      for (std::size_t f = frames.size() * t / tasks; f < frames.size() * (t + 1) / tasks; ++f) {
+        const auto& [key, gt_path] = frames[f];
+        const gt_frame g = read_gt(gt_path, occ3d, grid);
+        const fs::path& pred_path = pred.at(key);
+        const std::vector<std::uint8_t> p = read_pred(pred_path, grid);
+        try {
+          accs[t].add({g.labels, p, poses.origins(key, grid)});
+        } catch (const std::invalid_argument& e) {
+          throw std::runtime_error(pred_path.string() + " / " + gt_path.string() + ": " + e.what());
+        }
+        bar.step();
+      }
+    }
+  });
+  for (std::size_t t = 1; t < tasks; ++t) accs[0].merge(accs[t]);
+  if (!o.json.empty()) write_file(o.json, to_json(accs[0]));
+  std::fputs(report_text(accs[0], shard_title(o)).c_str(), stdout);
+  return 0;
+}
+
+int evaluate(const options& o) {
+  if (o.protocol == "detection") return evaluate_detection(o);
+  if (o.protocol == "rayiou") return evaluate_rayiou(o);
+  const bool occ3d = o.protocol == "occ3d";
+  const protocol_spec protocol = protocol_by_name(o.protocol, o.classes);
+  const voxel_grid<> grid(occ3d ? voxel_grid<>(occ3d_grid()) : voxel_grid<>(occupancy_grid()));
+  partition_options partitions;
+  partitions.origin = o.origin;
+  partitions.fovs = o.fovs;
+  const auto scenes = o.scenes.empty() ? std::map<std::string, int>{} : read_scenes(o.scenes);
+
+  const matched_frames matched = shard_frames(o, occ3d);
+  const auto& frames = matched.frames;
+  const auto& pred = matched.pred;
 
   // One accumulator per task of contiguous frames, merged in task order.
   const std::size_t tasks = std::max<std::size_t>(1, std::min(o.threads, frames.size()));
@@ -442,11 +513,11 @@ int merge(int argc, char** argv) {
   }
   if (out.empty() || inputs.empty()) usage("merge needs --json OUT and at least one shard report");
   const std::string merged_title = "sphereocc-eval merge of " + std::to_string(inputs.size()) + " reports";
-  if (report_format(inputs.front()) == detection_json_format) {
-    detection_accumulator total = load_detection_json(inputs.front());
+  const auto merge_all = [&](auto load) {
+    auto total = load(inputs.front());
     for (std::size_t i = 1; i < inputs.size(); ++i) {
       try {
-        total.merge(load_detection_json(inputs[i]));
+        total.merge(load(inputs[i]));
       } catch (const std::invalid_argument& e) {
         throw std::runtime_error(inputs[i] + ": " + e.what());
       }
@@ -454,18 +525,11 @@ int merge(int argc, char** argv) {
     write_file(out, to_json(total));
     std::fputs(report_text(total, merged_title).c_str(), stdout);
     return 0;
-  }
-  occupancy_accumulator total = load_occupancy_json(inputs.front());
-  for (std::size_t i = 1; i < inputs.size(); ++i) {
-    try {
-      total.merge(load_occupancy_json(inputs[i]));
-    } catch (const std::invalid_argument& e) {
-      throw std::runtime_error(inputs[i] + ": " + e.what());
-    }
-  }
-  write_file(out, to_json(total));
-  std::fputs(report_text(total, merged_title).c_str(), stdout);
-  return 0;
+  };
+  const std::string format = report_format(inputs.front());
+  if (format == detection_json_format) return merge_all(load_detection_json);
+  if (format == rayiou_json_format) return merge_all(load_rayiou_json);
+  return merge_all(load_occupancy_json);
 }
 
 }  // namespace
