@@ -1,2 +1,3 @@
 sphereocc_add_benchmark(accumulate accumulate_bench.cpp)
 sphereocc_add_benchmark(detection detection_bench.cpp)
+sphereocc_add_benchmark(rayiou rayiou_bench.cpp)
