@@ -5,7 +5,8 @@ algorithm (its accumulate / calc_ap / calc_tp loops, as the devkit runs them).
   --write DIR [--samples N] [--seed S]  writes DIR/gt.json and DIR/results.json
   --time DIR [--repeat R]               evaluates them (json.load, filtering,
                                         matching, curves, every partition) R times;
-                                        prints {"seconds": median} as JSON
+                                        prints the medians {"seconds": wall,
+                                        "cpu_seconds": process time} as JSON
 """
 import argparse
 import json
@@ -31,13 +32,14 @@ def main():
         oracle.write_case(args.write, args.seed, "random", "nuscenes", args.samples)
     if args.time:
         gt, res = os.path.join(args.time, "gt.json"), os.path.join(args.time, "results.json")
-        times = []
+        wall, cpu = [], []
         for _ in range(args.repeat):
-            start = time.perf_counter()
+            start, start_cpu = time.perf_counter(), time.process_time()
             with np.errstate(invalid="ignore"):
                 oracle.evaluate_files(gt, res, "nuscenes")
-            times.append(time.perf_counter() - start)
-        print(json.dumps({"seconds": float(np.median(times))}))
+            wall.append(time.perf_counter() - start)
+            cpu.append(time.process_time() - start_cpu)
+        print(json.dumps({"seconds": float(np.median(wall)), "cpu_seconds": float(np.median(cpu))}))
 
 
 if __name__ == "__main__":
