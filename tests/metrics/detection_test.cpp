@@ -236,6 +236,8 @@ TEST_CASE("detection: hostile boxes are refused, the accumulator unchanged", "[d
   refused(b, "velocity is infinite");
   b = box(0, 1, 1, nan);
   refused(b, "score is not finite");
+  b = box(0, 1, 1, inf);
+  refused(b, "score is not finite");
   b = box(10, 1, 1, 0.5);
   refused(b, "label 10 is not a class");
   b = box(-1, 1, 1, 0.5);

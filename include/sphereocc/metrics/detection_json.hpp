@@ -56,7 +56,8 @@ namespace sphereocc {
 
 inline constexpr std::string_view detection_json_format = "sphereocc-detection-metrics";
 // Results, ground truth and reports larger than this are refused before
-// reading (nuScenes val with 500 boxes per sample is about 1.2 GB).
+// reading (nuScenes val with 500 boxes per sample, at about 400 bytes a
+// box, is about 1.2 GB).
 inline constexpr std::uintmax_t max_detection_file_bytes = std::uintmax_t{4} << 30;
 
 // The boxes of a results or ground-truth file, per sample in file order.
