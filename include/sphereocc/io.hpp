@@ -1,9 +1,10 @@
-// File formats: .npy/.npz arrays, Occ3D labels, point clouds, safetensors
+// File formats: .npy/.npz arrays, Occ3D labels, ego pose files, point clouds, safetensors
 // weights, PNG and PPM images. The .npz, Occ3D and PNG readers need zlib
 // (link ZLIB::ZLIB); the others need nothing beyond the C++ library and POSIX.
 #pragma once
 
 #include "sphereocc/io/error.hpp"
+#include "sphereocc/io/ego_poses.hpp"
 #include "sphereocc/io/image.hpp"
 #include "sphereocc/io/npy.hpp"
 #include "sphereocc/io/npz.hpp"

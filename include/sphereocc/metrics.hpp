@@ -1,5 +1,6 @@
 // Occupancy and BEV mapping metrics: protocols, confusion matrices,
-// partitions, accumulators and their JSON form; nuScenes 3D detection metrics.
+// partitions, accumulators and their JSON form; RayIoU; nuScenes 3D detection
+// metrics.
 #pragma once
 
 #include "sphereocc/metrics/bev_accumulator.hpp"
@@ -11,5 +12,10 @@
 #include "sphereocc/metrics/occupancy_accumulator.hpp"
 #include "sphereocc/metrics/partitions.hpp"
 #include "sphereocc/metrics/protocol.hpp"
+#include "sphereocc/metrics/ray_casting.hpp"
+#include "sphereocc/metrics/rayiou_accumulator.hpp"
+#include "sphereocc/metrics/rayiou_report.hpp"
+#include "sphereocc/metrics/rayiou_serialize.hpp"
 #include "sphereocc/metrics/report.hpp"
 #include "sphereocc/metrics/serialize.hpp"
+#include "sphereocc/metrics/temporal_origins.hpp"
