@@ -39,6 +39,7 @@
 #include <cfloat>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <numbers>
 #include <span>
 #include <stdexcept>
@@ -112,9 +113,13 @@ class ray_grid {
   // The voxel size in float32, upstream's scaler.
   float voxel() const { return voxel_; }
 
-  // Returns: a metric point's render coordinate on axis a (header).
+  // Returns: a metric point's render coordinate on axis a (header), ±Inf
+  // beyond float32's range (only origins far outside the grid get there).
   float render(double metres, int a) const {
-    return static_cast<float>((metres - min_[static_cast<std::size_t>(a)]) / static_cast<double>(voxel_));
+    const double g = (metres - min_[static_cast<std::size_t>(a)]) / static_cast<double>(voxel_);
+    constexpr float inf = std::numeric_limits<float>::infinity();
+    if (std::abs(g) > std::numeric_limits<float>::max()) return g > 0 ? inf : -inf;
+    return static_cast<float>(g);
   }
 
  private:
