@@ -1,4 +1,4 @@
-"""numpy oracle of grid/voxelize.hpp and grid/sparse.hpp (SPEC §3, §7).
+"""numpy oracle of grid/voxelize.hpp and grid/sparse.hpp (docs/spec.md §3, §7).
 
 voxelize() is an independent numpy formulation (np.unique over (voxel, label)
 keys, then a lexsort for the majority with ties to the smaller label); it is

@@ -1,4 +1,4 @@
-"""numpy oracle of the occupancy metrics (metrics/*.hpp, SPEC §5).
+"""numpy oracle of the occupancy metrics (metrics/*.hpp, docs/spec.md §5).
 
 Independent numpy re-implementations of the two upstream algorithms:
   surroundocc_scores / surroundocc_figures: SurroundOcc's LoadOccupancy

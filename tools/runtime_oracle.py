@@ -3,7 +3,7 @@
 Emits a suite of cases generated from --seed: case k has `k.params` (int64:
 op code then the op's integer parameters), its inputs `k.in0`, `k.in1`, ...
 in PyTorch's layouts, and the expected output `k.out` computed by PyTorch
-(float32, no_grad). --full adds the full-size SphereOcc shapes of SPEC §4.
+(float32, no_grad). --full adds the full-size SphereOcc shapes of docs/spec.md §4.
 The op codes and parameter lists are documented in OPS below; the C++ test
 reads the same lists.
 """

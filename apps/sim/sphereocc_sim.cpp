@@ -6,7 +6,7 @@
 //                 [--width W] [--height H] [--fov H,V] [--beams B] [--azimuth-step DEG]
 //                 [--max-range M] [--threads N] [--quiet]
 //
-// Defaults: seed 0, urban, 2496 × 512 (the network input of SPEC §4), full
+// Defaults: seed 0, urban, 2496 × 512 (the network input of docs/spec.md §4), full
 // FoV, 128 beams over [−25°, +15°] at 0.2°, 120 m. Files in DIR: image.png,
 // classes.png, points.bin, points.label, gt.npy, scene.json (docs/sim.md).
 // Prints one line per stage with its time unless --quiet, then the files.

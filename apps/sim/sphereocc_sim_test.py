@@ -1,5 +1,5 @@
 """End-to-end test of sphereocc-sim: files read with numpy (and PIL for the
-PNGs), LiDAR points projected with SPEC §1's formulas in numpy land on pixels
+PNGs), LiDAR points projected with docs/spec.md §1's formulas in numpy land on pixels
 of their own class, same seed → same bytes, usage errors exit 2.
 
 Usage: sphereocc_sim_test.py PATH/TO/sphereocc-sim
@@ -55,12 +55,12 @@ with tempfile.TemporaryDirectory() as tmp:
     counts = np.zeros((200 * 200 * 16, 10), dtype=np.int64)
     np.add.at(counts, (flat, labels[inside].astype(np.int64)), 1)
     occupied = counts.sum(axis=1) > 0
-    vote = counts.argmax(axis=1)  # ties → the smaller id, as SPEC §3
+    vote = counts.argmax(axis=1)  # ties → the smaller id, as docs/spec.md §3
     dense = np.zeros(200 * 200 * 16, dtype=np.int64)
     dense[(gt[:, 0] * 200 + gt[:, 1]) * 16 + gt[:, 2]] = gt[:, 3]
     check(np.array_equal(dense[occupied], vote[occupied]) and (dense[~occupied] == 0).all(),
           "gt.npy equals the numpy majority vote")
-    # SPEC §1 in numpy: u = (θ + π) / 2π · W, v = (φmax − φ) / (φmax − φmin) · H.
+    # docs/spec.md §1 in numpy: u = (θ + π) / 2π · W, v = (φmax − φ) / (φmax − φmin) · H.
     theta = np.arctan2(p[:, 1], p[:, 0])
     phi = np.arctan2(p[:, 2], np.hypot(p[:, 0], p[:, 1]))
     u = (theta + np.pi) / (2 * np.pi) * 624

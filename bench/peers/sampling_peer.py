@@ -8,10 +8,10 @@
   sampling_peer.py table OURS PEER     prints the ratio table from Google
                                        Benchmark's JSON and the peer JSON
 
-Inputs, SphereOcc's shapes (SPEC section 4): per lifting level l = 0, 1, 2
+Inputs, SphereOcc's shapes (docs/spec.md §4): per lifting level l = 0, 1, 2
 (voxels 100x100x8 / 50x50x4 / 25x25x2, D = 64 / 128 / 256, 8 heads, 1 level,
 K = 2 / 4 / 8 points, value maps 64x312 / 32x156 / 16x78), the sampling
-locations are the voxel centres projected into the ERP image (SPEC section 1)
+locations are the voxel centres projected into the ERP image (docs/spec.md §1)
 plus N(0, 2 px) offsets, attention weights a softmax over the points. The
 bilinear benchmark samples the level's D-channel map at head 0's points
 (grid [1, Q, K, 2]). DCN: ResNet-101 stage 3 (256 channels at 32x156) and

@@ -1,4 +1,4 @@
-// The runtime's heavy ops at SphereOcc's shapes (SPEC §4), each a one-op
+// The runtime's heavy ops at SphereOcc's shapes (docs/spec.md §4), each a one-op
 // graph run by the executor, channels-last, on 1 and 2 threads; plus the
 // machine's FMA peak for reference. GFLOP/s in the `GFLOPS` counter, the
 // bytes the op reads and writes (inputs, weights, output) per second in

@@ -21,7 +21,7 @@ namespace sphereocc::bench {
 // samplers across two cache lines.
 using buffer = std::vector<float, xsimd::aligned_allocator<float, 64>>;
 
-// A lifting level of SphereOcc (SPEC §4): voxel count, D, points, value map.
+// A lifting level of SphereOcc (docs/spec.md §4): voxel count, D, points, value map.
 struct lifting_level {
   std::int64_t queries, dim, points, height, width;
 };

@@ -28,7 +28,7 @@ int main() {
     for (int y = 0; y < 4; ++y)
       for (int x = 0; x < 8; ++x) map[(c * 4 + y) * 8 + x] = static_cast<float>(100 * c + 10 * y + x);
 
-  // Three points in SPEC §1's normalised coordinates s ∈ [0, 1]², as
+  // Three points in docs/spec.md §1's normalised coordinates s ∈ [0, 1]², as
   // grid_sample's (x, y) = 2 s − 1, grid [N][H_out = 1][W_out = 3][2]: one just
   // left of the right edge (θ ≈ +π), one just right of the left edge (θ ≈ −π),
   // one inside the map.

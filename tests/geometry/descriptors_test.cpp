@@ -10,7 +10,7 @@ using namespace sphereocc;
 using test::ld;
 
 namespace {
-// SPEC §2 literally, in long double: θ from atan2, sin and cos of it.
+// docs/spec.md §2 literally, in long double: θ from atan2, sin and cos of it.
 struct reference_descriptor {
   ld x, y, z, rho, sin_theta, cos_theta;
 };
@@ -23,7 +23,7 @@ reference_descriptor reference(const descriptor_scaling& k, ld x, ld y, ld z) {
 }
 }  // namespace
 
-TEMPLATE_TEST_CASE("descriptors match SPEC §2 evaluated in long double", "[descriptors]", float, double) {
+TEMPLATE_TEST_CASE("descriptors match docs/spec.md §2 evaluated in long double", "[descriptors]", float, double) {
   using S = TestType;
   const descriptor_scaling k;
   const auto p = test::random_points<S>(100'000, 3);

@@ -29,7 +29,7 @@ TEMPLATE_TEST_CASE("voxel centres in dense and query order", "[volumes]", float,
   });
 }
 
-TEMPLATE_TEST_CASE("descriptor volumes are channel-first and match SPEC §2", "[volumes]", float, double) {
+TEMPLATE_TEST_CASE("descriptor volumes are channel-first and match docs/spec.md §2", "[volumes]", float, double) {
   const occupancy_grid grid;
   const descriptor_scaling k = descriptor_scaling_of(grid);
   CHECK(k.half_extent_x == 50.0);
@@ -47,7 +47,7 @@ TEMPLATE_TEST_CASE("descriptor volumes are channel-first and match SPEC §2", "[
     for (int trial = 0; trial < 2000; ++trial) {
       const std::size_t flat = pick(rng);
       const auto v = level.from_flat_index(static_cast<std::int64_t>(flat));
-      // SPEC §2 in long double at the voxel centre min + (i + 0.5) · 1 m.
+      // docs/spec.md §2 in long double at the voxel centre min + (i + 0.5) · 1 m.
       const ld x = -50 + (v.i + 0.5L), y = -50 + (v.j + 0.5L), z = -5 + (v.k + 0.5L);
       const ld rho = std::hypot(x, y), sx = x / 50, sy = y / 50, sz = (z + 1) / 4, sr = rho / 50;
       const ld st = y / rho, ct = x / rho;

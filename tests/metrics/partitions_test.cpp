@@ -94,7 +94,7 @@ TEST_CASE("reduced-FoV regions of voxels", "[partitions]") {
     const auto region = fov_region(grid, camera, fov);
     std::size_t differ = 0, kept = 0;
     grid.for_each_voxel([&](const voxel_index& v) {
-      // SPEC §5 in long double: |θ| ≤ h / 2, φ_min ≤ φ ≤ φ_min + v.
+      // docs/spec.md §5 in long double: |θ| ≤ h / 2, φ_min ≤ φ ≤ φ_min + v.
       const auto c = grid.voxel_centre(v);
       const long double x = c[0], y = c[1], z = c[2], pi = std::numbers::pi_v<long double>;
       const long double theta = std::atan2(y, x), phi = std::atan2(z, std::hypot(x, y));

@@ -42,7 +42,7 @@ class ParameterCounts(unittest.TestCase):
 
 
 # Names read off upstream's code (mmdet ResNet / FPN, SurroundOcc OccHead, PerceptionTransformer,
-# OccLayer, SpatialCrossAttention, MSDeformableAttention3D, mmcv FFN), with their shapes at SPEC widths.
+# OccLayer, SpatialCrossAttention, MSDeformableAttention3D, mmcv FFN), with their shapes at docs/spec.md §4's widths.
 UPSTREAM = {
     "img_backbone.conv1.weight": (64, 3, 7, 7),
     "img_backbone.bn1.running_var": (64,),
@@ -288,7 +288,7 @@ class Forward(unittest.TestCase):
             self.model(torch.zeros(1, 4, 64, 256))
 
     def test_decoder_skips(self):
-        # Level 1 enters after deblock 1, level 0 after deblock 3 (SPEC §4): perturb SER's output of one level.
+        # Level 1 enters after deblock 1, level 0 after deblock 3 (docs/spec.md §4): perturb SER's output of one level.
         base = self.blocks()
         for level, first in ((1, 1), (0, 3)):
             bias = self.model.pts_bbox_head.ser[level].output_proj.bias

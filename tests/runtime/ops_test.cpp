@@ -191,6 +191,6 @@ void run_suite(bool full) {
 TEST_CASE("runtime ops match PyTorch, bit-identical at 1 and 2 threads", "[runtime][ops]") { run_suite(false); }
 
 #ifdef NDEBUG
-// The full-size shapes of SPEC §4 (tens of GFLOP): optimised builds only.
+// The full-size shapes of docs/spec.md §4 (tens of GFLOP): optimised builds only.
 TEST_CASE("runtime ops match PyTorch at SphereOcc's shapes", "[runtime][ops][full]") { run_suite(true); }
 #endif

@@ -23,7 +23,7 @@
 
 namespace sphereocc::test {
 
-// The accuracy the issue asks of the samplers against PyTorch, relative to
+// The accuracy required of the samplers against PyTorch, relative to
 // the magnitude above: 1e-5 in float; 1e-12 in double.
 template <class T>
 inline constexpr double sampler_rtol = std::is_same_v<T, float> ? 1e-5 : 1e-12;

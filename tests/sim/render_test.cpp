@@ -14,7 +14,7 @@ using namespace sphereocc::sim;
 namespace {
 using ld = long double;
 
-// The unit ray through pixel (i, j), written from SPEC §1 directly in long
+// The unit ray through pixel (i, j), written from docs/spec.md §1 directly in long
 // double (not through geometry/erp.hpp).
 std::array<ld, 3> pixel_ray(const erp_camera& c, std::size_t i, std::size_t j) {
   const ld pi = std::numbers::pi_v<ld>;
@@ -25,7 +25,7 @@ std::array<ld, 3> pixel_ray(const erp_camera& c, std::size_t i, std::size_t j) {
 }
 }  // namespace
 
-TEST_CASE("render_erp: a sphere's silhouette, its Lambert shading, ground and sky, against SPEC §1 in long double",
+TEST_CASE("render_erp: a sphere's silhouette, its Lambert shading, ground and sky, against docs/spec.md §1 in long double",
           "[render]") {
   const ld R = 2;
   synthetic_scene s;

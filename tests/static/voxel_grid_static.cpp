@@ -20,7 +20,7 @@ static_assert(grid.size() == 640'000);
 static_assert(sizeof(occupancy_grid) == sizeof(grid_range) + 3 * sizeof(double));
 static_assert(sizeof(voxel_grid<>) == sizeof(occupancy_grid) + 3 * sizeof(std::int64_t));
 
-// SPEC §3 default: 0.5 m voxels over [-50, 50]² × [-5, 3].
+// docs/spec.md §3 default: 0.5 m voxels over [-50, 50]² × [-5, 3].
 static_assert(grid.voxel_size() == std::array<double, 3>{0.5, 0.5, 0.5});
 static_assert(grid.range() == surroundocc_range);
 static_assert(grid.voxel_centre({0, 0, 0}) == std::array<double, 3>{-49.75, -49.75, -4.75});
@@ -56,7 +56,7 @@ constexpr bool round_trips() {
 }
 static_assert(round_trips());
 
-// The network levels keep static extents (SPEC §3: 100×100×8, 50×50×4, 25×25×2).
+// The network levels keep static extents (docs/spec.md §3: 100×100×8, 50×50×4, 25×25×2).
 static_assert(std::is_same_v<decltype(grid.network_level<0>()), voxel_grid<100, 100, 8>>);
 static_assert(std::is_same_v<decltype(grid.network_level<2>()), voxel_grid<25, 25, 2>>);
 static_assert(grid.network_level<0>().voxel_size()[0] == 1.0);

@@ -9,7 +9,7 @@
 using namespace sphereocc;
 
 TEST_CASE("BEV classes: hand-transcribed", "[taxonomy]") {
-  // Unified classes 0..9 → BEV 0..7 (SPEC §5: Participant = Person + Vehicle + Bike).
+  // Unified classes 0..9 → BEV 0..7 (docs/spec.md §5: Participant = Person + Vehicle + Bike).
   const int bev_of_unified[10] = {0, 1, 1, 1, 2, 3, 4, 5, 6, 7};
   for (int u = 0; u <= 9; ++u) CHECK(unified_to_bev(u) == bev_of_unified[u]);
   for (int u = 4; u <= 9; ++u) CHECK(bev_class_by_id(unified_to_bev(u)).name == unified_class_by_id(u).benchmark_name);

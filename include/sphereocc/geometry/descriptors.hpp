@@ -1,4 +1,4 @@
-// Geometric descriptors of voxel centres (paper §CSRR and §SER, SPEC §2).
+// Geometric descriptors of voxel centres (paper §CSRR and §SER, docs/spec.md §2).
 //
 // Frame: the LiDAR/world frame of geometry/spherical.hpp (x forward, y left,
 // z up, metres); θ = atan2(y, x).

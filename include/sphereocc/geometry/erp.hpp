@@ -38,7 +38,7 @@ struct erp_camera {
   double phi_min = -0.815;  // radians, -46.70°: Spheriverse's lower edge
   double phi_max = std::numbers::pi / 2;
 
-  // The Spheriverse camera at the network input size (SPEC §4).
+  // The Spheriverse camera at the network input size (docs/spec.md §4).
   static constexpr erp_camera spheriverse() { return {}; }
   // The Spheriverse camera at its native 5188 × 1979 resolution.
   static constexpr erp_camera spheriverse_native() { return {5188, 1979}; }

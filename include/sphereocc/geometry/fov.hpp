@@ -1,4 +1,4 @@
-// Reduced fields of view of the paper's robustness study (SPEC §5).
+// Reduced fields of view of the paper's robustness study (docs/spec.md §5).
 //
 // Frame: the ERP camera of geometry/erp.hpp; θ = 0 (ego heading) is the image
 // centre column. The horizontal FoV is reduced symmetrically from the left and

@@ -1,4 +1,4 @@
-// SurroundOcc's sparse occupancy ↔ dense label volumes (SPEC §7).
+// SurroundOcc's sparse occupancy ↔ dense label volumes (docs/spec.md §7).
 //
 // Sparse: N rows [i, j, k, label] of voxel indices (not metres) and a label,
 // one row per occupied voxel, empty voxels absent; stored by SurroundOcc as

@@ -1,5 +1,5 @@
 // Per-voxel tensors of a grid that the network consumes: voxel centres in
-// dense or query order and the descriptor volumes of CSRR and SER (SPEC §2, §4).
+// dense or query order and the descriptor volumes of CSRR and SER (docs/spec.md §2, §4).
 //
 // Frame and orders: grid/voxel_grid.hpp. Descriptors: geometry/descriptors.hpp.
 // Layouts:
@@ -34,7 +34,7 @@ constexpr std::size_t descriptor_channels(descriptor_kind kind) {
   return kind == descriptor_kind::csrr ? 6 : kind == descriptor_kind::rtz ? 4 : 3;
 }
 
-// Returns: SPEC §2's scaling for a grid: half extent (max − min) / 2 in x and
+// Returns: docs/spec.md §2's scaling for a grid: half extent (max − min) / 2 in x and
 // the grid's z range (50 m and [−5, 3] for the default grid).
 template <std::int64_t X, std::int64_t Y, std::int64_t Z>
 descriptor_scaling descriptor_scaling_of(const voxel_grid<X, Y, Z>& grid) {

@@ -1,4 +1,4 @@
-// Voxel grids over the LiDAR frame (SPEC §3).
+// Voxel grids over the LiDAR frame (docs/spec.md §3).
 //
 // Frame: the world/LiDAR frame of geometry/spherical.hpp: right-handed,
 // x forward, y left, z up, metres.
@@ -7,7 +7,7 @@
 // axis and has its centre at min + (i + 0.5)·Δ.
 // Orders of the voxels:
 //   dense (the tensors, [x][y][z], z fastest): flat = (i·Y + j)·Z + k
-//   query (the network's queries, SPEC §4, (z, y, x), x fastest):
+//   query (the network's queries, docs/spec.md §4, (z, y, x), x fastest):
 //                                               q = (k·Y + j)·X + i
 // Extents are fixed at compile time (voxel_grid<200, 200, 16>: constexpr
 // index maths, static checks) or chosen at run time (dynamic_extent on any
@@ -29,7 +29,7 @@ namespace sphereocc {
 // The extent of an axis chosen at run time.
 inline constexpr std::int64_t dynamic_extent = -1;
 
-// The network's multi-scale levels (SPEC §3): level l has the extents of the
+// The network's multi-scale levels (docs/spec.md §3): level l has the extents of the
 // output grid divided by 2^(l + 1): 100×100×8, 50×50×4, 25×25×2 by default.
 inline constexpr int network_levels = 3;
 
@@ -45,7 +45,7 @@ struct grid_range {
   friend constexpr bool operator==(const grid_range&, const grid_range&) = default;
 };
 
-// SurroundOcc's point-cloud range, the default of SPEC §3 (our choice; the
+// SurroundOcc's point-cloud range, the default of docs/spec.md §3 (our choice; the
 // paper gives only size and resolution).
 inline constexpr grid_range surroundocc_range{{-50.0, -50.0, -5.0}, {50.0, 50.0, 3.0}};
 // Occ3D-nuScenes' range (200 × 200 × 16 voxels of 0.4 m).
@@ -99,7 +99,7 @@ class voxel_grid {
   static constexpr std::array<std::int64_t, 3> static_extents{X, Y, Z};
   static constexpr bool is_static = all_static;
 
-  // A static grid over SPEC §3's default range (surroundocc_range).
+  // A static grid over docs/spec.md §3's default range (surroundocc_range).
   constexpr voxel_grid()
     requires is_static
       : voxel_grid(surroundocc_range) {}
@@ -295,7 +295,7 @@ class voxel_grid {
   std::array<double, 3> voxel_size_{};
 };
 
-// The output grid of SurroundOcc and SphereOcc (SPEC §3): 200 × 200 × 16
+// The output grid of SurroundOcc and SphereOcc (docs/spec.md §3): 200 × 200 × 16
 // voxels of 0.5 m over surroundocc_range.
 using occupancy_grid = voxel_grid<200, 200, 16>;
 

@@ -1,4 +1,4 @@
-// Voxelisation of labelled point clouds into dense label volumes (SPEC §3).
+// Voxelisation of labelled point clouds into dense label volumes (docs/spec.md §3).
 //
 // Frame and orders: grid/voxel_grid.hpp; the volume is dense [x][y][z].
 // A voxel takes the most frequent label of its points; ties go to the smaller

@@ -1,4 +1,4 @@
-// BEV semantic mapping metrics (paper appendix "Metrics", SPEC §5): per-class
+// BEV semantic mapping metrics (paper appendix "Metrics", docs/spec.md §5): per-class
 // IoU = TP / (TP + FP + FN) over a whole data set and mIoU over the C = 7
 // classes of taxonomy/bev_classes.hpp, on a 200 × 200 grid by default.
 //

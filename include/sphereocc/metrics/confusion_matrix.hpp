@@ -1,5 +1,5 @@
 // A confusion matrix of voxel counts and the IoU figures derived from it
-// (paper appendix "Metrics", SPEC §5).
+// (paper appendix "Metrics", docs/spec.md §5).
 //
 // Rows are ground-truth labels, columns predicted labels, indices
 // 0..num_labels − 1 for the protocol's labels and num_labels for label 255

@@ -1,4 +1,4 @@
-// Semantic occupancy metrics over a whole data set (SPEC §5): confusion
+// Semantic occupancy metrics over a whole data set (docs/spec.md §5): confusion
 // counts accumulated frame by frame, overall and per partition, in one of the
 // named protocols (metrics/protocol.hpp).
 //

@@ -1,4 +1,4 @@
-// The spatial partitions the paper reports occupancy metrics over (SPEC §5,
+// The spatial partitions the paper reports occupancy metrics over (docs/spec.md §5,
 // paper "Angular and Vertical Region Analysis" and "Robustness under Reduced
 // Spherical FoVs").
 //

@@ -1,4 +1,4 @@
-// Named evaluation protocols of semantic occupancy (SPEC §5), because the
+// Named evaluation protocols of semantic occupancy (docs/spec.md §5), because the
 // field's numbers differ by protocol.
 //
 //   surroundocc  labels 0..C (0 = empty, 1..C classes), GT 255 ignored;

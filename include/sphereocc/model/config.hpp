@@ -1,4 +1,4 @@
-// SphereOcc's configuration: every knob of SPEC §4, the same fields (and
+// SphereOcc's configuration: every knob of docs/spec.md §4, the same fields (and
 // JSON) as the PyTorch reference's Config (tools/reference/sphereocc_ref/
 // config.py), so that a weights file's "sphereocc_config" metadata says
 // which network it holds.
@@ -53,7 +53,7 @@ struct config {
   bool internimage_post_norm = true;
   double internimage_offset_scale = 1;
   std::vector<std::int64_t> internimage_out_indices{1, 2, 3};
-  // Input image and camera (SPEC §1).
+  // Input image and camera (docs/spec.md §1).
   std::int64_t image_width = 2496;
   std::int64_t image_height = 512;
   double phi_min = -0.815;
@@ -63,7 +63,7 @@ struct config {
   // content but sample the padded map, as upstream does.
   std::optional<std::array<std::int64_t, 2>> content_size;
   bool upstream_normalisation = true;
-  // Voxel grids (SPEC §3).
+  // Voxel grids (docs/spec.md §3).
   std::array<double, 6> point_cloud_range{-50, -50, -5, 50, 50, 3};
   std::vector<level3> grid_levels{{100, 100, 8}, {50, 50, 4}, {25, 25, 2}};
   // Neck and lifting.
@@ -129,7 +129,7 @@ struct config {
   // Precondition: validate() passed.
   double estimated_bytes() const;
 
-  // SPEC §4 defaults: ResNet-101-DCN, 2496 × 512, 200 × 200 × 16, CSRR and SER on.
+  // docs/spec.md §4 defaults: ResNet-101-DCN, 2496 × 512, 200 × 200 × 16, CSRR and SER on.
   static config baseline() { return {}; }
   // The paper's final SphereOcc: baseline() with InternImage-T (channels 64,
   // depths 4-4-18-4, groups 4-8-16-32, mlp_ratio 4, offset_scale 1,
@@ -259,7 +259,7 @@ inline void config::validate() const {
   }
   for (int a = 0; a < 3; ++a) need(point_cloud_range[a] < point_cloud_range[a + 3], "point_cloud_range needs min < max");
   const std::size_t n = levels();
-  need(n == 3, "the decoder of SPEC §4 takes exactly 3 grid levels");
+  need(n == 3, "the decoder of docs/spec.md §4 takes exactly 3 grid levels");
   need(embed_dims.size() == n && ffn_dims.size() == n && num_layers.size() == n && num_points.size() == n &&
            csrr_regions.size() == n,
        "embed_dims, ffn_dims, num_layers, num_points, csrr_regions need one entry per grid level");

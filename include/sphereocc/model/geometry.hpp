@@ -2,7 +2,7 @@
 // voxel centres projected to ERP reference points, their visibility, and the
 // CSRR and SER descriptors, all in query order.
 //
-// Frames and conventions: SPEC §1–§3 (geometry/erp.hpp, grid/voxel_grid.hpp).
+// Frames and conventions: docs/spec.md §1–§3 (geometry/erp.hpp, grid/voxel_grid.hpp).
 // Query order: (z, y, x) flattened, x fastest (upstream's volume queries);
 // the runtime's volumes are channels-last in the same order, [Z][Y][X][C].
 // Values are computed in double and rounded once to float, as the reference.
@@ -23,7 +23,7 @@ struct level_geometry {
   std::int64_t voxels = 0;
   std::vector<float> reference;              // [N][2] (s_x, s_y) normalised
   std::vector<std::int64_t> visible;         // query indices with 0 < s_x < 1 and 0 < s_y < 1
-  std::vector<float> csrr;                   // [N][6] [x, y, sin θ, cos θ, z, ρ], scaled (SPEC §2)
+  std::vector<float> csrr;                   // [N][6] [x, y, sin θ, cos θ, z, ρ], scaled (docs/spec.md §2)
   std::vector<float> ser;                    // [N][4] RTZ or [N][3] xyz, scaled
 };
 

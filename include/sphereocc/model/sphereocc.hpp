@@ -1,4 +1,4 @@
-// SphereOcc's forward pass (SPEC §4) on the runtime: ERP image → four
+// SphereOcc's forward pass (docs/spec.md §4) on the runtime: ERP image → four
 // occupancy logits and the labels of the finest.
 //
 // Weights are read by upstream SurroundOcc's state_dict names (mmdet ResNet

@@ -3,7 +3,7 @@
 //
 // Layouts (row-major, mmcv's):
 //   value               [B, S, M, D]       S = Σ_l H_l·W_l rows, M heads of D
-//   sampling_locations  [B, Q, M, L, P, 2] (x, y), normalised: SPEC §1's
+//   sampling_locations  [B, Q, M, L, P, 2] (x, y), normalised: docs/spec.md §1's
 //                                          s ∈ [0, 1], 0 and 1 the map edges
 //   attention_weights   [B, Q, M, L, P]
 //   output              [B, Q, M·D]
@@ -15,7 +15,7 @@
 // CUDA kernel's s·W_l − 0.5 up to rounding.
 // Padding: mmcv's is zeros (a sample contributes only when
 // −1 < x_pix < W_l and −1 < y_pix < H_l, taps outside read 0); wrap_x makes
-// every x wrap (ERP maps, SPEC §1). Any validated sampling_padding works; there
+// every x wrap (ERP maps, docs/spec.md §1). Any validated sampling_padding works; there
 // is no align_corners here.
 // A sample with no tap inside the map is skipped, as by the CUDA kernel, so
 // its attention weight is never multiplied: a NaN weight there leaves the

@@ -5,7 +5,7 @@
 // Grid: [N, H_out, W_out, 2], each entry (x, y) in PyTorch's normalised
 // coordinates: x = −1 and x = +1 are the left and right edges of the map
 // (align_corners = false) or the centres of its first and last columns
-// (align_corners = true); likewise y for the top and bottom rows. The SPEC §1
+// (align_corners = true); likewise y for the top and bottom rows. The docs/spec.md §1
 // sampling coordinate s ∈ [0, 1] is x = 2s − 1. They become pixel-index
 // coordinates (sampling/padding.hpp) by PyTorch's CPU arithmetic, in T:
 //   align_corners = false:  x_pix = fma(x + 1, W / 2, −0.5)

@@ -3,7 +3,7 @@
 //
 // Coordinates: continuous pixel-index coordinates on each axis of a map of n
 // pixels, pixel i centred at i and covering [i − 0.5, i + 0.5] (PyTorch's
-// grid_sample after unnormalising, mmcv's h_im / w_im). The SPEC §1
+// grid_sample after unnormalising, mmcv's h_im / w_im). The docs/spec.md §1
 // coordinate with centres at i + 0.5 is this one plus 0.5.
 //
 // Rules, per axis:

@@ -1,10 +1,10 @@
-// CSRR's region gate and gated channel residual (paper §CSRR, SPEC §4):
+// CSRR's region gate and gated channel residual (paper §CSRR, docs/spec.md §4):
 //   R = AvgPool_r(S)                     non-overlapping regions of r voxels
 //   A = softmax over all N regions of R
 //   G = N · Up_nearest(A)                 back at voxel resolution
 //   F̄ = F + G ⊙ b                        b broadcast over the voxels
 //
-// Volumes are X × Y × Z voxels indexed [x][y][z], z fastest (SPEC §3).
+// Volumes are X × Y × Z voxels indexed [x][y][z], z fastest (docs/spec.md §3).
 // Region (i, j, k) covers x ∈ [i·r_x, (i+1)·r_x), likewise y and z; regions
 // are indexed [i][j][k] the same way. A region size must divide the volume
 // (our choice: an error, no ceil mode). Sums are taken in double.

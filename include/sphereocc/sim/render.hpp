@@ -1,4 +1,4 @@
-// Rendering the ERP image of a scene by ray casting (SPEC §1).
+// Rendering the ERP image of a scene by ray casting (docs/spec.md §1).
 //
 // Frame and pixels: geometry/erp.hpp. The camera sits at its pose
 // scene_from_camera (geometry/point_set.hpp; by default the scene's origin,
@@ -12,7 +12,7 @@
 // from sky_horizon at φ ≤ 0 to sky_zenith at φ = π/2, linear in sin φ.
 // Classes: a second image holds each pixel's class id, 0 for sky.
 // Reduced FoV: pixels outside geometry/fov.hpp's mask are zero in both images
-// (SPEC §5) and are not cast.
+// (docs/spec.md §5) and are not cast.
 #pragma once
 
 #include <cmath>

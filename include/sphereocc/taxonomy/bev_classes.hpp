@@ -1,5 +1,5 @@
 // The 7 classes of BEV semantic mapping (paper appendix "Training and
-// Evaluation Settings" and the BEV table; SPEC §5): Participant (Person +
+// Evaluation Settings" and the BEV table; docs/spec.md §5): Participant (Person +
 // Vehicle + Bike), Building, Vegetation, Pillar, Road, Surface, Others.
 //
 // Ids 1..7 in the order of the paper's BEV table; 0 is background. Colours:

@@ -1,5 +1,5 @@
 // The Spheriverse scene taxonomy (paper appendix "Scene Taxonomy" and table
-// "Sequence distribution across train, eval (validation), and test"; SPEC §6):
+// "Sequence distribution across train, eval (validation), and test"; docs/spec.md §6):
 // 13 fine-grained scene categories in 5 major categories, with the number of
 // sequences of each in each split.
 //

@@ -1,6 +1,6 @@
 // The Spheriverse semantic hierarchy (paper appendix, table "Mapping from
 // fine-grained attributes to intermediate and unified semantic classes";
-// SPEC §6): 33 fine-grained attributes → 14 intermediate classes → 9 unified
+// docs/spec.md §6): 33 fine-grained attributes → 14 intermediate classes → 9 unified
 // classes, with the paper's share of annotated points (percent) at each level
 // and the class colours of its figures.
 //
@@ -9,7 +9,7 @@
 // Names: `name` is the table's; `benchmark_name` is the unified class's name
 // in the benchmark tables (Person, Bike and Pillar for Pedestrian, Cyclist and
 // Pole & Barrier). The paper's figure of angular class composition lists
-// Surface as 7 and Road as 8; the table, the benchmark tables and SPEC §6 give
+// Surface as 7 and Road as 8; the table, the benchmark tables and docs/spec.md §6 give
 // 7 Road, 8 Surface, which is what this header holds.
 #pragma once
 

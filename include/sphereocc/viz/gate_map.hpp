@@ -5,9 +5,9 @@
 // Input: a float volume over a voxel_grid in dense order [x][y][z] (z
 // fastest) or query order [z][y][x] (x fastest; the model's
 // "csrr_gate.<level>" output, [1][Z][Y][X][1]): the gate G_l = N_l ·
-// upsample(A_l) of SPEC §4 at level l's grid, or any other per-voxel
+// upsample(A_l) of docs/spec.md §4 at level l's grid, or any other per-voxel
 // response such as |F̄_l − F_l|.
-// Binning (SPEC §1 angles), column (i, j) with centre (x, y):
+// Binning (docs/spec.md §1 angles), column (i, j) with centre (x, y):
 //   value  the mean of its finite voxels (NaN and ±Inf skipped, counted);
 //          a column with none is left out
 //   θ = atan2(y, x), bin a = floor((θ + π) / (2π) · A), θ = π taken as −π

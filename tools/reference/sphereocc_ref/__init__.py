@@ -1,4 +1,4 @@
-"""PyTorch reference of the SphereOcc forward pass (SPEC §4): the oracle of the C++ model.
+"""PyTorch reference of the SphereOcc forward pass (docs/spec.md §4): the oracle of the C++ model.
 
 Modules: config (knobs and presets), geometry (reference points, descriptors),
 sampling (deformable sampling, zeros / wrap_x), model (the module tree),

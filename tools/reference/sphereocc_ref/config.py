@@ -1,4 +1,4 @@
-"""Every knob of the SphereOcc forward pass (SPEC §4 and issue 6).
+"""Every knob of the SphereOcc forward pass (docs/spec.md §4).
 
 Conventions: grid levels are (X, Y, Z) voxel counts, finest first, over
 `point_cloud_range` = (x_min, y_min, z_min, x_max, y_max, z_max) in metres;
@@ -49,7 +49,7 @@ class Config:
     internimage_post_norm: bool = True
     internimage_offset_scale: float = 1.0
     internimage_out_indices: Tuple[int, ...] = (1, 2, 3)
-    # Input image and camera (SPEC §1): network input size, elevation range.
+    # Input image and camera (docs/spec.md §1): network input size, elevation range.
     image_width: int = 2496
     image_height: int = 512
     phi_min: float = -0.815
@@ -61,7 +61,7 @@ class Config:
     # normalised by the content size but used on the padded map); False moves
     # them onto the content (s scaled by content / input size).
     upstream_normalisation: bool = True
-    # Voxel grids (SPEC §3).
+    # Voxel grids (docs/spec.md §3).
     point_cloud_range: Tuple[float, ...] = (-50.0, -50.0, -5.0, 50.0, 50.0, 3.0)
     grid_levels: Tuple[Tuple[int, int, int], ...] = ((100, 100, 8), (50, 50, 4), (25, 25, 2))
     # Neck and lifting.
@@ -147,7 +147,7 @@ class Config:
         need(len(r) == 6 and all(math.isfinite(v) for v in r) and all(r[i] < r[i + 3] for i in range(3)),
              "point_cloud_range needs finite min < max")
         n = self.levels
-        need(n == 3, "the decoder of SPEC §4 takes exactly 3 grid levels")
+        need(n == 3, "the decoder of docs/spec.md §4 takes exactly 3 grid levels")
         for name in ("embed_dims", "ffn_dims", "num_layers", "num_points", "csrr_regions"):
             need(len(getattr(self, name)) == n, f"{name} needs one entry per grid level")
         for l in range(1, n):
@@ -226,7 +226,7 @@ def _as_tuples(value):
 
 
 def baseline() -> Config:
-    """SPEC §4 defaults: ResNet-101-DCN, 2496x512, 200x200x16 output, CSRR and SER on."""
+    """docs/spec.md §4 defaults: ResNet-101-DCN, 2496x512, 200x200x16 output, CSRR and SER on."""
     return Config()
 
 

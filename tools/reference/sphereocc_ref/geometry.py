@@ -1,4 +1,4 @@
-"""Voxel centres, reference points and descriptors of a grid level (SPEC §1-§3).
+"""Voxel centres, reference points and descriptors of a grid level (docs/spec.md §1-§3).
 
 Frame: x forward, y left, z up, metres. theta = atan2(y, x) in [-pi, pi)
 (+pi is returned as -pi), phi = atan2(z, rho) (= asin(z / r); 0 at the
@@ -53,7 +53,7 @@ def descriptor_volume(config, level, kind):
 
     kind 'csrr' [x, y, sin, cos, z, rho], 'rtz' [rho, z, sin, cos], 'xyz'
     [x, y, z] (another kind raises ValueError); x, y, rho divided by the half extent in x, z mapped linearly
-    from [z_min, z_max] to [-1, 1] (SPEC §2). On the z axis sin = 0, cos = 1.
+    from [z_min, z_max] to [-1, 1] (docs/spec.md §2). On the z axis sin = 0, cos = 1.
     """
     if kind not in ("csrr", "rtz", "xyz"):
         raise ValueError(f"descriptor_volume: kind '{kind}' is not csrr, rtz or xyz")

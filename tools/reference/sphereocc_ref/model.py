@@ -1,4 +1,4 @@
-"""The SphereOcc forward pass of SPEC §4 as a PyTorch module tree.
+"""The SphereOcc forward pass of docs/spec.md §4 as a PyTorch module tree.
 
 Module and parameter names are upstream SurroundOcc's state_dict names
 (mmdet ResNet and FPN, OccHead, PerceptionTransformer, OccEncoder, OccLayer,
