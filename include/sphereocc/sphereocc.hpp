@@ -9,5 +9,6 @@
 #include "sphereocc/runtime.hpp"
 #include "sphereocc/sampling.hpp"
 #include "sphereocc/sim.hpp"
+#include "sphereocc/spherical_image.hpp"
 #include "sphereocc/taxonomy.hpp"
 #include "sphereocc/viz.hpp"
