@@ -1,0 +1,4 @@
+sphereocc_add_test(cubemap_test cubemap_test.cpp)
+sphereocc_add_test(perspective_test perspective_test.cpp)
+sphereocc_add_test(rotation_test rotation_test.cpp)
+sphereocc_add_test(resample_test resample_test.cpp)
