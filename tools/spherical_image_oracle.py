@@ -118,97 +118,122 @@ def make_image(rng, w, h, c, dtype, smooth):
     return (0.5 + 0.2 * np.sin(2 * j[..., None] + phase) + 0.2 * np.cos(3 * i[..., None] - phase)).astype(np.float32)
 
 
+FULL = (-np.pi / 2, np.pi / 2)
+
+
+def e2c(src, n, mode="bilinear", erp_range=FULL):
+    """Six n x n faces of an ERP image [H, W, C] side by side (horizon layout), and comparable."""
+    h, w = src.shape[:2]
+    outs, oks = [], []
+    for yaw, pitch in FACES:
+        d = view_rays(n, n, np.pi / 2, np.pi / 2, orientation(yaw, pitch, 0))
+        x, y, _ = erp_coords(d, w, h, *erp_range)
+        v, inside = sample(src, x, y, mode, True)
+        outs.append(v)
+        oks.append(inside & tie_free(mode, x, y))
+    return np.concatenate(outs, 1), np.concatenate(oks, 1)
+
+
+def e2p(src, pw, ph, hfov, vfov, yaw, pitch, roll, mode="bilinear", erp_range=FULL):
+    h, w = src.shape[:2]
+    d = view_rays(pw, ph, hfov, vfov, orientation(yaw, pitch, roll))
+    x, y, _ = erp_coords(d, w, h, *erp_range)
+    out, inside = sample(src, x, y, mode, True)
+    return out, inside & tie_free(mode, x, y)
+
+
+def rotate(src, yaw, pitch, roll, mode="bilinear"):
+    h, w = src.shape[:2]
+    d = erp_rays(w, h, *FULL) @ orientation(yaw, pitch, roll)  # rows of Rᵀ d
+    x, y, _ = erp_coords(d, w, h, *FULL)
+    out, inside = sample(src, x, y, mode, True)
+    return out, inside & tie_free(mode, x, y)
+
+
+def c2e(horizon, ow, oh, mode="bilinear"):
+    n = horizon.shape[0]
+    faces = [horizon[:, f * n:(f + 1) * n] for f in range(6)]
+    d = erp_rays(ow, oh, *FULL)
+    m = np.abs(d).argmax(-1)
+    ax = np.take_along_axis(d, m[..., None], -1)[..., 0]
+    face = np.where(m == 0, np.where(ax > 0, 0, 2), np.where(m == 1, np.where(ax > 0, 1, 3), np.where(ax > 0, 4, 5)))
+    out = np.zeros((oh, ow, horizon.shape[2]))
+    ok = np.zeros((oh, ow), bool)
+    for f, (yaw, pitch) in enumerate(FACES):
+        sel = face == f
+        cv = d[sel] @ orientation(yaw, pitch, 0)  # view frame: Rᵀ d
+        x = (cv[:, 1] / cv[:, 0] + 1) * n / 2 - 0.5
+        y = (-cv[:, 2] / cv[:, 0] + 1) * n / 2 - 0.5
+        v, inside = sample(faces[f], x, y, mode, False)
+        out[sel] = v
+        ok[sel] = inside & tie_free(mode, x, y)
+    return out, ok
+
+
+def p2e(img, ow, oh, hfov, vfov, yaw, pitch, roll, mode="bilinear"):
+    """ERP image of a perspective view, comparable, and covered."""
+    h, w = img.shape[:2]
+    cv = erp_rays(ow, oh, *FULL) @ orientation(yaw, pitch, roll)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        u = (cv[..., 1] / cv[..., 0] / np.tan(hfov / 2) + 1) * w / 2
+        v = (-cv[..., 2] / cv[..., 0] / np.tan(vfov / 2) + 1) * h / 2
+    covered = (cv[..., 0] > 0) & (u >= 0) & (u < w) & (v >= 0) & (v < h)
+    with np.errstate(invalid="ignore"):  # a coverage decision within 1e-3 px of the view's edge may go either way
+        near_edge = (cv[..., 0] > 0) & (np.abs(np.minimum(np.minimum(u, w - u), np.minimum(v, h - v))) < 1e-3)
+    u, v = np.where(covered, u, 0.5), np.where(covered, v, 0.5)
+    out, inside = sample(img, u - 0.5, v - 0.5, mode, False)
+    out[~covered] = 0
+    ok = (inside | ~covered) & tie_free(mode, u - 0.5, v - 0.5) & ~near_edge
+    return out, ok, covered
+
+
+def resample(src, in_range, ow, oh, out_range, mode="bilinear"):
+    h, w = src.shape[:2]
+    (in_lo, in_hi), (out_lo, out_hi) = in_range, out_range
+    in_rad, out_rad = (in_hi - in_lo) / h, (out_hi - out_lo) / oh
+    wc, fc, col_ok = axis_weights(w / ow, w / ow / 2, ow, mode, w, True)
+    wr, fr, row_ok = axis_weights(out_rad / in_rad, (in_hi - (out_hi - out_rad / 2)) / in_rad, oh, mode, h, False)
+    centre = (in_hi - (out_hi - out_rad * (np.arange(oh) + 0.5))) / in_rad
+    rows = np.zeros((oh, w, src.shape[2]))
+    for t in range(wr.shape[1]):
+        rows += wr[:, t, None, None] * src[np.clip(fr + t, 0, h - 1)]
+    out = np.zeros((oh, ow, src.shape[2]))
+    for t in range(wc.shape[1]):
+        out += wc[None, :, t, None] * rows[:, (fc + t) % w]
+    row_in = (centre >= 0) & (centre < h)
+    out[~row_in] = 0
+    return out, (row_ok | ~row_in)[:, None] & col_ok[None, :]
+
+
 def main():
     op = sys.argv[1]
     a = dict(kv.split("=") for kv in sys.argv[2:])
-    num = lambda k, d=None: float(a.get(k, d))
+    num = lambda k: float(a[k])
     w, h, c = int(a["w"]), int(a["h"]), int(a["c"])
     dtype, mode = a.get("dtype", "u1"), a.get("mode", "bilinear")
     rng = np.random.default_rng(int(a.get("seed", 0)))
-    full = (-np.pi / 2, np.pi / 2)
-
+    ypr = lambda: (num("yaw"), num("pitch"), num("roll"))
     if op in ("e2c", "e2p", "rotate", "resample"):
-        lo, hi = (num("in_min"), num("in_max")) if op == "resample" else full
-        img = make_image(rng, w, h, c, dtype, erp_rays(w, h, lo, hi))
+        erp_range = (num("in_min"), num("in_max")) if op == "resample" else FULL
+        img = make_image(rng, w, h, c, dtype, erp_rays(w, h, *erp_range))
         src = img.astype(np.float64)
     if op == "e2c":
-        n = int(a["face"])
-        outs, oks = [], []
-        for yaw, pitch in FACES:
-            d = view_rays(n, n, np.pi / 2, np.pi / 2, orientation(yaw, pitch, 0))
-            x, y, _ = erp_coords(d, w, h, *full)
-            v, inside = sample(src, x, y, mode, True)
-            outs.append(v)
-            oks.append(inside & tie_free(mode, x, y))
-        out, ok = np.concatenate(outs, 1), np.concatenate(oks, 1)
+        out, ok = e2c(src, int(a["face"]), mode)
     elif op == "e2p":
-        pw, ph = int(a["pw"]), int(a["ph"])
-        d = view_rays(pw, ph, num("hfov"), num("vfov"), orientation(num("yaw"), num("pitch"), num("roll")))
-        x, y, _ = erp_coords(d, w, h, *full)
-        out, inside = sample(src, x, y, mode, True)
-        ok = inside & tie_free(mode, x, y)
+        out, ok = e2p(src, int(a["pw"]), int(a["ph"]), num("hfov"), num("vfov"), *ypr(), mode)
     elif op == "rotate":
-        r = orientation(num("yaw"), num("pitch"), num("roll"))
-        d = erp_rays(w, h, *full) @ r  # rows of Rᵀ d
-        x, y, _ = erp_coords(d, w, h, *full)
-        out, inside = sample(src, x, y, mode, True)
-        ok = inside & tie_free(mode, x, y)
+        out, ok = rotate(src, *ypr(), mode)
     elif op == "c2e":
-        n = h
-        assert w == 6 * n
-        faces = [make_image(rng, n, n, c, dtype, None) for _ in FACES]
-        img = np.concatenate(faces, 1)
-        ow, oh = int(a["ow"]), int(a["oh"])
-        d = erp_rays(ow, oh, *full)
-        m = np.abs(d).argmax(-1)
-        ax = np.take_along_axis(d, m[..., None], -1)[..., 0]
-        face = np.where(m == 0, np.where(ax > 0, 0, 2), np.where(m == 1, np.where(ax > 0, 1, 3),
-                                                                 np.where(ax > 0, 4, 5)))
-        out = np.zeros((oh, ow, c))
-        ok = np.zeros((oh, ow), bool)
-        for f, (yaw, pitch) in enumerate(FACES):
-            sel = face == f
-            cv = d[sel] @ orientation(yaw, pitch, 0)  # view frame: Rᵀ d
-            x = (cv[:, 1] / cv[:, 0] + 1) * n / 2 - 0.5
-            y = (-cv[:, 2] / cv[:, 0] + 1) * n / 2 - 0.5
-            v, inside = sample(faces[f].astype(np.float64), x, y, mode, False)
-            out[sel] = v
-            ok[sel] = inside & tie_free(mode, x, y)
+        assert w == 6 * h
+        img = np.concatenate([make_image(rng, h, h, c, dtype, None) for _ in FACES], 1)
+        out, ok = c2e(img.astype(np.float64), int(a["ow"]), int(a["oh"]), mode)
     elif op == "p2e":
         img = make_image(rng, w, h, c, dtype, None)
-        ow, oh = int(a["ow"]), int(a["oh"])
-        hfov, vfov = num("hfov"), num("vfov")
-        cv = erp_rays(ow, oh, *full) @ orientation(num("yaw"), num("pitch"), num("roll"))
-        with np.errstate(divide="ignore", invalid="ignore"):
-            u = (cv[..., 1] / cv[..., 0] / np.tan(hfov / 2) + 1) * w / 2
-            v = (-cv[..., 2] / cv[..., 0] / np.tan(vfov / 2) + 1) * h / 2
-        covered = (cv[..., 0] > 0) & (u >= 0) & (u < w) & (v >= 0) & (v < h)
-        u, v = np.where(covered, u, 0.5), np.where(covered, v, 0.5)
-        out, inside = sample(img.astype(np.float64), u - 0.5, v - 0.5, mode, False)
-        out[~covered] = 0
-        margin = np.minimum(np.minimum(u, w - u), np.minimum(v, h - v))
-        ok = (inside | ~covered) & tie_free(mode, u - 0.5, v - 0.5) & ((margin > 1e-3) | ~covered)
-        with np.errstate(invalid="ignore"):
-            edge = np.abs(np.minimum(np.minimum(u, w - u), np.minimum(v, h - v))) < 1e-3
-        ok &= ~edge
+        out, ok, covered = p2e(img.astype(np.float64), int(a["ow"]), int(a["oh"]), num("hfov"), num("vfov"), *ypr(),
+                               mode)
         emit("covered", covered)
     elif op == "resample":
-        ow, oh = int(a["ow"]), int(a["oh"])
-        out_lo, out_hi = num("out_min"), num("out_max")
-        in_rad, out_rad = (num("in_max") - num("in_min")) / h, (out_hi - out_lo) / oh
-        wc, fc, col_ok = axis_weights(w / ow, w / ow / 2, ow, mode, w, True)
-        wr, fr, row_ok = axis_weights(out_rad / in_rad, (num("in_max") - (out_hi - out_rad / 2)) / in_rad, oh, mode,
-                                      h, False)
-        centre = (num("in_max") - (out_hi - out_rad * (np.arange(oh) + 0.5))) / in_rad
-        rows = np.zeros((oh, w, c))
-        for t in range(wr.shape[1]):
-            rows += wr[:, t, None, None] * src[np.clip(fr + t, 0, h - 1)]
-        out = np.zeros((oh, ow, c))
-        for t in range(wc.shape[1]):
-            out += wc[None, :, t, None] * rows[:, (fc + t) % w]
-        row_in = (centre >= 0) & (centre < h)
-        out[~row_in] = 0
-        ok = (row_ok | ~row_in)[:, None] & col_ok[None, :]
+        out, ok = resample(src, erp_range, int(a["ow"]), int(a["oh"]), (num("out_min"), num("out_max")), mode)
     else:
         raise SystemExit("unknown op " + op)
     emit("input", img)
