@@ -27,6 +27,7 @@
 #include <sphereocc/spherical_image.hpp>
 
 #include "../cli.hpp"
+#include "../erp_input.hpp"
 
 namespace {
 
@@ -47,7 +48,7 @@ constexpr const char* usage_text =
 
 struct options {
   std::string op, in, out, mask;
-  interpolation mode = interpolation::bilinear;
+  image_interpolation mode = image_interpolation::bilinear;
   cube_layout layout = cube_layout::horizon;
   std::size_t face = 0, width = 0, height = 0, threads = default_thread_count();
   double h_fov = 90, v_fov = 90, yaw = 0, pitch = 0, roll = 0;
@@ -71,12 +72,8 @@ std::size_t parse_size(const std::string& text, const std::string& what) {
 }
 
 erp_range parse_range(const std::string& text, const std::string& what) {
-  if (text == "full") return erp_range::full_sphere();
-  if (text == "spheriverse") return erp_range::spheriverse();
-  const auto [lo, hi] = parse_pair(text, what);
-  const erp_range r{lo * std::numbers::pi / 180, hi * std::numbers::pi / 180};
-  if (!(lo >= -90 && lo < hi && hi <= 90)) usage(what + " needs -90 <= MIN < MAX <= 90 degrees, got '" + text + "'");
-  return r;
+  if (const auto r = cli::parse_erp_range(text)) return *r;
+  usage(what + " needs full, spheriverse or MIN,MAX degrees with -90 <= MIN < MAX <= 90, got '" + text + "'");
 }
 
 options parse_options(int argc, char** argv) {
@@ -156,12 +153,6 @@ perspective_camera view_of(const options& o, std::size_t w, std::size_t h) {
   return {w, h, o.h_fov * deg, o.v_fov * deg, o.yaw * deg, o.pitch * deg, o.roll * deg};
 }
 
-std::string range_text(const erp_range& r) {
-  char text[64];
-  std::snprintf(text, sizeof text, "[%.2f, %.2f] deg", r.phi_min * 180 / std::numbers::pi, r.phi_max * 180 / std::numbers::pi);
-  return text;
-}
-
 std::string size_text(const io::image& im) {
   return std::to_string(im.width) + "x" + std::to_string(im.height) + "x" + std::to_string(im.channels);
 }
@@ -196,7 +187,7 @@ int run(const options& o) {
     }
     write_image(o.out, out);
     std::printf("c2e: %s cubemap of %zu px faces -> %s ERP %s, %s, %s\n", to_string(o.layout).c_str(), n,
-                size_text(out).c_str(), range_text(o.range).c_str(), mode.c_str(), o.out.c_str());
+                size_text(out).c_str(), cli::range_text(o.range).c_str(), mode.c_str(), o.out.c_str());
     return 0;
   }
 
@@ -225,7 +216,7 @@ int run(const options& o) {
       for (std::size_t i = 0; i < 6; ++i) write_image(paths[i], separate[i]);
     }
     std::printf("e2c: ERP %s %s -> %s cubemap of %zu px faces, %s, %s\n", size_text(in).c_str(),
-                range_text(o.range).c_str(), to_string(o.layout).c_str(), n, mode.c_str(), o.out.c_str());
+                cli::range_text(o.range).c_str(), to_string(o.layout).c_str(), n, mode.c_str(), o.out.c_str());
   } else if (o.op == "e2p") {
     const auto camera = view_of(o, o.width ? o.width : 1024, o.height ? o.height : 1024);
     auto out = make_image(camera.width, camera.height, in.channels);
@@ -244,7 +235,7 @@ int run(const options& o) {
     if (!o.mask.empty()) write_image(o.mask, mask);
     std::printf("p2e: %s view, fov %gx%g deg, yaw %g pitch %g roll %g deg -> ERP %s %s, covers %.2f%%, %s, %s\n",
                 size_text(in).c_str(), o.h_fov, o.v_fov, o.yaw, o.pitch, o.roll, size_text(out).c_str(),
-                range_text(o.range).c_str(), 100.0 * static_cast<double>(seen) / static_cast<double>(mask.pixels.size()),
+                cli::range_text(o.range).c_str(), 100.0 * static_cast<double>(seen) / static_cast<double>(mask.pixels.size()),
                 mode.c_str(), o.out.c_str());
   } else if (o.op == "rotate") {
     constexpr double deg = std::numbers::pi / 180;
@@ -253,13 +244,13 @@ int run(const options& o) {
                              o.range, pool);
     write_image(o.out, out);
     std::printf("rotate: ERP %s %s by yaw %g pitch %g roll %g deg, %s, %s\n", size_text(in).c_str(),
-                range_text(o.range).c_str(), o.yaw, o.pitch, o.roll, mode.c_str(), o.out.c_str());
+                cli::range_text(o.range).c_str(), o.yaw, o.pitch, o.roll, mode.c_str(), o.out.c_str());
   } else {
     auto out = make_image(o.width ? o.width : 2496, o.height ? o.height : 512, in.channels);
     resample_erp<std::uint8_t>(view(in), o.range, view(out), o.out_range, o.mode, pool);
     write_image(o.out, out);
-    std::printf("resample: ERP %s %s -> ERP %s %s, %s, %s\n", size_text(in).c_str(), range_text(o.range).c_str(),
-                size_text(out).c_str(), range_text(o.out_range).c_str(), mode.c_str(), o.out.c_str());
+    std::printf("resample: ERP %s %s -> ERP %s %s, %s, %s\n", size_text(in).c_str(), cli::range_text(o.range).c_str(),
+                size_text(out).c_str(), cli::range_text(o.out_range).c_str(), mode.c_str(), o.out.c_str());
   }
   return 0;
 }

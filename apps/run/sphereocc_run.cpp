@@ -1,11 +1,15 @@
 // sphereocc-run: SphereOcc on one ERP image.
 //
 //   sphereocc-run --weights W.safetensors --image pano.(png|ppm) --out pred.npy
-//                 [--sparse pred_sparse.npy] [--logits logits.npy] [--profile] [--threads N]
+//                 [--range R] [--sparse pred_sparse.npy] [--logits logits.npy] [--profile] [--threads N]
 //
 // The configuration comes from the weights file's "sphereocc_config"
-// metadata; the image must have the network's input size (RGB or RGBA; alpha
-// is dropped). pred.npy holds the dense uint8 labels [X][Y][Z] (0 = empty);
+// metadata. The image (RGB or RGBA; alpha is dropped) is any ERP panorama: of
+// the whole sphere by default, or of the elevation range --range gives
+// (full, spheriverse or MIN,MAX degrees); it is resampled to the network
+// camera (size and range of the configuration), except that an image of
+// exactly the network's size with no --range is taken as it is. The program
+// prints which it did. pred.npy holds the dense uint8 labels [X][Y][Z] (0 = empty);
 // --sparse writes SurroundOcc's (N, 4) int64 [x, y, z, label] rows of the
 // occupied voxels; --logits the float32 (C+1, X, Y, Z) logits of the finest
 // stage. Per-stage times are printed; --profile prints the runtime's
@@ -14,6 +18,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <map>
+#include <optional>
 #include <string>
 
 #include <sphereocc/grid/sparse.hpp>
@@ -21,6 +26,7 @@
 #include <sphereocc/model/sphereocc.hpp>
 
 #include "../cli.hpp"
+#include "../erp_input.hpp"
 
 namespace {
 
@@ -28,7 +34,8 @@ using namespace sphereocc;
 
 constexpr const char* usage_text =
     "usage: sphereocc-run --weights W.safetensors --image pano.(png|ppm) --out pred.npy\n"
-    "                     [--sparse sparse.npy] [--logits logits.npy] [--profile] [--threads N]\n";
+    "                     [--range full|spheriverse|MIN,MAX] [--sparse sparse.npy] [--logits logits.npy]\n"
+    "                     [--profile] [--threads N]\n";
 
 [[noreturn]] void usage(const std::string& problem) { cli::usage_exit("sphereocc-run", usage_text, problem); }
 
@@ -42,7 +49,7 @@ int main(int argc, char** argv) {
     if (a == "--profile") {
       profile = true;
     } else if (a == "--weights" || a == "--image" || a == "--out" || a == "--sparse" || a == "--logits" ||
-               a == "--threads") {
+               a == "--threads" || a == "--range") {
       if (i + 1 >= argc) usage(a + " needs a value");
       args[a] = argv[++i];
     } else {
@@ -58,6 +65,11 @@ int main(int argc, char** argv) {
       if (!n) usage("--threads needs a whole number in [1, 1024], got '" + args["--threads"] + "'");
       threads = static_cast<std::size_t>(*n);
     }
+    std::optional<erp_range> range;
+    if (args.count("--range")) {
+      range = cli::parse_erp_range(args["--range"]);
+      if (!range) usage("--range needs full, spheriverse or MIN,MAX degrees, got '" + args["--range"] + "'");
+    }
     thread_pool pool(threads);
     using clock = std::chrono::steady_clock;
     const auto t0 = clock::now();
@@ -65,7 +77,8 @@ int main(int argc, char** argv) {
     const auto config = model::network::config_of(weights);
     model::network net(config, weights, {}, pool);
     const auto t1 = clock::now();
-    const io::image im = io::read_image(args["--image"]);
+    const auto camera = erp_camera{config.image_width, config.image_height, config.phi_min, config.phi_max};
+    const auto [im, how] = cli::to_network_camera(io::read_image(args["--image"]), range, camera, pool);
     const rt::tensor input = net.preprocess(io::rgb_samples(im, args["--image"]), static_cast<std::int64_t>(im.width),
                                             static_cast<std::int64_t>(im.height), 3);
     const auto result = net.run(input);
@@ -90,6 +103,7 @@ int main(int argc, char** argv) {
     std::printf("sphereocc-run: %s -> %s (%lld x %lld x %lld voxels), %zu threads\n", args["--image"].c_str(),
                 args["--out"].c_str(), static_cast<long long>(out[0]), static_cast<long long>(out[1]),
                 static_cast<long long>(out[2]), threads);
+    std::printf("  image: %s\n", how.c_str());
     std::printf("  weights: %s%s\n", model::network::provenance_of(weights).c_str(),
                 model::network::trained(weights) ? "" : " -- not known to be trained: the labels are no prediction");
     std::printf("  load and plan  %9.1f ms\n", std::chrono::duration<double>(t1 - t0).count() * 1e3);

@@ -1,12 +1,14 @@
 """End-to-end test of sphereocc-run: usage: sphereocc_run_test.py SPHEREOCC_RUN.
 
 The PyTorch reference writes tiny seeded weights, a synthetic panorama (PPM)
-and its own logits and labels; sphereocc-run on the same files must give
+and its own logits and labels; sphereocc-run on the same files (the image at the
+network's size, so used as is) must give
 labels agreeing on >= 99.99% of the voxels (the parity bound of
 tests/model/parity_test.cpp), float32 logits within 1e-4 of the reference's
 largest magnitude, SurroundOcc sparse rows that are exactly the occupied
 voxels of its dense labels, per-stage times, and the untrained-weights
-notice. Bad files exit 1 naming the file; bad usage exits 2. Exits 1 on
+notice. Images of another size are resampled from the range --range gives
+(the whole sphere by default), and it says so. Bad files exit 1 naming the file; bad usage exits 2. Exits 1 on
 failure.
 """
 import os
@@ -36,6 +38,7 @@ def main():
         for stage in ("backbone", "fpn", "lifting.0", "csrr", "ser", "decoder", "forward total"):
             check(stage in r.stdout, f"no time for {stage}: {r.stdout}")
         check("not known to be trained" in r.stdout, "untrained weights not announced")
+        check("used as is: 256x64" in r.stdout, f"an image of the network's size is not said to be used as is: {r.stdout}")
 
         labels, want = np.load(pred), np.load(os.path.join(dump, "labels.npy"))
         check(labels.dtype == np.uint8 and labels.shape == want.shape, f"labels {labels.dtype}{labels.shape}")
@@ -60,7 +63,13 @@ def main():
         small = os.path.join(tmp, "small.ppm")
         with open(small, "wb") as f:
             f.write(b"P6\n8 8\n255\n" + bytes(8 * 8 * 3))
-        run("--weights", weights, "--image", small, "--out", pred, code=1, contains="the network needs 256x64")
+        r = run("--weights", weights, "--image", small, "--out", pred)
+        check("resampled from a 8x8 ERP of [-90.00, 90.00] deg to the network camera 256x64" in r.stdout,
+              f"a full-sphere image is not said to be resampled: {r.stdout}")
+        check(np.load(pred).shape == want.shape, "the resampled image gives no prediction of the grid's shape")
+        r = run("--weights", weights, "--image", small, "--range", "-30,60", "--out", pred)
+        check("of [-30.00, 60.00] deg" in r.stdout, f"--range is not said to be used: {r.stdout}")
+        run("--weights", weights, "--image", small, "--range", "60,-30", "--out", pred, code=2, contains="--range")
         run("--weights", weights, "--image", image, code=2, contains="--out is required")
         run("--weights", weights, "--image", image, "--out", pred, "--threads", "0", code=2, contains="--threads")
         run("--bogus", code=2, contains="unknown argument --bogus")

@@ -21,7 +21,7 @@ namespace {
 constexpr double max_cube_roundtrip_error = 2e-3;
 
 template <class T>
-image_buffer<T> e2c_horizon(const image_buffer<T>& erp, std::size_t n, interpolation mode) {
+image_buffer<T> e2c_horizon(const image_buffer<T>& erp, std::size_t n, image_interpolation mode) {
   image_buffer<T> horizon(6 * n, n, erp.channels);
   erp_to_cube<T>(erp.view(), cube_face_views(horizon.view(), cube_layout::horizon), mode);
   return horizon;
@@ -38,23 +38,23 @@ TEST_CASE("erp_to_cube agrees with the numpy reference", "[spherical_image][cube
   const std::string size = "w=128 h=64 face=32 ";
   SECTION("8-bit RGB bilinear") {
     const auto c = reference<std::uint8_t>("e2c " + size + "c=3 mode=bilinear seed=1");
-    check_agrees(e2c_horizon(c.input, 32, interpolation::bilinear), c);
+    check_agrees(e2c_horizon(c.input, 32, image_interpolation::bilinear), c);
   }
   SECTION("8-bit grey nearest") {
     const auto c = reference<std::uint8_t>("e2c " + size + "c=1 mode=nearest seed=2");
-    check_agrees(e2c_horizon(c.input, 32, interpolation::nearest), c);
+    check_agrees(e2c_horizon(c.input, 32, image_interpolation::nearest), c);
   }
   SECTION("8-bit RGBA bicubic") {
     const auto c = reference<std::uint8_t>("e2c " + size + "c=4 mode=bicubic seed=3");
-    check_agrees(e2c_horizon(c.input, 32, interpolation::bicubic), c);
+    check_agrees(e2c_horizon(c.input, 32, image_interpolation::bicubic), c);
   }
   SECTION("float, 2 channels, bilinear") {
     const auto c = reference<float>("e2c " + size + "c=2 mode=bilinear seed=4");
-    check_agrees(e2c_horizon(c.input, 32, interpolation::bilinear), c);
+    check_agrees(e2c_horizon(c.input, 32, image_interpolation::bilinear), c);
   }
   SECTION("float, 5 channels, bicubic") {
     const auto c = reference<float>("e2c " + size + "c=5 mode=bicubic seed=5");
-    check_agrees(e2c_horizon(c.input, 32, interpolation::bicubic), c);
+    check_agrees(e2c_horizon(c.input, 32, image_interpolation::bicubic), c);
   }
 }
 
@@ -63,19 +63,19 @@ TEST_CASE("cube_to_erp agrees with the numpy reference", "[spherical_image][cube
   SECTION("8-bit RGB bilinear") {
     const auto c = reference<std::uint8_t>(size + "c=3 mode=bilinear seed=6");
     image_buffer<std::uint8_t> out(128, 64, 3);
-    cube_to_erp<std::uint8_t>(const_faces(c.input), out.view(), interpolation::bilinear);
+    cube_to_erp<std::uint8_t>(const_faces(c.input), out.view(), image_interpolation::bilinear);
     check_agrees(out, c);
   }
   SECTION("8-bit RGB nearest") {
     const auto c = reference<std::uint8_t>(size + "c=3 mode=nearest seed=7");
     image_buffer<std::uint8_t> out(128, 64, 3);
-    cube_to_erp<std::uint8_t>(const_faces(c.input), out.view(), interpolation::nearest);
+    cube_to_erp<std::uint8_t>(const_faces(c.input), out.view(), image_interpolation::nearest);
     check_agrees(out, c);
   }
   SECTION("float grey bicubic") {
     const auto c = reference<float>(size + "c=1 mode=bicubic seed=8");
     image_buffer<float> out(128, 64, 1);
-    cube_to_erp<float>(const_faces(c.input), out.view(), interpolation::bicubic);
+    cube_to_erp<float>(const_faces(c.input), out.view(), image_interpolation::bicubic);
     check_agrees(out, c, 0.4);
   }
 }
@@ -85,7 +85,7 @@ TEST_CASE("cube faces look where docs/spherical_images.md says", "[spherical_ima
   // (1, a, −b) turned to the face, written out per face here.
   const std::size_t n = 24;
   const auto rays = sphereocc::test::ray_image(256, 128);
-  const auto horizon = e2c_horizon(rays, n, interpolation::bilinear);
+  const auto horizon = e2c_horizon(rays, n, image_interpolation::bilinear);
   const double pixel = 2 * std::numbers::pi / 256;
   double worst = 0;
   for (std::size_t f = 0; f < 6; ++f)
@@ -100,7 +100,7 @@ TEST_CASE("cube faces look where docs/spherical_images.md says", "[spherical_ima
 
 TEST_CASE("cube layouts: dice holds the horizon's faces in its cross", "[spherical_image][cubemap]") {
   const auto c = reference<std::uint8_t>("e2c w=64 h=32 face=8 c=3 mode=bilinear seed=9");
-  const auto horizon = e2c_horizon(c.input, 8, interpolation::bilinear);
+  const auto horizon = e2c_horizon(c.input, 8, image_interpolation::bilinear);
   image_buffer<std::uint8_t> dice(32, 24, 3);
   erp_to_cube<std::uint8_t>(c.input.view(), cube_face_views(dice.view(), cube_layout::dice));
   const auto faces = cube_face_views(horizon.view(), cube_layout::horizon);
@@ -131,7 +131,7 @@ TEST_CASE("cube layouts: dice holds the horizon's faces in its cross", "[spheric
 
 TEST_CASE("ERP to cube to ERP round trip", "[spherical_image][cubemap]") {
   const auto c = reference<float>("e2c w=128 h=64 face=32 c=3 mode=bilinear seed=10");
-  const auto horizon = e2c_horizon(c.input, 32, interpolation::bilinear);
+  const auto horizon = e2c_horizon(c.input, 32, image_interpolation::bilinear);
   image_buffer<float> back(128, 64, 3);
   cube_to_erp<float>(const_faces(horizon), back.view());
   double worst = 0;

@@ -19,20 +19,20 @@ const std::string view_args = "pw=40 ph=24 hfov=1.6 vfov=1.1 yaw=0.7 pitch=0.3 r
 }  // namespace
 
 TEST_CASE("erp_to_perspective agrees with the numpy reference", "[spherical_image][perspective]") {
-  auto run = [&]<class T>(T, const std::string& args, interpolation mode) {
+  auto run = [&]<class T>(T, const std::string& args, image_interpolation mode) {
     const auto c = reference<T>("e2p w=128 h=64 " + view_args + args);
     image_buffer<T> out(cam.width, cam.height, c.input.channels);
     erp_to_perspective<T>(c.input.view(), out.view(), cam, mode);
     check_agrees(out, c);
   };
-  SECTION("8-bit RGBA bilinear") { run(std::uint8_t{}, "c=4 mode=bilinear seed=11", interpolation::bilinear); }
-  SECTION("8-bit RGB nearest") { run(std::uint8_t{}, "c=3 mode=nearest seed=12", interpolation::nearest); }
-  SECTION("float RGB bicubic") { run(float{}, "c=3 mode=bicubic seed=13", interpolation::bicubic); }
-  SECTION("float grey bilinear") { run(float{}, "c=1 mode=bilinear seed=14", interpolation::bilinear); }
+  SECTION("8-bit RGBA bilinear") { run(std::uint8_t{}, "c=4 mode=bilinear seed=11", image_interpolation::bilinear); }
+  SECTION("8-bit RGB nearest") { run(std::uint8_t{}, "c=3 mode=nearest seed=12", image_interpolation::nearest); }
+  SECTION("float RGB bicubic") { run(float{}, "c=3 mode=bicubic seed=13", image_interpolation::bicubic); }
+  SECTION("float grey bilinear") { run(float{}, "c=1 mode=bilinear seed=14", image_interpolation::bilinear); }
 }
 
 TEST_CASE("perspective_to_erp agrees with the numpy reference, mask included", "[spherical_image][perspective]") {
-  auto run = [&]<class T>(T, const std::string& args, interpolation mode) {
+  auto run = [&]<class T>(T, const std::string& args, image_interpolation mode) {
     const auto c = reference<T>("p2e w=40 h=24 ow=128 oh=64 " + view_args + args);
     image_buffer<T> out(128, 64, c.input.channels);
     std::vector<std::uint8_t> covered(128 * 64);
@@ -47,8 +47,8 @@ TEST_CASE("perspective_to_erp agrees with the numpy reference, mask included", "
     CHECK(differ == 0);
     CHECK(seen > 200);  // the view covers a real part of the sphere
   };
-  SECTION("8-bit RGB bilinear") { run(std::uint8_t{}, "c=3 mode=bilinear seed=15", interpolation::bilinear); }
-  SECTION("float, 2 channels, bicubic") { run(float{}, "c=2 mode=bicubic seed=16", interpolation::bicubic); }
+  SECTION("8-bit RGB bilinear") { run(std::uint8_t{}, "c=3 mode=bilinear seed=15", image_interpolation::bilinear); }
+  SECTION("float, 2 channels, bicubic") { run(float{}, "c=2 mode=bicubic seed=16", image_interpolation::bicubic); }
 }
 
 TEST_CASE("perspective pixels look along R (1, a, -b)", "[spherical_image][perspective]") {
@@ -88,13 +88,13 @@ TEST_CASE("perspective degenerate input", "[spherical_image][perspective]") {
   CHECK_THROWS_AS(erp_to_perspective<float>(erp.view(), out.view(), bad), std::invalid_argument);
   std::vector<std::uint8_t> mask(5);
   CHECK_THROWS_AS(perspective_to_erp<float>(out.view(), v, erp.view(), mask), std::invalid_argument);
-  CHECK_THROWS_AS(erp_to_perspective<float>(erp.view(), out.view(), v, interpolation::bilinear, {1.0, 0.5}),
+  CHECK_THROWS_AS(erp_to_perspective<float>(erp.view(), out.view(), v, image_interpolation::bilinear, {1.0, 0.5}),
                   std::invalid_argument);
   // A view of the whole panorama's bottom, from a camera that stops at
   // −0.815: rows below its range are zeros, rows inside are not.
   erp.pixels.assign(erp.pixels.size(), 1.0f);
   v.pitch = -0.8;
-  erp_to_perspective<float>(erp.view(), out.view(), v, interpolation::bilinear, erp_range::spheriverse());
+  erp_to_perspective<float>(erp.view(), out.view(), v, image_interpolation::bilinear, erp_range::spheriverse());
   CHECK(out.view().pixel(0, 8)[0] == 1.0f);
   CHECK(out.view().pixel(15, 8)[0] == 0.0f);
 }

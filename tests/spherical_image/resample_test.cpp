@@ -19,7 +19,7 @@ const std::string net_out = "out_min=-0.815 out_max=1.5707963267948966 ";
 
 TEST_CASE("resample_erp agrees with the numpy reference", "[spherical_image][resample]") {
   auto run = [&]<class T>(T, const std::string& args, erp_range in_range, erp_range out_range, std::size_t ow,
-                          std::size_t oh, interpolation mode) {
+                          std::size_t oh, image_interpolation mode) {
     const auto c = reference<T>("resample " + args);
     image_buffer<T> out(ow, oh, c.input.channels);
     resample_erp<T>(c.input.view(), in_range, out.view(), out_range, mode);
@@ -28,21 +28,21 @@ TEST_CASE("resample_erp agrees with the numpy reference", "[spherical_image][res
   const auto sphere = erp_range::full_sphere(), net = erp_range::spheriverse();
   SECTION("full sphere to the network camera, area filter, 8-bit RGB") {
     run(std::uint8_t{}, "w=320 h=160 c=3 ow=156 oh=32 mode=bilinear seed=31 " + full + net_out, sphere, net, 156, 32,
-        interpolation::bilinear);
+        image_interpolation::bilinear);
   }
   SECTION("full sphere to the network camera, nearest, float") {
     run(float{}, "w=320 h=160 c=2 ow=156 oh=32 mode=nearest seed=32 " + full + net_out, sphere, net, 156, 32,
-        interpolation::nearest);
+        image_interpolation::nearest);
   }
   SECTION("network camera up to the full sphere, bicubic, float") {
     run(float{},
         "w=64 h=32 c=3 ow=160 oh=96 mode=bicubic seed=33 in_min=-0.815 in_max=1.5707963267948966 "
         "out_min=-1.5707963267948966 out_max=1.5707963267948966",
-        net, sphere, 160, 96, interpolation::bicubic);
+        net, sphere, 160, 96, image_interpolation::bicubic);
   }
   SECTION("downsampling one axis, upsampling the other, 8-bit grey") {
     run(std::uint8_t{}, "w=96 h=48 c=1 ow=40 oh=100 mode=bilinear seed=34 " + full + net_out, sphere, net, 40, 100,
-        interpolation::bilinear);
+        image_interpolation::bilinear);
   }
 }
 

@@ -20,15 +20,15 @@ constexpr double max_rotation_roundtrip_error = 2e-3;
 }  // namespace
 
 TEST_CASE("rotate_erp agrees with the numpy reference", "[spherical_image][rotation]") {
-  auto run = [&]<class T>(T, const std::string& args, interpolation mode) {
+  auto run = [&]<class T>(T, const std::string& args, image_interpolation mode) {
     const auto c = reference<T>("rotate w=128 h=64 yaw=0.9 pitch=-0.5 roll=0.3 " + args);
     image_buffer<T> out(128, 64, c.input.channels);
     rotate_erp<T>(c.input.view(), out.view(), 0.9, -0.5, 0.3, mode);
     check_agrees(out, c);
   };
-  SECTION("8-bit RGB bilinear") { run(std::uint8_t{}, "c=3 mode=bilinear seed=21", interpolation::bilinear); }
-  SECTION("8-bit grey nearest") { run(std::uint8_t{}, "c=1 mode=nearest seed=22", interpolation::nearest); }
-  SECTION("float RGBA bicubic") { run(float{}, "c=4 mode=bicubic seed=23", interpolation::bicubic); }
+  SECTION("8-bit RGB bilinear") { run(std::uint8_t{}, "c=3 mode=bilinear seed=21", image_interpolation::bilinear); }
+  SECTION("8-bit grey nearest") { run(std::uint8_t{}, "c=1 mode=nearest seed=22", image_interpolation::nearest); }
+  SECTION("float RGBA bicubic") { run(float{}, "c=4 mode=bicubic seed=23", image_interpolation::bicubic); }
 }
 
 TEST_CASE("orientation: forward at azimuth yaw, elevation pitch", "[spherical_image][rotation]") {
@@ -48,7 +48,7 @@ TEST_CASE("a yaw of k columns shifts the image k columns toward growing u", "[sp
   image_buffer<std::uint8_t> out(128, 64, 3);
   const int k = 5;
   rotate_erp<std::uint8_t>(c.input.view(), out.view(), 2 * std::numbers::pi * k / 128, 0, 0,
-                           interpolation::nearest);
+                           image_interpolation::nearest);
   std::size_t differ = 0;
   for (std::size_t i = 0; i < 64; ++i)
     for (std::size_t j = 0; j < 128; ++j)

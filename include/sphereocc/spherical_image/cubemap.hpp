@@ -196,7 +196,7 @@ void check_faces(const std::array<image_view<T>, 6>& faces, const char* what) {
 // invalid.
 template <pixel_sample T>
 void erp_to_cube(image_view<const T> in, const std::array<image_view<T>, 6>& faces,
-                 interpolation mode = interpolation::bilinear, erp_range range = erp_range::full_sphere(),
+                 image_interpolation mode = image_interpolation::bilinear, erp_range range = erp_range::full_sphere(),
                  thread_pool& pool = default_pool()) {
   detail::check_view(in, "erp_to_cube");
   detail::check_faces(faces, "erp_to_cube");
@@ -216,7 +216,7 @@ void erp_to_cube(image_view<const T> in, const std::array<image_view<T>, 6>& fac
 // Throws std::invalid_argument as erp_to_cube.
 template <pixel_sample T>
 void cube_to_erp(const std::array<image_view<const T>, 6>& faces, image_view<T> out,
-                 interpolation mode = interpolation::bilinear, erp_range range = erp_range::full_sphere(),
+                 image_interpolation mode = image_interpolation::bilinear, erp_range range = erp_range::full_sphere(),
                  thread_pool& pool = default_pool()) {
   detail::check_faces(faces, "cube_to_erp");
   detail::check_view(out, "cube_to_erp");

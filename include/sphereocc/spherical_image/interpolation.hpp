@@ -29,21 +29,22 @@
 
 namespace sphereocc {
 
-enum class interpolation { nearest, bilinear, bicubic };
+// (sampling/grid_sample.hpp has its own `interpolation` of PyTorch's two modes.)
+enum class image_interpolation { nearest, bilinear, bicubic };
 
-inline std::string to_string(interpolation i) {
+inline std::string to_string(image_interpolation i) {
   switch (i) {
-    case interpolation::nearest: return "nearest";
-    case interpolation::bilinear: return "bilinear";
-    case interpolation::bicubic: return "bicubic";
+    case image_interpolation::nearest: return "nearest";
+    case image_interpolation::bilinear: return "bilinear";
+    case image_interpolation::bicubic: return "bicubic";
   }
   return "interpolation(" + std::to_string(static_cast<int>(i)) + ")";
 }
 
 // Returns: the interpolation named `name` (nearest, bilinear, bicubic).
 // Throws std::invalid_argument for any other name.
-inline interpolation interpolation_from_string(std::string_view name) {
-  for (auto i : {interpolation::nearest, interpolation::bilinear, interpolation::bicubic})
+inline image_interpolation interpolation_from_string(std::string_view name) {
+  for (auto i : {image_interpolation::nearest, image_interpolation::bilinear, image_interpolation::bicubic})
     if (name == to_string(i)) return i;
   throw std::invalid_argument("interpolation: unknown name '" + std::string(name) +
                               "' (nearest, bilinear or bicubic)");
@@ -55,21 +56,21 @@ inline constexpr float bicubic_a = -0.75f;
 namespace detail {
 
 // Taps per axis of an interpolation.
-template <interpolation I>
-inline constexpr int taps_per_axis = I == interpolation::nearest ? 1 : I == interpolation::bilinear ? 2 : 4;
+template <image_interpolation I>
+inline constexpr int taps_per_axis = I == image_interpolation::nearest ? 1 : I == image_interpolation::bilinear ? 2 : 4;
 
 // Writes the weights of the taps of coordinate p on one axis into w.
 // Returns: the index of the first tap.
 // Precondition: p finite with |p| < 2^24.
-template <interpolation I>
+template <image_interpolation I>
 inline std::int64_t axis_weights(float p, float* w) {
-  if constexpr (I == interpolation::nearest) {
+  if constexpr (I == image_interpolation::nearest) {
     w[0] = 1;
     return static_cast<std::int64_t>(std::floor(p + 0.5f));
   } else {
     const float f = std::floor(p);
     const float t = p - f;
-    if constexpr (I == interpolation::bilinear) {
+    if constexpr (I == image_interpolation::bilinear) {
       w[0] = 1 - t;
       w[1] = t;
       return static_cast<std::int64_t>(f);

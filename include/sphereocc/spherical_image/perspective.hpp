@@ -137,7 +137,7 @@ struct planar_source {
 // the view's size and out's differ, or the view or range is invalid.
 template <pixel_sample T>
 void erp_to_perspective(image_view<const T> in, image_view<T> out, const perspective_camera& view,
-                        interpolation mode = interpolation::bilinear, erp_range range = erp_range::full_sphere(),
+                        image_interpolation mode = image_interpolation::bilinear, erp_range range = erp_range::full_sphere(),
                         thread_pool& pool = default_pool()) {
   detail::check_view(in, "erp_to_perspective");
   detail::check_view(out, "erp_to_perspective");
@@ -161,7 +161,7 @@ void erp_to_perspective(image_view<const T> in, image_view<T> out, const perspec
 // neither empty nor of out's pixel count.
 template <pixel_sample T>
 void perspective_to_erp(image_view<const T> in, const perspective_camera& view, image_view<T> out,
-                        std::span<std::uint8_t> covered = {}, interpolation mode = interpolation::bilinear,
+                        std::span<std::uint8_t> covered = {}, image_interpolation mode = image_interpolation::bilinear,
                         erp_range range = erp_range::full_sphere(), thread_pool& pool = default_pool()) {
   detail::check_view(in, "perspective_to_erp");
   detail::check_view(out, "perspective_to_erp");

@@ -43,13 +43,13 @@ struct axis_filter {
 // Returns: the filter of an axis whose output index o has its centre at input
 // coordinate centre0 + o · step (continuous coordinates, input pixel k over
 // [k, k + 1)), for n outputs (see the header).
-inline axis_filter make_axis_filter(double centre0, double step, std::size_t n, interpolation mode) {
+inline axis_filter make_axis_filter(double centre0, double step, std::size_t n, image_interpolation mode) {
   axis_filter f;
   f.first.resize(n);
   f.count.resize(n);
-  const bool area = step > 1 && mode != interpolation::nearest;
-  f.stride = area ? static_cast<int>(std::ceil(step)) + 1 : mode == interpolation::nearest ? 1
-                                                          : mode == interpolation::bilinear ? 2 : 4;
+  const bool area = step > 1 && mode != image_interpolation::nearest;
+  f.stride = area ? static_cast<int>(std::ceil(step)) + 1 : mode == image_interpolation::nearest ? 1
+                                                          : mode == image_interpolation::bilinear ? 2 : 4;
   f.weight.assign(n * static_cast<std::size_t>(f.stride), 0.0f);
   for (std::size_t o = 0; o < n; ++o) {
     const double centre = centre0 + static_cast<double>(o) * step;
@@ -80,7 +80,7 @@ inline axis_filter make_axis_filter(double centre0, double step, std::size_t n, 
 // differ or a range is invalid.
 template <pixel_sample T>
 void resample_erp(image_view<const T> in, erp_range in_range, image_view<T> out, erp_range out_range,
-                  interpolation mode = interpolation::bilinear, thread_pool& pool = default_pool()) {
+                  image_interpolation mode = image_interpolation::bilinear, thread_pool& pool = default_pool()) {
   detail::check_view(in, "resample_erp");
   detail::check_view(out, "resample_erp");
   detail::check_channels(in, out, "resample_erp");

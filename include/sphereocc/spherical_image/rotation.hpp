@@ -64,7 +64,7 @@ inline void check_rotation(const Eigen::Matrix3d& r) {
 // differ, the range is invalid or r is not a rotation.
 template <pixel_sample T>
 void rotate_erp(image_view<const T> in, image_view<T> out, const Eigen::Matrix3d& r,
-                interpolation mode = interpolation::bilinear, erp_range range = erp_range::full_sphere(),
+                image_interpolation mode = image_interpolation::bilinear, erp_range range = erp_range::full_sphere(),
                 thread_pool& pool = default_pool()) {
   detail::check_view(in, "rotate_erp");
   detail::check_view(out, "rotate_erp");
@@ -79,7 +79,7 @@ void rotate_erp(image_view<const T> in, image_view<T> out, const Eigen::Matrix3d
 // The same with r = orientation(yaw, pitch, roll), on full-sphere images.
 template <pixel_sample T>
 void rotate_erp(image_view<const T> in, image_view<T> out, double yaw, double pitch, double roll,
-                interpolation mode = interpolation::bilinear) {
+                image_interpolation mode = image_interpolation::bilinear) {
   rotate_erp(in, out, orientation(yaw, pitch, roll), mode);
 }
 

@@ -196,20 +196,20 @@ inline void dispatch_channels(std::size_t channels, F&& f) {
   }
 }
 
-// Calls f(std::integral_constant<interpolation, I>) with I = mode.
+// Calls f(std::integral_constant<image_interpolation, I>) with I = mode.
 template <class F>
-inline void dispatch_interpolation(interpolation mode, F&& f) {
+inline void dispatch_interpolation(image_interpolation mode, F&& f) {
   switch (mode) {
-    case interpolation::nearest: return f(std::integral_constant<interpolation, interpolation::nearest>{});
-    case interpolation::bilinear: return f(std::integral_constant<interpolation, interpolation::bilinear>{});
-    case interpolation::bicubic: return f(std::integral_constant<interpolation, interpolation::bicubic>{});
+    case image_interpolation::nearest: return f(std::integral_constant<image_interpolation, image_interpolation::nearest>{});
+    case image_interpolation::bilinear: return f(std::integral_constant<image_interpolation, image_interpolation::bilinear>{});
+    case image_interpolation::bicubic: return f(std::integral_constant<image_interpolation, image_interpolation::bicubic>{});
   }
   throw std::invalid_argument("interpolation: unknown mode " + to_string(mode));
 }
 
 // Writes the interpolated sample of `source` at (x, y) on `face` to out.
 // Precondition: x, y finite, |x|, |y| < 2^24; acc holds `channels` floats.
-template <interpolation I, std::size_t C, class Source, class T>
+template <image_interpolation I, std::size_t C, class Source, class T>
 inline void sample_pixel(const Source& source, int face, float x, float y, T* out, std::size_t channels,
                          float* acc) {
   constexpr int k = taps_per_axis<I>;
@@ -242,11 +242,11 @@ inline void sample_pixel(const Source& source, int face, float x, float y, T* ou
 // covered and 0 elsewhere.
 // Precondition: out and the source have the same channel count.
 template <class Rays, class Lookup, class Source, class T>
-void remap(const Rays& rays, const Lookup& lookup, const Source& source, image_view<T> out, interpolation mode,
+void remap(const Rays& rays, const Lookup& lookup, const Source& source, image_view<T> out, image_interpolation mode,
            std::uint8_t* covered, thread_pool& pool) {
   dispatch_interpolation(mode, [&](auto i) {
     dispatch_channels(out.channels, [&](auto c) {
-      constexpr interpolation I = decltype(i)::value;
+      constexpr image_interpolation I = decltype(i)::value;
       constexpr std::size_t C = decltype(c)::value;
       pool.parallel_for(out.height, [&](std::size_t begin, std::size_t end) {
         using B = lane_batch;
