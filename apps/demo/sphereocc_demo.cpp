@@ -4,12 +4,14 @@
 // and the pictures.
 //
 //   sphereocc-demo --weights W.safetensors --out DIR [--seed N] [--category C] [--threads N]
-//   sphereocc-demo --weights W.safetensors --out DIR --image pano.png
+//   sphereocc-demo --weights W.safetensors --out DIR --image pano.png [--range R]
 //                  [--points sweep.bin [--labels sweep.label]] [--threads N]
 //
 // The network's configuration comes from the weights file; the scene is
 // rendered at its input size and camera. Given inputs replace the scene: the
-// image must have the network's size, the points are KITTI float32 records
+// image is any ERP panorama, of the whole sphere or of the range --range gives
+// (full, spheriverse or MIN,MAX degrees), resampled to the network camera
+// unless it has the network's size and no --range is given; the points are KITTI float32 records
 // (x, y, z, intensity) in the camera's frame, the labels SemanticKITTI
 // uint32s holding Spheriverse classes (0 unlabelled, 1..9, 255 ignore).
 // Without labels there is no ground truth and no evaluation.
@@ -44,6 +46,7 @@
 #include <sphereocc/viz.hpp>
 
 #include "../cli.hpp"
+#include "../erp_input.hpp"
 
 namespace {
 
@@ -52,9 +55,10 @@ namespace fs = std::filesystem;
 
 constexpr const char* usage_text =
     "usage: sphereocc-demo --weights W.safetensors --out DIR [--seed N] [--category C] [--threads N]\n"
-    "       sphereocc-demo --weights W.safetensors --out DIR --image pano.(png|ppm)\n"
+    "       sphereocc-demo --weights W.safetensors --out DIR --image pano.(png|ppm) [--range R]\n"
     "                      [--points sweep.bin [--labels sweep.label]] [--threads N]\n"
-    "categories: urban, expressway, functional, structural, rural\n";
+    "categories: urban, expressway, functional, structural, rural\n"
+    "R: full (the default), spheriverse or MIN,MAX degrees, the image's elevation range\n";
 
 [[noreturn]] void usage(const std::string& problem) { cli::usage_exit("sphereocc-demo", usage_text, problem); }
 
@@ -82,7 +86,7 @@ options parse_options(int argc, char** argv) {
       std::exit(0);
     }
     static const char* known[] = {"--weights", "--out", "--seed", "--category", "--image", "--points", "--labels",
-                                  "--threads"};
+                                  "--threads", "--range"};
     if (std::find(std::begin(known), std::end(known), a) == std::end(known)) usage("unknown argument " + a);
     if (i + 1 >= argc) usage(a + " needs a value");
     o.values[a] = argv[++i];
@@ -93,6 +97,9 @@ options parse_options(int argc, char** argv) {
   if (o.has("--labels") && !o.has("--points")) usage("--labels goes with --points");
   if (o.has("--image") && (o.has("--seed") || o.has("--category")))
     usage("--seed and --category choose a synthetic scene; they do not go with --image");
+  if (o.has("--range") && !o.has("--image")) usage("--range goes with --image");
+  if (o.has("--range") && !cli::parse_erp_range(o["--range"]))
+    usage("--range needs full, spheriverse or MIN,MAX degrees, got '" + o["--range"] + "'");
   if (o.has("--seed")) o.seed = parse_unsigned(o["--seed"], "--seed");
   if (o.has("--category")) {
     const auto kind = sim::scene_kind_by_name(o["--category"]);
@@ -148,12 +155,15 @@ inputs simulated(const options& o, const erp_camera& camera, thread_pool& pool, 
   return in;
 }
 
-inputs from_files(const options& o) {
+inputs from_files(const options& o, const erp_camera& camera, thread_pool& pool) {
   inputs in;
-  in.image = io::read_image(o["--image"]);
+  auto [image, how] = cli::to_network_camera(io::read_image(o["--image"]),
+                                             o.has("--range") ? cli::parse_erp_range(o["--range"]) : std::nullopt,
+                                             camera, pool);
+  in.image = std::move(image);
   in.image.pixels = io::rgb_samples(in.image, o["--image"]);
   in.image.channels = 3;
-  in.description = o["--image"];
+  in.description = o["--image"] + " (" + how + ")";
   if (o.has("--points")) {
     in.points = io::read_point_cloud_bin(o["--points"], io::kitti_floats_per_point).values;
     in.description += ", " + std::to_string(in.points.size() / 4) + " points from " + o["--points"];
@@ -201,7 +211,7 @@ int run(const options& o) {
 
   const erp_camera camera{config.image_width, config.image_height, config.phi_min, config.phi_max};
   step.start(o.has("--image") ? "reading the inputs" : "generating a synthetic scene, its ERP image and LiDAR sweep");
-  const inputs in = o.has("--image") ? from_files(o) : simulated(o, camera, pool, out / "scene");
+  const inputs in = o.has("--image") ? from_files(o, camera, pool) : simulated(o, camera, pool, out / "scene");
   step.done(in.description);
 
   step.start("running SphereOcc");

@@ -10,6 +10,8 @@ synthetic scene and checks:
     camera mask;
   - that feeding the scene's files back through --image/--points/--labels
     gives the same prediction and report byte for byte;
+  - that an image of another size is resampled to the network camera, and
+    the demo says so;
   - that bad inputs exit 1 naming the problem and bad usage exits 2.
 Exits 1 on failure.
 """
@@ -112,7 +114,11 @@ def main():
         os.makedirs(bad)
         small = os.path.join(bad, "small.ppm")
         write_ppm(small, 10, 10)
-        run("--weights", weights, "--out", bad, "--image", small, code=1, contains="the network needs 256x64")
+        r = run("--weights", weights, "--out", bad, "--image", small)
+        check("resampled from a 10x10 ERP of [-90.00, 90.00] deg to the network camera 256x64" in r.stdout,
+              f"a full-sphere image is not said to be resampled: {r.stdout}")
+        run("--weights", weights, "--out", bad, "--range", "full", code=2, contains="--range goes with --image")
+        run("--weights", weights, "--out", bad, "--image", small, "--range", "up", code=2, contains="--range needs")
         few = os.path.join(bad, "few.label")
         np.array([1, 2], dtype="<u4").tofile(few)
         image, cloud = os.path.join(scene, "image.png"), os.path.join(scene, "points.bin")
