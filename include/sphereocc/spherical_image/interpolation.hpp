@@ -94,8 +94,9 @@ inline T to_sample(float v) {
     return static_cast<T>(v);
   } else {
     constexpr float top = static_cast<float>(std::numeric_limits<T>::max());
-    // NaN cannot arise from integer samples; the clamp also keeps it in range.
-    return static_cast<T>(std::clamp(v + 0.5f, 0.0f, top));
+    // NaN cannot arise from integer samples. min/max rather than std::clamp:
+    // they compile to branch-free vminss/vmaxss in the per-pixel loop.
+    return static_cast<T>(std::min(std::max(v + 0.5f, 0.0f), top));
   }
 }
 

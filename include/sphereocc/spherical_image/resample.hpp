@@ -31,6 +31,13 @@ namespace sphereocc {
 
 namespace detail {
 
+// line[k] += w · row[k] for k < n (restrict: T may be a char type, which may
+// alias anything, and the loop must still vectorise).
+template <class T>
+inline void accumulate(float* __restrict line, const T* __restrict row, float w, std::size_t n) {
+  for (std::size_t k = 0; k < n; ++k) line[k] += w * static_cast<float>(row[k]);
+}
+
 // The taps of every output index on one axis: output o reads input indices
 // first[o] + t with weights weight[o · stride + t], t < count[o].
 struct axis_filter {
@@ -98,6 +105,14 @@ void resample_erp(image_view<const T> in, erp_range in_range, image_view<T> out,
   const bool pole_top = detail::top_is_pole(in_camera), pole_bottom = detail::bottom_is_pole(in_camera);
   const auto w = static_cast<std::int64_t>(in.width), h = static_cast<std::int64_t>(in.height);
   const std::size_t nc = in.channels;
+  // The horizontal taps' offsets into a line, wrapped once here rather than per pixel.
+  std::vector<std::size_t> column_offset(columns.weight.size());
+  for (std::size_t j = 0; j < out.width; ++j)
+    for (int t = 0; t < columns.count[j]; ++t) {
+      std::int64_t c = (columns.first[j] + t) % w;
+      column_offset[j * static_cast<std::size_t>(columns.stride) + static_cast<std::size_t>(t)] =
+          static_cast<std::size_t>(c < 0 ? c + w : c) * nc;
+    }
 
   detail::dispatch_channels(nc, [&](auto channels) {
     constexpr std::size_t C = decltype(channels)::value;
@@ -121,19 +136,17 @@ void resample_erp(image_view<const T> in, erp_range in_range, image_view<T> out,
           const T* src = in.pixel(static_cast<std::size_t>(r), 0);
           // Output column c reads input column (c + shift) mod W: two runs.
           const auto split = static_cast<std::size_t>(w - shift) * nc;
-          const T* a = src + static_cast<std::size_t>(shift) * nc;
-          for (std::size_t k = 0; k < split; ++k) line[k] += wt * static_cast<float>(a[k]);
-          for (std::size_t k = split; k < line.size(); ++k) line[k] += wt * static_cast<float>(src[k - split]);
+          detail::accumulate(line.data(), src + static_cast<std::size_t>(shift) * nc, wt, split);
+          detail::accumulate(line.data() + split, src, wt, line.size() - split);
         }
         // Horizontal pass, wrapping.
         const std::size_t n = C ? C : nc;
         for (std::size_t j = 0; j < out.width; ++j) {
           for (std::size_t ch = 0; ch < n; ++ch) acc[ch] = 0;
           const float* wj = &columns.weight[j * static_cast<std::size_t>(columns.stride)];
+          const std::size_t* oj = &column_offset[j * static_cast<std::size_t>(columns.stride)];
           for (int t = 0; t < columns.count[j]; ++t) {
-            std::int64_t c = (columns.first[j] + t) % w;
-            if (c < 0) c += w;
-            const float* p = &line[static_cast<std::size_t>(c) * n];
+            const float* p = &line[oj[t]];
             for (std::size_t ch = 0; ch < n; ++ch) acc[ch] += wj[t] * p[ch];
           }
           for (std::size_t ch = 0; ch < n; ++ch) dst[j * n + ch] = detail::to_sample<T>(acc[ch]);

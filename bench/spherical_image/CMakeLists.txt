@@ -1,0 +1,1 @@
+sphereocc_add_benchmark(remap remap_bench.cpp)
