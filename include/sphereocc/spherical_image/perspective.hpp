@@ -110,24 +110,6 @@ struct perspective_lookup {
   };
 };
 
-// Taps of an ordinary image: beyond an edge, the edge pixel.
-template <class T>
-struct planar_source {
-  image_view<const T> image;
-
-  bool inside(int, std::int64_t r0, std::int64_t c0, int k) const {
-    return r0 >= 0 && c0 >= 0 && r0 + k <= static_cast<std::int64_t>(image.height) &&
-           c0 + k <= static_cast<std::int64_t>(image.width);
-  }
-  const T* direct(int, std::int64_t r, std::int64_t c) const {
-    return image.pixel(static_cast<std::size_t>(r), static_cast<std::size_t>(c));
-  }
-  const T* tap(int, std::int64_t r, std::int64_t c) const {
-    return direct(0, std::clamp<std::int64_t>(r, 0, static_cast<std::int64_t>(image.height) - 1),
-                  std::clamp<std::int64_t>(c, 0, static_cast<std::int64_t>(image.width) - 1));
-  }
-};
-
 }  // namespace detail
 
 // Writes to `out` the perspective view `view` of the ERP image `in` of

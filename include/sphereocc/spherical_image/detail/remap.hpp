@@ -140,17 +140,10 @@ struct erp_lookup {
   };
 };
 
-// Taps of an ERP source: columns wrap; rows above a polar top edge continue
-// down the opposite meridian (row −1 − r, column + W/2: exact for even W, half
-// a pixel off for odd W), likewise below a polar bottom edge; rows beyond a
-// non-polar edge repeat the edge row.
+// Taps of an ordinary image: beyond an edge, the edge pixel.
 template <class T>
-struct erp_source {
+struct planar_source {
   image_view<const T> image;
-  bool pole_top = true, pole_bottom = true;
-
-  erp_source(image_view<const T> im, const erp_camera& c)
-      : image(im), pole_top(top_is_pole(c)), pole_bottom(bottom_is_pole(c)) {}
 
   bool inside(int, std::int64_t r0, std::int64_t c0, int k) const {
     return r0 >= 0 && c0 >= 0 && r0 + k <= static_cast<std::int64_t>(image.height) &&
@@ -160,7 +153,24 @@ struct erp_source {
     return image.pixel(static_cast<std::size_t>(r), static_cast<std::size_t>(c));
   }
   const T* tap(int, std::int64_t r, std::int64_t c) const {
-    const auto w = static_cast<std::int64_t>(image.width), h = static_cast<std::int64_t>(image.height);
+    return direct(0, std::clamp<std::int64_t>(r, 0, static_cast<std::int64_t>(image.height) - 1),
+                  std::clamp<std::int64_t>(c, 0, static_cast<std::int64_t>(image.width) - 1));
+  }
+};
+
+// Taps of an ERP source: columns wrap; rows above a polar top edge continue
+// down the opposite meridian (row −1 − r, column + W/2: exact for even W, half
+// a pixel off for odd W), likewise below a polar bottom edge; rows beyond a
+// non-polar edge repeat the edge row.
+template <class T>
+struct erp_source : planar_source<T> {
+  bool pole_top = true, pole_bottom = true;
+
+  erp_source(image_view<const T> im, const erp_camera& c)
+      : planar_source<T>{im}, pole_top(top_is_pole(c)), pole_bottom(bottom_is_pole(c)) {}
+
+  const T* tap(int, std::int64_t r, std::int64_t c) const {
+    const auto w = static_cast<std::int64_t>(this->image.width), h = static_cast<std::int64_t>(this->image.height);
     if (r < 0) {
       if (pole_top) {
         r = -1 - r;
@@ -180,7 +190,7 @@ struct erp_source {
     r = std::clamp<std::int64_t>(r, 0, h - 1);
     c %= w;
     if (c < 0) c += w;
-    return direct(0, r, c);
+    return this->direct(0, r, c);
   }
 };
 
@@ -236,6 +246,57 @@ inline void sample_pixel(const Source& source, int face, float x, float y, T* ou
   for (std::size_t ch = 0; ch < nc; ++ch) out[ch] = to_sample<T>(acc[ch]);
 }
 
+#if SPHEREOCC_HAS_SIMD && (XSIMD_WITH_AVX512F || XSIMD_WITH_AVX2)
+// Returns: lane l holds the 4 bytes at base + offset[l] (unaligned).
+inline xsimd::batch<std::int32_t> gather_words(const std::uint8_t* base, const xsimd::batch<std::int32_t>& offset) {
+#if XSIMD_WITH_AVX512F
+  return _mm512_i32gather_epi32(offset, base, 1);
+#else
+  return _mm256_i32gather_epi32(reinterpret_cast<const int*>(base), offset, 1);
+#endif
+}
+
+// Bilinear samples of an 8-bit image of C ≤ 4 channels for the lane_count
+// pixels at xs, ys, lane by lane as sample_pixel computes them (the same
+// weights, taps and rounding; the sums may differ in the last bit of float).
+// One 4-byte gather per tap reads all of a pixel's channels at once.
+// Returns: false, writing nothing, unless every lane is covered and all its
+// taps and the bytes they read lie inside the image.
+template <std::size_t C>
+inline bool bilinear_lanes(const image_view<const std::uint8_t>& im, const float* xs, const float* ys,
+                           const float* cover, std::uint8_t* out) {
+  using B = lane_batch;
+  using I = xsimd::batch<std::int32_t>;
+  static_assert(I::size == B::size && C >= 1 && C <= 4);
+  const B x = B::load_unaligned(xs), y = B::load_unaligned(ys);
+  const B fx = xsimd::floor(x), fy = xsimd::floor(y);
+  const auto stride = static_cast<std::int32_t>(im.stride());
+  // The last byte a gather may read: the image's last sample.
+  const auto last = static_cast<float>((im.height - 1) * im.stride() + im.width * C);
+  const auto ok = B::load_unaligned(cover) != B(0) && fx >= B(0) && fy >= B(0) &&
+                  fx + B(1) < B(static_cast<float>(im.width)) && fy + B(1) < B(static_cast<float>(im.height)) &&
+                  (fy + B(1)) * B(static_cast<float>(stride)) + (fx + B(1)) * B(float(C)) + B(4.0f) <= B(last);
+  if (!xsimd::all(ok)) return false;
+  const B tx = x - fx, ty = y - fy, one(1);
+  const B w[4] = {(one - ty) * (one - tx), (one - ty) * tx, ty * (one - tx), ty * tx};
+  const I base = xsimd::to_int(fy) * I(stride) + xsimd::to_int(fx) * I(static_cast<std::int32_t>(C));
+  const std::int32_t delta[4] = {0, static_cast<std::int32_t>(C), stride, stride + static_cast<std::int32_t>(C)};
+  B acc[C];
+  for (std::size_t ch = 0; ch < C; ++ch) acc[ch] = B(0);
+  for (int t = 0; t < 4; ++t) {
+    const I word = gather_words(im.data, base + I(delta[t]));
+    for (std::size_t ch = 0; ch < C; ++ch)
+      acc[ch] = xsimd::fma(w[t], xsimd::to_float((word >> static_cast<int>(8 * ch)) & I(0xFF)), acc[ch]);
+  }
+  alignas(64) std::int32_t lanes[C][lane_count];
+  for (std::size_t ch = 0; ch < C; ++ch)
+    xsimd::to_int(xsimd::min(xsimd::max(acc[ch] + B(0.5f), B(0)), B(255))).store_aligned(lanes[ch]);
+  for (std::size_t l = 0; l < lane_count; ++l)
+    for (std::size_t ch = 0; ch < C; ++ch) out[l * C + ch] = static_cast<std::uint8_t>(lanes[ch][l]);
+  return true;
+}
+#endif
+
 // For every pixel of `out`: the sample of `source` where `lookup` puts the ray
 // `rays` gives its centre, or zeros where the source does not cover it.
 // covered, when not null, receives out.width · out.height bytes, 1 where
@@ -265,7 +326,24 @@ void remap(const Rays& rays, const Lookup& lookup, const Source& source, image_v
             store_lanes(p.covered, &cover[j]);
           }
           T* o = out.pixel(row, 0);
-          for (std::size_t j = 0; j < out.width; ++j) {
+          std::size_t j = 0;
+#if SPHEREOCC_HAS_SIMD && (XSIMD_WITH_AVX512F || XSIMD_WITH_AVX2)
+          // 8-bit bilinear from one image (not a cubemap): lanes at a time
+          // where they allow it, the scalar loop for the others.
+          if constexpr (I == image_interpolation::bilinear && std::is_same_v<T, std::uint8_t> && C != 0 &&
+                        requires { source.image; }) {
+            for (; j + lane_count <= out.width; j += lane_count)
+              if (!bilinear_lanes<C>(source.image, &xs[j], &ys[j], &cover[j], o + j * C))
+                for (std::size_t l = j; l < j + lane_count; ++l) {
+                  T* px = o + l * C;
+                  if (cover[l] != 0)
+                    sample_pixel<I, C>(source, 0, xs[l], ys[l], px, C, acc.data());
+                  else
+                    std::fill(px, px + C, T(0));
+                }
+          }
+#endif
+          for (; j < out.width; ++j) {
             T* px = o + j * out.channels;
             if (cover[j] != 0)
               sample_pixel<I, C>(source, static_cast<int>(faces[j]), xs[j], ys[j], px, out.channels, acc.data());
