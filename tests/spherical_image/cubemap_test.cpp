@@ -95,7 +95,7 @@ TEST_CASE("cube faces look where docs/spherical_images.md says", "[spherical_ima
         const Eigen::Vector3d e[] = {{1, a, -b}, {-a, 1, -b}, {-1, -a, -b}, {a, -1, -b}, {b, a, 1}, {-b, a, -1}};
         worst = std::max(worst, sphereocc::test::ray_angle(horizon, i, f * n + j, e[f].normalized()));
       }
-  CHECK(worst <= 0.05 * pixel);
+  CHECK(worst <= sphereocc::test::max_ray_error_px * pixel);
 }
 
 TEST_CASE("cube layouts: dice holds the horizon's faces in its cross", "[spherical_image][cubemap]") {

@@ -70,7 +70,7 @@ TEST_CASE("perspective pixels look along R (1, a, -b)", "[spherical_image][persp
       const double b = (2 * (i + 0.5) / cam.height - 1) * std::tan(cam.v_fov / 2);
       worst = std::max(worst, sphereocc::test::ray_angle(out, i, j, (r * Eigen::Vector3d(1, a, -b)).normalized()));
     }
-  CHECK(worst <= 0.05 * 2 * std::numbers::pi / 512);
+  CHECK(worst <= sphereocc::test::max_ray_error_px * 2 * std::numbers::pi / 512);
 }
 
 TEST_CASE("perspective degenerate input", "[spherical_image][perspective]") {

@@ -16,7 +16,7 @@ using sphereocc::test::reference;
 namespace {
 // Worst |ERP − rotate(rotate(ERP, R), Rᵀ)| on the reference's smooth float
 // image at 128 × 64, bilinear both ways.
-constexpr double max_rotation_roundtrip_error = 2e-3;
+constexpr double max_rotation_roundtrip_error = 1e-3;
 }  // namespace
 
 TEST_CASE("rotate_erp agrees with the numpy reference", "[spherical_image][rotation]") {
@@ -69,7 +69,7 @@ TEST_CASE("rotated pixels read the input along Rᵀ d", "[spherical_image][rotat
       const auto d = erp_to_ray(camera, j + 0.5, i + 0.5);
       worst = std::max(worst, sphereocc::test::ray_angle(out, i, j, r.transpose() * Eigen::Vector3d(d.x, d.y, d.z)));
     }
-  CHECK(worst <= 0.05 * 2 * std::numbers::pi / 256);
+  CHECK(worst <= sphereocc::test::max_ray_error_px * 2 * std::numbers::pi / 256);
 }
 
 TEST_CASE("rotate then rotate back", "[spherical_image][rotation]") {

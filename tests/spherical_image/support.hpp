@@ -21,6 +21,11 @@ namespace sphereocc::test {
 template <class T>
 inline constexpr double oracle_tolerance = std::is_same_v<T, std::uint8_t> ? 1.0 : 1e-5;
 
+// Worst angle between a sampled ray and the ray the conventions give, in
+// source pixels: bilinear interpolation of unit rays errs by about Δ² / 8,
+// 0.003 px at 256 columns; measured 0.016 px with float coordinates.
+inline constexpr double max_ray_error_px = 0.02;
+
 template <class T>
 struct oracle_case {
   image_buffer<T> input, expected;

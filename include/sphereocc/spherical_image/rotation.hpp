@@ -42,11 +42,6 @@ inline Eigen::Matrix3d orientation(double yaw, double pitch, double roll) {
       .toRotationMatrix();
 }
 
-// Worst angle between a rotated pixel's ray and R · (its source ray), in
-// radians: the float arithmetic of the coordinate stage (measured in
-// tests/spherical_image/rotation_test.cpp).
-inline constexpr double max_ray_error_rad = 2e-6;
-
 namespace detail {
 // Throws std::invalid_argument unless r is a rotation within 1e-6.
 inline void check_rotation(const Eigen::Matrix3d& r) {
