@@ -5,8 +5,8 @@
 // pitch. Its image keeps the ERP image's handedness, so a view looks as the
 // same region of the ERP image does (as in py360convert): columns grow toward
 // the view's +y axis (growing θ, like ERP columns), rows toward its −z axis
-// (down). Roll turns the view's columns' direction toward its up axis, so the
-// content turns clockwise in the view image.
+// (down). Roll turns the view about its forward axis, its +y axis (the way
+// columns grow) toward its up axis.
 // Pixel (row i, column j) has its centre at (j + 0.5, i + 0.5) and the ray,
 // in the view's frame,
 //   (1, a, −b),  a = (2 (j + 0.5) / w − 1) · tan(h_fov / 2),
