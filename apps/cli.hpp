@@ -47,15 +47,16 @@ inline std::optional<double> parse_finite(const std::string& text) {
 inline unsigned long long unsigned_argument(const char* program, const char* usage_text, const std::string& what,
                                             const std::string& text, unsigned long long lo, unsigned long long hi) {
   if (const auto v = parse_unsigned(text, lo, hi)) return *v;
-  usage_exit(program, usage_text,
-             what + " needs a whole number in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got '" + text +
-                 "'");
+  usage_exit(
+      program, usage_text,
+      what + " needs a whole number in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got '" + text + "'");
 }
 
 // Returns: a --threads value, in [1, thread_pool::max_threads] (or exits as
 // unsigned_argument does).
 inline std::size_t threads_argument(const char* program, const char* usage_text, const std::string& text) {
-  return static_cast<std::size_t>(unsigned_argument(program, usage_text, "--threads", text, 1, thread_pool::max_threads));
+  return static_cast<std::size_t>(
+      unsigned_argument(program, usage_text, "--threads", text, 1, thread_pool::max_threads));
 }
 
 }  // namespace sphereocc::cli

@@ -51,8 +51,8 @@ inline network_image to_network_camera(io::image im, std::optional<erp_range> gi
   const auto w = static_cast<std::size_t>(net.width), h = static_cast<std::size_t>(net.height);
   const std::string size = std::to_string(im.width) + "x" + std::to_string(im.height);
   if (!given && im.width == w && im.height == h)
-    return {std::move(im), "used as is: " + size + ", the network camera's size, taken as its range " +
-                               range_text(target)};
+    return {std::move(im),
+            "used as is: " + size + ", the network camera's size, taken as its range " + range_text(target)};
   const erp_range from = given.value_or(erp_range::full_sphere());
   io::image out{w, h, im.channels, std::vector<std::uint8_t>(w * h * im.channels)};
   resample_erp<std::uint8_t>(view(std::as_const(im)), from, view(out), target, image_interpolation::bilinear, pool);

@@ -25,7 +25,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   }
   io::detail::check_image("input", im);  // throws, escaping as a finding, if the invariant breaks
   const auto again = io::parse_png(io::encode_png(im), "round trip", limits);
-  if (again.width != im.width || again.height != im.height || again.channels != im.channels || again.pixels != im.pixels) {
+  if (again.width != im.width || again.height != im.height || again.channels != im.channels ||
+      again.pixels != im.pixels) {
     __builtin_trap();
   }
   return 0;

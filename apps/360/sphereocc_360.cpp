@@ -143,7 +143,8 @@ std::array<std::filesystem::path, 6> face_files(const std::string& path, cube_la
   std::array<std::filesystem::path, 6> files;
   for (auto f : cube_faces) {
     const auto i = static_cast<std::size_t>(f);
-    files[i] = with_suffix(path, layout == cube_layout::list ? "_" + std::to_string(i) : std::string("_") + face_letter(f));
+    files[i] =
+        with_suffix(path, layout == cube_layout::list ? "_" + std::to_string(i) : std::string("_") + face_letter(f));
   }
   return files;
 }
@@ -235,8 +236,9 @@ int run(const options& o) {
     if (!o.mask.empty()) write_image(o.mask, mask);
     std::printf("p2e: %s view, fov %gx%g deg, yaw %g pitch %g roll %g deg -> ERP %s %s, covers %.2f%%, %s, %s\n",
                 size_text(in).c_str(), o.h_fov, o.v_fov, o.yaw, o.pitch, o.roll, size_text(out).c_str(),
-                cli::range_text(o.range).c_str(), 100.0 * static_cast<double>(seen) / static_cast<double>(mask.pixels.size()),
-                mode.c_str(), o.out.c_str());
+                cli::range_text(o.range).c_str(),
+                100.0 * static_cast<double>(seen) / static_cast<double>(mask.pixels.size()), mode.c_str(),
+                o.out.c_str());
   } else if (o.op == "rotate") {
     constexpr double deg = std::numbers::pi / 180;
     auto out = make_image(in.width, in.height, in.channels);

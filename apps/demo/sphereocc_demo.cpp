@@ -88,8 +88,8 @@ options parse_options(int argc, char** argv) {
       std::fputs(usage_text, stdout);
       std::exit(0);
     }
-    static const char* known[] = {"--weights", "--out", "--seed", "--category", "--image", "--points", "--labels",
-                                  "--threads", "--config", "--range"};
+    static const char* known[] = {"--weights", "--out",    "--seed",    "--category", "--image",
+                                  "--points",  "--labels", "--threads", "--config",   "--range"};
     if (std::find(std::begin(known), std::end(known), a) == std::end(known)) usage("unknown argument " + a);
     if (i + 1 >= argc) usage(a + " needs a value");
     o.values[a] = argv[++i];
@@ -136,8 +136,8 @@ class progress {
 // The demo's inputs, from the simulator or from files.
 struct inputs {
   io::image image;
-  std::vector<float> points;          // 4 floats per point
-  std::vector<std::uint8_t> labels;   // one per point, or empty
+  std::vector<float> points;         // 4 floats per point
+  std::vector<std::uint8_t> labels;  // one per point, or empty
   std::string description;
 };
 
@@ -157,9 +157,8 @@ inputs simulated(const options& o, const erp_camera& camera, thread_pool& pool, 
 
 inputs from_files(const options& o, const erp_camera& camera, thread_pool& pool) {
   inputs in;
-  auto [image, how] = cli::to_network_camera(io::read_image(o["--image"]),
-                                             o.has("--range") ? cli::parse_erp_range(o["--range"]) : std::nullopt,
-                                             camera, pool);
+  auto [image, how] = cli::to_network_camera(
+      io::read_image(o["--image"]), o.has("--range") ? cli::parse_erp_range(o["--range"]) : std::nullopt, camera, pool);
   in.image = std::move(image);
   in.image.pixels = io::rgb_samples(in.image, o["--image"]);
   in.image.channels = 3;
@@ -197,17 +196,19 @@ int run(const options& o) {
 
   step.start("loading SphereOcc from " + o["--weights"]);
   rt::weight_store weights(o["--weights"]);
-  const model::config config = o.has("--config") ? model::config::load(o["--config"]) : model::network::config_of(weights);
+  const model::config config =
+      o.has("--config") ? model::config::load(o["--config"]) : model::network::config_of(weights);
   model::network net(config, weights, {.keep_gates = config.csrr}, pool);
   const bool trained = model::network::trained(weights);
   const auto grid = output_grid(config);
   step.done(config.backbone_name() + ", input " + std::to_string(config.image_width) + "x" +
             std::to_string(config.image_height) + ", output " + std::to_string(grid.extent(0)) + "x" +
-            std::to_string(grid.extent(1)) + "x" + std::to_string(grid.extent(2)) + "; weights: " +
-            model::network::provenance_of(weights));
+            std::to_string(grid.extent(1)) + "x" + std::to_string(grid.extent(2)) +
+            "; weights: " + model::network::provenance_of(weights));
   if (!trained)
-    std::printf("      NOTE: these weights are not known to be trained. What follows shows the pipeline working;\n"
-                "      the prediction and its metrics say nothing about SphereOcc's accuracy.\n");
+    std::printf(
+        "      NOTE: these weights are not known to be trained. What follows shows the pipeline working;\n"
+        "      the prediction and its metrics say nothing about SphereOcc's accuracy.\n");
 
   const erp_camera camera{config.image_width, config.image_height, config.phi_min, config.phi_max};
   step.start(o.has("--image") ? "reading the inputs" : "generating a synthetic scene, its ERP image and LiDAR sweep");
@@ -230,7 +231,8 @@ int run(const options& o) {
   if (in.labels.empty()) {
     step.done("no labelled points: no ground truth, no evaluation");
   } else {
-    gt = voxelize(grid, std::span<const float>(in.points), 4, std::span<const std::uint8_t>(in.labels), {}, pool).labels;
+    gt =
+        voxelize(grid, std::span<const float>(in.points), 4, std::span<const std::uint8_t>(in.labels), {}, pool).labels;
     occupancy_accumulator surroundocc(surroundocc_protocol(), grid);
     surroundocc.add({gt, result.labels});
     std::vector<std::uint8_t> gt3(gt.size()), pred3(gt.size());
@@ -274,8 +276,9 @@ int run(const options& o) {
   step.done("in " + out.string() + "/");
   for (const auto& w : written) std::printf("        %s\n", w.c_str());
   if (!trained)
-    std::printf("\nThe weights were untrained: the prediction above is a randomly initialised network's output.\n"
-                "Convert a trained checkpoint with tools/reference/sphereocc_ref/convert.py for real predictions.\n");
+    std::printf(
+        "\nThe weights were untrained: the prediction above is a randomly initialised network's output.\n"
+        "Convert a trained checkpoint with tools/reference/sphereocc_ref/convert.py for real predictions.\n");
   return 0;
 }
 

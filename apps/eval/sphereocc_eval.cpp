@@ -41,10 +41,11 @@
 // origins come from the ego poses of its scene in POSES.json
 // (io/ego_poses.hpp), which must have every ground-truth frame's key; masks
 // are not used.
+#include <unistd.h>
 #include <algorithm>
-#include <climits>
 #include <atomic>
 #include <chrono>
+#include <climits>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -55,7 +56,6 @@
 #include <optional>
 #include <sstream>
 #include <string>
-#include <unistd.h>
 #include <vector>
 
 #include <sphereocc/core/thread_pool.hpp>
@@ -64,12 +64,12 @@
 #include <sphereocc/io/npy.hpp>
 #include <sphereocc/io/npz.hpp>
 #include <sphereocc/io/occ3d.hpp>
+#include <sphereocc/metrics/detection_json.hpp>
 #include <sphereocc/metrics/rayiou_report.hpp>
 #include <sphereocc/metrics/rayiou_serialize.hpp>
-#include <sphereocc/metrics/temporal_origins.hpp>
-#include <sphereocc/metrics/detection_json.hpp>
 #include <sphereocc/metrics/report.hpp>
 #include <sphereocc/metrics/serialize.hpp>
+#include <sphereocc/metrics/temporal_origins.hpp>
 
 #include "../cli.hpp"
 
@@ -180,13 +180,14 @@ std::map<std::string, fs::path> frames_in(const std::string& dir, role r) {
   for (const auto& entry : fs::recursive_directory_iterator(dir, fs::directory_options::skip_permission_denied)) {
     if (!entry.is_regular_file()) continue;
     const fs::path& p = entry.path();
-    const bool wanted = r == role::occ3d_gt      ? p.filename() == "labels.npz"
+    const bool wanted = r == role::occ3d_gt     ? p.filename() == "labels.npz"
                         : r == role::prediction ? p.extension() == ".npy" || p.extension() == ".npz"
                                                 : p.extension() == ".npy";
     if (!wanted) continue;
     const auto [at, inserted] = out.emplace(key_of(p), p);
     if (!inserted)
-      throw std::runtime_error(p.string() + ": frame key '" + at->first + "' is also the key of " + at->second.string());
+      throw std::runtime_error(p.string() + ": frame key '" + at->first + "' is also the key of " +
+                               at->second.string());
   }
   return out;
 }
@@ -214,9 +215,9 @@ std::vector<std::uint8_t> labels_of(const io::npy_array& a, const voxel_grid<>& 
                              " are not supported");
   }
   if (s != std::vector<std::int64_t>{grid.extent(0), grid.extent(1), grid.extent(2)})
-    throw std::runtime_error(file + ": shape " + io::shape_string(s) + " is neither (N, 4) sparse rows nor the grid's (" +
-                             std::to_string(grid.extent(0)) + ", " + std::to_string(grid.extent(1)) + ", " +
-                             std::to_string(grid.extent(2)) + ")");
+    throw std::runtime_error(file + ": shape " + io::shape_string(s) +
+                             " is neither (N, 4) sparse rows nor the grid's (" + std::to_string(grid.extent(0)) + ", " +
+                             std::to_string(grid.extent(1)) + ", " + std::to_string(grid.extent(2)) + ")");
   auto narrowed = [&](auto values) {
     std::vector<std::uint8_t> out(values.size());
     for (std::size_t v = 0; v < values.size(); ++v) {
@@ -284,8 +285,7 @@ std::map<std::string, int> read_scenes(const std::string& path) {
     scene.erase(scene.find_last_not_of(" \t\r") + 1);
     const auto id = cli::parse_unsigned(scene, 1, num_scenes);
     const std::optional<int> found = id ? std::optional<int>(static_cast<int>(*id)) : scene_by_name(scene);
-    if (!found)
-      throw std::runtime_error(where() + "'" + scene + "' is not a scene id 1..13 or name");
+    if (!found) throw std::runtime_error(where() + "'" + scene + "' is not a scene id 1..13 or name");
     out[line.substr(first, gap - first)] = *found;
   }
   return out;
@@ -354,7 +354,7 @@ int evaluate_detection(const options& o) {
 // by key, each with its prediction (every one needs one).
 struct matched_frames {
   std::vector<std::pair<std::string, fs::path>> frames;  // key, ground truth
-  std::map<std::string, fs::path> pred;                   // key → prediction
+  std::map<std::string, fs::path> pred;                  // key → prediction
 };
 
 matched_frames shard_frames(const options& o, bool occ3d) {
@@ -375,7 +375,8 @@ matched_frames shard_frames(const options& o, bool occ3d) {
   if (extra > 0) std::fprintf(stderr, "sphereocc-eval: %zu predictions have no ground truth and are skipped\n", extra);
 
   // This shard's contiguous slice of the frames sorted by key.
-  const std::size_t n = all.size(), k = static_cast<std::size_t>(o.shard - 1), shards = static_cast<std::size_t>(o.shards);
+  const std::size_t n = all.size(), k = static_cast<std::size_t>(o.shard - 1),
+                    shards = static_cast<std::size_t>(o.shards);
   return {{all.begin() + static_cast<std::ptrdiff_t>(n * k / shards),
            all.begin() + static_cast<std::ptrdiff_t>(n * (k + 1) / shards)},
           pred};
@@ -485,8 +486,7 @@ std::string report_format(const std::string& path) {
       throw found{};
     });
   } catch (const found&) {
-  } catch (const sphereocc::detail::json_error&) {
-  }
+  } catch (const sphereocc::detail::json_error&) {}
   return format;
 }
 

@@ -75,7 +75,8 @@ int main(int argc, char** argv) {
     using clock = std::chrono::steady_clock;
     const auto t0 = clock::now();
     rt::weight_store weights(args["--weights"]);
-    const auto config = args.count("--config") ? model::config::load(args["--config"]) : model::network::config_of(weights);
+    const auto config =
+        args.count("--config") ? model::config::load(args["--config"]) : model::network::config_of(weights);
     model::network net(config, weights, {}, pool);
     const auto t1 = clock::now();
     const auto camera = erp_camera{config.image_width, config.image_height, config.phi_min, config.phi_max};
@@ -89,8 +90,9 @@ int main(int argc, char** argv) {
     const std::int64_t shape[] = {out[0], out[1], out[2]};
     io::write_npy<std::uint8_t>(args["--out"], shape, result.labels);
     if (args.count("--sparse")) {
-      const voxel_grid<> grid(out, grid_range{{config.point_cloud_range[0], config.point_cloud_range[1], config.point_cloud_range[2]},
-                                              {config.point_cloud_range[3], config.point_cloud_range[4], config.point_cloud_range[5]}});
+      const voxel_grid<> grid(
+          out, grid_range{{config.point_cloud_range[0], config.point_cloud_range[1], config.point_cloud_range[2]},
+                          {config.point_cloud_range[3], config.point_cloud_range[4], config.point_cloud_range[5]}});
       const auto rows = dense_to_sparse(grid, std::span<const std::uint8_t>(result.labels));
       const std::int64_t sparse_shape[] = {static_cast<std::int64_t>(rows.size() / 4), 4};
       io::write_npy<std::int64_t>(args["--sparse"], sparse_shape, rows);

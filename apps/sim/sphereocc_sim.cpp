@@ -118,8 +118,7 @@ int main(int argc, char** argv) {
     using clock = std::chrono::steady_clock;
     const auto start = clock::now();
     const auto say = [&](const char* what) {
-      if (!o.quiet)
-        std::printf("%-44s %7.2f s\n", what, std::chrono::duration<double>(clock::now() - start).count());
+      if (!o.quiet) std::printf("%-44s %7.2f s\n", what, std::chrono::duration<double>(clock::now() - start).count());
       std::fflush(stdout);
     };
     const sim::frame f = sim::simulate_frame(o.frame, pool);
@@ -127,10 +126,11 @@ int main(int argc, char** argv) {
     sim::write_frame(o.out, f, o.frame);
     say("wrote the files");
     if (!o.quiet) {
-      std::printf("scene: %zu primitives; image %lld x %lld; %zu points of %zu rays (%zu misses); %zu occupied voxels\n",
-                  f.scene.primitives.size(), static_cast<long long>(o.frame.camera.width),
-                  static_cast<long long>(o.frame.camera.height), f.sweep.size(), f.sweep.total_rays, f.sweep.misses,
-                  f.gt_rows.size() / 4);
+      std::printf(
+          "scene: %zu primitives; image %lld x %lld; %zu points of %zu rays (%zu misses); %zu occupied voxels\n",
+          f.scene.primitives.size(), static_cast<long long>(o.frame.camera.width),
+          static_cast<long long>(o.frame.camera.height), f.sweep.size(), f.sweep.total_rays, f.sweep.misses,
+          f.gt_rows.size() / 4);
       std::printf("files in %s: image.png classes.png points.bin points.label gt.npy scene.json\n", o.out.c_str());
     }
     return 0;

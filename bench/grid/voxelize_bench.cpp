@@ -39,8 +39,9 @@ void register_sweep(const std::string& dir) {
 int main(int argc, char** argv) {
   const char* dir = std::getenv("SPHEREOCC_BENCH_DATA");
   if (!dir) {
-    std::fprintf(stderr, "set SPHEREOCC_BENCH_DATA to a directory written by bench/peers/grid_voxelize.py --write "
-                         "(bench/grid/run.sh does both)\n");
+    std::fprintf(stderr,
+                 "set SPHEREOCC_BENCH_DATA to a directory written by bench/peers/grid_voxelize.py --write "
+                 "(bench/grid/run.sh does both)\n");
     return 2;
   }
   register_sweep(dir);

@@ -34,8 +34,9 @@ void register_case(const std::string& dir, const std::string& protocol, const st
 int main(int argc, char** argv) {
   const char* dir = std::getenv("SPHEREOCC_BENCH_DATA");
   if (!dir) {
-    std::fprintf(stderr, "set SPHEREOCC_BENCH_DATA to a directory written by bench/peers/metrics_bincount.py --write "
-                         "(bench/metrics/run.sh does both)\n");
+    std::fprintf(stderr,
+                 "set SPHEREOCC_BENCH_DATA to a directory written by bench/peers/metrics_bincount.py --write "
+                 "(bench/metrics/run.sh does both)\n");
     return 2;
   }
   for (const char* protocol : {"surroundocc", "occ3d"})

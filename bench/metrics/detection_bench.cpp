@@ -78,8 +78,9 @@ void register_all(const std::string& dir) {
 int main(int argc, char** argv) {
   const char* dir = std::getenv("SPHEREOCC_BENCH_DATA");
   if (!dir) {
-    std::fprintf(stderr, "set SPHEREOCC_BENCH_DATA to a directory written by bench/peers/metrics_detection.py --write "
-                         "(bench/metrics/detection_run.sh does both)\n");
+    std::fprintf(stderr,
+                 "set SPHEREOCC_BENCH_DATA to a directory written by bench/peers/metrics_detection.py --write "
+                 "(bench/metrics/detection_run.sh does both)\n");
     return 2;
   }
   register_all(dir);

@@ -22,14 +22,18 @@ void register_frame(const std::string& dir) {
   const auto v = o.values<double>();
   for (std::size_t i = 0; i + 2 < v.size(); i += 3) origins->push_back({v[i], v[i + 1], v[i + 2]});
   for (const int threads : {1, 2}) {
-    benchmark::RegisterBenchmark(("BM_rayiou_frame/" + std::to_string(threads)).c_str(), [=](benchmark::State& state) {
-      rayiou_accumulator acc(occ3d_protocol(), voxel_grid<>(occ3d_grid()));
-      thread_pool pool(static_cast<std::size_t>(threads));
-      const rayiou_frame frame{gt->values<std::uint8_t>(), pred->values<std::uint8_t>(), *origins};
-      for (auto _ : state) acc.add(frame, &pool);
-      benchmark::DoNotOptimize(acc.counts().tp[0].data());
-      state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(origins->size() * lidar_ray_count));
-    })->Unit(benchmark::kMillisecond)->UseRealTime();
+    benchmark::RegisterBenchmark(
+        ("BM_rayiou_frame/" + std::to_string(threads)).c_str(),
+        [=](benchmark::State& state) {
+          rayiou_accumulator acc(occ3d_protocol(), voxel_grid<>(occ3d_grid()));
+          thread_pool pool(static_cast<std::size_t>(threads));
+          const rayiou_frame frame{gt->values<std::uint8_t>(), pred->values<std::uint8_t>(), *origins};
+          for (auto _ : state) acc.add(frame, &pool);
+          benchmark::DoNotOptimize(acc.counts().tp[0].data());
+          state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(origins->size() * lidar_ray_count));
+        })
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime();
   }
 }
 }  // namespace
@@ -37,8 +41,9 @@ void register_frame(const std::string& dir) {
 int main(int argc, char** argv) {
   const char* dir = std::getenv("SPHEREOCC_BENCH_DATA");
   if (!dir) {
-    std::fprintf(stderr, "set SPHEREOCC_BENCH_DATA to a directory written by bench/peers/metrics_rayiou.py --write "
-                         "(bench/metrics/rayiou_run.sh does both)\n");
+    std::fprintf(stderr,
+                 "set SPHEREOCC_BENCH_DATA to a directory written by bench/peers/metrics_rayiou.py --write "
+                 "(bench/metrics/rayiou_run.sh does both)\n");
     return 2;
   }
   register_frame(dir);

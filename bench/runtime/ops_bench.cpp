@@ -37,8 +37,10 @@ void run(benchmark::State& state, one_op& op) {
   for (auto _ : state) benchmark::DoNotOptimize(e.run(in));
   std::int64_t flops = 0, bytes = 0;
   for (const auto& p : e.profile()) flops += p.flops, bytes += p.bytes;
-  state.counters["GFLOPS"] = benchmark::Counter(static_cast<double>(flops) * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
-  state.counters["GBps"] = benchmark::Counter(static_cast<double>(bytes) * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["GFLOPS"] =
+      benchmark::Counter(static_cast<double>(flops) * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["GBps"] =
+      benchmark::Counter(static_cast<double>(bytes) * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
   state.counters["threads"] = static_cast<double>(state.range(0));
 }
 
@@ -82,8 +84,8 @@ void BM_layer_norm(benchmark::State& state, std::int64_t rows, std::int64_t c) {
   one_op op;
   op.x = random_tensor({rows, c}, 1);
   const node_id x = op.g.input("x", dtype::f32, op.x.shape());
-  op.g.output(op.g.layer_norm(x, op.g.constant(random_tensor({c}, 2)), op.g.constant(random_tensor({c}, 3)), 1e-5f, "ln"),
-              "y");
+  op.g.output(
+      op.g.layer_norm(x, op.g.constant(random_tensor({c}, 2)), op.g.constant(random_tensor({c}, 3)), 1e-5f, "ln"), "y");
   run(state, op);
 }
 
@@ -91,12 +93,43 @@ void BM_layer_norm(benchmark::State& state, std::int64_t rows, std::int64_t c) {
 
 using sphereocc::bench::BM_fma_peak;
 BENCHMARK(BM_fma_peak)->Arg(1)->Arg(2)->UseRealTime();
-BENCHMARK_CAPTURE(BM_conv3d, enc_l0_64ch_100x100x8, 64, 64, 100, 100, 8)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_conv3d, enc_l1_128ch_50x50x4, 128, 128, 50, 50, 4)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_conv3d, enc_l2_256ch_25x25x2, 256, 256, 25, 25, 2)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_conv3d, dec_64to32_200x200x16, 64, 32, 200, 200, 16)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_conv_transpose3d, dec_64ch_100x100x8, 64, 100, 100, 8)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_conv2d, fpn_512ch_64x312, 512, 64, 312)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_linear, lift_80000x64, 80000, 64, 64)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_layer_norm, lift_80000x64, 80000, 64)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_conv3d, enc_l0_64ch_100x100x8, 64, 64, 100, 100, 8)
+    ->Arg(1)
+    ->Arg(2)
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_conv3d, enc_l1_128ch_50x50x4, 128, 128, 50, 50, 4)
+    ->Arg(1)
+    ->Arg(2)
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_conv3d, enc_l2_256ch_25x25x2, 256, 256, 25, 25, 2)
+    ->Arg(1)
+    ->Arg(2)
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_conv3d, dec_64to32_200x200x16, 64, 32, 200, 200, 16)
+    ->Arg(2)
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_conv_transpose3d, dec_64ch_100x100x8, 64, 100, 100, 8)
+    ->Arg(1)
+    ->Arg(2)
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_conv2d, fpn_512ch_64x312, 512, 64, 312)
+    ->Arg(1)
+    ->Arg(2)
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_linear, lift_80000x64, 80000, 64, 64)
+    ->Arg(1)
+    ->Arg(2)
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_layer_norm, lift_80000x64, 80000, 64)
+    ->Arg(1)
+    ->Arg(2)
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK_MAIN();

@@ -55,16 +55,17 @@ rt::weight_store module_weights(const std::string& dir, int i, std::vector<buffe
   const auto& s = dcnv3_stages[i];
   const std::uint64_t C = s.channels, G = s.groups;
   const std::vector<std::pair<std::string, std::vector<std::uint64_t>>> shapes = {
-      {"input_proj.weight", {C, C}},   {"input_proj.bias", {C}},      {"dw_conv.0.weight", {C, 1, 3, 3}},
-      {"dw_conv.0.bias", {C}},         {"dw_conv.1.1.weight", {C}},   {"dw_conv.1.1.bias", {C}},
-      {"offset.weight", {G * 18, C}},  {"offset.bias", {G * 18}},     {"mask.weight", {G * 9, C}},
-      {"mask.bias", {G * 9}},          {"output_proj.weight", {C, C}}, {"output_proj.bias", {C}}};
+      {"input_proj.weight", {C, C}},  {"input_proj.bias", {C}},       {"dw_conv.0.weight", {C, 1, 3, 3}},
+      {"dw_conv.0.bias", {C}},        {"dw_conv.1.1.weight", {C}},    {"dw_conv.1.1.bias", {C}},
+      {"offset.weight", {G * 18, C}}, {"offset.bias", {G * 18}},      {"mask.weight", {G * 9, C}},
+      {"mask.bias", {G * 9}},         {"output_proj.weight", {C, C}}, {"output_proj.bias", {C}}};
   std::vector<io::tensor_view> views;
   for (const auto& [key, shape] : shapes) {
     std::int64_t count = 1;
     for (auto d : shape) count *= static_cast<std::int64_t>(d);
     storage.push_back(load_input(dir, "dcnv3m_" + std::to_string(i) + "_" + key, count));
-    views.push_back({key, io::safetensors_dtype::f32, shape, std::as_bytes(std::span<const float>(storage.back())), ""});
+    views.push_back(
+        {key, io::safetensors_dtype::f32, shape, std::as_bytes(std::span<const float>(storage.back())), ""});
   }
   return rt::weight_store(io::parse_safetensors(io::serialize_safetensors(views), "dcnv3 module " + std::to_string(i)));
 }
@@ -95,15 +96,18 @@ void run_module(benchmark::State& state, const std::string& dir, int i) {
 void register_dcnv3(const std::string& dir) {
   for (int i = 0; i < 4; ++i) {
     const std::string stage = "/stage:" + std::to_string(i + 1);
-    benchmark::RegisterBenchmark(("BM_dcnv3" + stage).c_str(), [dir, i](benchmark::State& st) {
-      run_core(st, dir, i, sampling_padding::zeros());
-    })->Unit(benchmark::kMillisecond)->UseRealTime();
-    benchmark::RegisterBenchmark(("BM_dcnv3_wrap" + stage).c_str(), [dir, i](benchmark::State& st) {
-      run_core(st, dir, i, sampling_padding::wrap_x());
-    })->Unit(benchmark::kMillisecond)->UseRealTime();
-    benchmark::RegisterBenchmark(("BM_dcnv3_module" + stage).c_str(), [dir, i](benchmark::State& st) {
-      run_module(st, dir, i);
-    })->Unit(benchmark::kMillisecond)->UseRealTime();
+    benchmark::RegisterBenchmark(("BM_dcnv3" + stage).c_str(),
+                                 [dir, i](benchmark::State& st) { run_core(st, dir, i, sampling_padding::zeros()); })
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime();
+    benchmark::RegisterBenchmark(("BM_dcnv3_wrap" + stage).c_str(),
+                                 [dir, i](benchmark::State& st) { run_core(st, dir, i, sampling_padding::wrap_x()); })
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime();
+    benchmark::RegisterBenchmark(("BM_dcnv3_module" + stage).c_str(),
+                                 [dir, i](benchmark::State& st) { run_module(st, dir, i); })
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime();
   }
 }
 
@@ -114,7 +118,8 @@ void register_dcnv3(const std::string& dir) {
 int main(int argc, char** argv) {
   const char* dir = std::getenv("SPHEREOCC_BENCH_INPUTS");
   if (!dir) {
-    std::fprintf(stderr, "SPHEREOCC_BENCH_INPUTS is not set: run bench/sampling/run_dcnv3.sh, which writes the inputs\n");
+    std::fprintf(stderr,
+                 "SPHEREOCC_BENCH_INPUTS is not set: run bench/sampling/run_dcnv3.sh, which writes the inputs\n");
     return 2;
   }
   try {

@@ -39,16 +39,14 @@ void run_attention(benchmark::State& state, const std::string& dir, int level, s
 
 void register_deformable_attention(const std::string& dir) {
   for (int level = 0; level < 3; ++level) {
-    benchmark::RegisterBenchmark(("BM_msda/level:" + std::to_string(level)).c_str(),
-                                 [dir, level](benchmark::State& s) {
-                                   run_attention(s, dir, level, sampling_padding::zeros());
-                                 })
+    benchmark::RegisterBenchmark(
+        ("BM_msda/level:" + std::to_string(level)).c_str(),
+        [dir, level](benchmark::State& s) { run_attention(s, dir, level, sampling_padding::zeros()); })
         ->Unit(benchmark::kMillisecond)
         ->UseRealTime();
-    benchmark::RegisterBenchmark(("BM_msda_wrap/level:" + std::to_string(level)).c_str(),
-                                 [dir, level](benchmark::State& s) {
-                                   run_attention(s, dir, level, sampling_padding::wrap_x());
-                                 })
+    benchmark::RegisterBenchmark(
+        ("BM_msda_wrap/level:" + std::to_string(level)).c_str(),
+        [dir, level](benchmark::State& s) { run_attention(s, dir, level, sampling_padding::wrap_x()); })
         ->Unit(benchmark::kMillisecond)
         ->UseRealTime();
   }

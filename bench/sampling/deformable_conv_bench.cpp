@@ -16,7 +16,8 @@ namespace {
 buffer channels_last(const buffer& v, std::int64_t c, std::int64_t p) {
   buffer out(v.size());
   for (std::int64_t k = 0; k < c; ++k)
-    for (std::int64_t i = 0; i < p; ++i) out[static_cast<std::size_t>(i * c + k)] = v[static_cast<std::size_t>(k * p + i)];
+    for (std::int64_t i = 0; i < p; ++i)
+      out[static_cast<std::size_t>(i * c + k)] = v[static_cast<std::size_t>(k * p + i)];
   return out;
 }
 

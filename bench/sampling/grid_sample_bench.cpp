@@ -47,8 +47,8 @@ void register_grid_sample(const std::string& dir) {
     for (const auto layout : {channel_layout::channels_first, channel_layout::channels_last}) {
       const std::string name = "BM_grid_sample/level:" + std::to_string(level) +
                                (layout == channel_layout::channels_first ? "/channels_first" : "/channels_last");
-      benchmark::RegisterBenchmark(name.c_str(),
-                                   [dir, level, layout](benchmark::State& s) { run_grid_sample(s, dir, level, layout); })
+      benchmark::RegisterBenchmark(
+          name.c_str(), [dir, level, layout](benchmark::State& s) { run_grid_sample(s, dir, level, layout); })
           ->Unit(benchmark::kMillisecond)
           ->UseRealTime();
     }

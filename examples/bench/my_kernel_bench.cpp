@@ -100,8 +100,10 @@ int main(int argc, char** argv) {
       if (ok) *sizes.at(key) = n;
     }
     if (!ok) {
-      std::fprintf(stderr, "my_kernel_bench: bad argument %s\nusage: my_kernel_bench [--queries=N] [--map=HxW] "
-                           "[--heads=M] [--dim=D] [--points=P] [--benchmark_...]\n", argv[i]);
+      std::fprintf(stderr,
+                   "my_kernel_bench: bad argument %s\nusage: my_kernel_bench [--queries=N] [--map=HxW] "
+                   "[--heads=M] [--dim=D] [--points=P] [--benchmark_...]\n",
+                   argv[i]);
       return 2;
     }
   }

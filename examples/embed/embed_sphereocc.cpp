@@ -36,14 +36,15 @@ int main(int argc, char** argv) {
     so::rt::weight_store weights(weights_file);
     const so::model::config config = so::model::network::config_of(weights);
     so::model::network net(config, weights, {}, pool);
-    std::printf("weights: %s, %s\n", weights_file.filename().c_str(), so::model::network::provenance_of(weights).c_str());
+    std::printf("weights: %s, %s\n", weights_file.filename().c_str(),
+                so::model::network::provenance_of(weights).c_str());
 
     // 3. The image: PNG or PPM, RGB(A), at the network's input size. preprocess
     //    makes the [1][H][W][3] BGR tensor minus the caffe mean.
     const so::io::image image = so::io::read_image(image_file);
-    const so::rt::tensor input = net.preprocess(so::io::rgb_samples(image, image_file.string()),
-                                                static_cast<std::int64_t>(image.width),
-                                                static_cast<std::int64_t>(image.height), 3);
+    const so::rt::tensor input =
+        net.preprocess(so::io::rgb_samples(image, image_file.string()), static_cast<std::int64_t>(image.width),
+                       static_cast<std::int64_t>(image.height), 3);
     std::printf("image: %zu x %zu\n", image.width, image.height);
 
     // 4. Run. The result holds the logits of the four decoder stages, coarsest
@@ -51,10 +52,10 @@ int main(int argc, char** argv) {
     const so::model::run_result result = net.run(input);
     const so::rt::tensor& logits = result.logits[3];
     const auto values = logits.values<float>();
-    const auto largest = std::max_element(values.begin(), values.end(), [](float a, float b) {
-      return std::abs(a) < std::abs(b);
-    });
-    std::printf("logits: %s, max |logit| %.6g\n", logits.shape().str().c_str(), static_cast<double>(std::abs(*largest)));
+    const auto largest =
+        std::max_element(values.begin(), values.end(), [](float a, float b) { return std::abs(a) < std::abs(b); });
+    std::printf("logits: %s, max |logit| %.6g\n", logits.shape().str().c_str(),
+                static_cast<double>(std::abs(*largest)));
 
     std::array<std::size_t, 256> voxels{};
     for (const std::uint8_t label : result.labels) ++voxels[label];

@@ -45,7 +45,7 @@ int main() {
 
   std::printf("3. rays back from pixel centres\n");
   for (const auto& [u, v] : {std::pair{1248.5, 100.5}, std::pair{0.5, 300.5}, std::pair{2000.5, 511.5}}) {
-    const so::xyz<double> ray = so::erp_to_ray(camera, u, v);  // a unit vector
+    const so::xyz<double> ray = so::erp_to_ray(camera, u, v);                   // a unit vector
     const auto back = so::xyz_to_erp(camera, 7 * ray.x, 7 * ray.y, 7 * ray.z);  // any range gives the same pixel
     std::printf("   pixel (%.1f, %.1f): ray (%.9f, %.9f, %.9f), back at (%.6f, %.6f)\n", u, v, ray.x, ray.y, ray.z,
                 back.u, back.v);

@@ -48,8 +48,8 @@ int main() {
   // Deformable attention: value [B = 1][S = 4·8 rows][M = 2 heads][D = 4],
   // the rows of one 4 × 8 level in (y, x) order; channel d of head m at pixel
   // (y, x) is 1000 m + 100 d + 10 y + x.
-  const so::deformable_attention_shape a{.batch = 1, .queries = 2, .heads = 2, .head_dim = 4, .points = 2,
-                                         .value_rows = 32};
+  const so::deformable_attention_shape a{
+      .batch = 1, .queries = 2, .heads = 2, .head_dim = 4, .points = 2, .value_rows = 32};
   const so::attention_level levels[] = {{.height = 4, .width = 8, .start = 0}};
   std::vector<float> value(32 * 2 * 4);
   for (int row = 0; row < 32; ++row)
@@ -60,8 +60,8 @@ int main() {
   // Locations [B][Q][M][L][P][2] as s ∈ [0, 1]² and weights [B][Q][M][L][P]
   // (softmax outputs in the network: each head's weights sum to 1). Query 0
   // looks across the seam, query 1 inside the map.
-  const std::vector<float> locations = {0.98f, 0.40f, 0.03f, 0.60f,  0.95f, 0.10f, 0.99f, 0.90f,   // query 0
-                                        0.30f, 0.50f, 0.55f, 0.45f,  0.20f, 0.20f, 0.70f, 0.80f};  // query 1
+  const std::vector<float> locations = {0.98f, 0.40f, 0.03f, 0.60f, 0.95f, 0.10f, 0.99f, 0.90f,   // query 0
+                                        0.30f, 0.50f, 0.55f, 0.45f, 0.20f, 0.20f, 0.70f, 0.80f};  // query 1
   const std::vector<float> weights = {0.25f, 0.75f, 0.5f, 0.5f, 0.9f, 0.1f, 0.4f, 0.6f};
 
   // Output [B][Q][M·D], zeros padding (mmcv's) and the 360° wrap.

@@ -2,6 +2,6 @@
 #pragma once
 
 #include "sphereocc/grid/sparse.hpp"
+#include "sphereocc/grid/volumes.hpp"
 #include "sphereocc/grid/voxel_grid.hpp"
 #include "sphereocc/grid/voxelize.hpp"
-#include "sphereocc/grid/volumes.hpp"

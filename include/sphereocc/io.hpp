@@ -3,8 +3,8 @@
 // (link ZLIB::ZLIB); the others need nothing beyond the C++ library and POSIX.
 #pragma once
 
-#include "sphereocc/io/error.hpp"
 #include "sphereocc/io/ego_poses.hpp"
+#include "sphereocc/io/error.hpp"
 #include "sphereocc/io/file.hpp"
 #include "sphereocc/io/image.hpp"
 #include "sphereocc/io/npy.hpp"

@@ -3,9 +3,9 @@
 // gate map; written as PNG through io (link ZLIB::ZLIB).
 #pragma once
 
-#include "sphereocc/viz/canvas.hpp"
-#include "sphereocc/viz/font.hpp"
-#include "sphereocc/viz/palette.hpp"
 #include "sphereocc/viz/bev.hpp"
+#include "sphereocc/viz/canvas.hpp"
 #include "sphereocc/viz/erp_overlay.hpp"
+#include "sphereocc/viz/font.hpp"
 #include "sphereocc/viz/gate_map.hpp"
+#include "sphereocc/viz/palette.hpp"

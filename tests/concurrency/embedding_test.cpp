@@ -139,13 +139,15 @@ TEST_CASE("occupancy accumulators of their own, fed from 4 threads, match serial
     want.push_back(serial.counts());
   }
   std::vector<std::unique_ptr<occupancy_accumulator>> accs;
-  for (int c = 0; c < callers; ++c) accs.push_back(std::make_unique<occupancy_accumulator>(surroundocc_protocol(16), grid, o));
+  for (int c = 0; c < callers; ++c)
+    accs.push_back(std::make_unique<occupancy_accumulator>(surroundocc_protocol(16), grid, o));
   CHECK(concurrently([&](int c) {
           const auto i = static_cast<std::size_t>(c);
           accs[i]->add({gt[i], pred[i]});
           return true;
         }) == 0);
-  for (int c = 0; c < callers; ++c) CHECK(accs[static_cast<std::size_t>(c)]->counts() == want[static_cast<std::size_t>(c)]);
+  for (int c = 0; c < callers; ++c)
+    CHECK(accs[static_cast<std::size_t>(c)]->counts() == want[static_cast<std::size_t>(c)]);
 }
 
 TEST_CASE("samplers called from 4 threads on the default pool match serial calls", "[concurrency]") {

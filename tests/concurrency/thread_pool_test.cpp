@@ -4,11 +4,11 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cstddef>
 #include <cstdlib>
 #include <mutex>
-#include <string>
-#include <cstddef>
 #include <stdexcept>
+#include <string>
 #include <thread>
 #include <vector>
 

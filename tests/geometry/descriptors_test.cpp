@@ -18,7 +18,7 @@ struct reference_descriptor {
 reference_descriptor reference(const descriptor_scaling& k, ld x, ld y, ld z) {
   const ld theta = test::reference_spherical(x, y, z).azimuth;
   const ld half = k.half_extent_x;
-  return {x / half, y / half, 2 * (z - k.z_min) / (k.z_max - k.z_min) - 1, std::hypot(x, y) / half,
+  return {x / half,        y / half,       2 * (z - k.z_min) / (k.z_max - k.z_min) - 1, std::hypot(x, y) / half,
           std::sin(theta), std::cos(theta)};
 }
 }  // namespace

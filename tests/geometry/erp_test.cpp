@@ -54,16 +54,15 @@ TEMPLATE_TEST_CASE("xyz_to_erp matches the long-double oracle at native resoluti
   for (std::size_t i = 0; i < adversarial.size(); ++i) p.push(adversarial.x[i], adversarial.y[i], adversarial.z[i]);
   const ld width = static_cast<ld>(camera.width), height = static_cast<ld>(camera.height);
 
-  for (const auto& [path, out] : {std::pair{"scalar", project_scalar(camera, p)},
-                                  std::pair{"span", project_span(camera, p)}}) {
+  for (const auto& [path, out] :
+       {std::pair{"scalar", project_scalar(camera, p)}, std::pair{"span", project_span(camera, p)}}) {
     ld worst_u = 0, worst_v = 0;
     std::size_t seen = 0;
     for (std::size_t i = 0; i < p.size(); ++i) {
       const auto ref = test::reference_erp(camera, p.x[i], p.y[i], p.z[i]);
       const bool origin = p.x[i] == 0 && p.y[i] == 0 && p.z[i] == 0;
       INFO(path << " path, seed 42, point " << i << " = (" << p.x[i] << ", " << p.y[i] << ", " << p.z[i]
-                << "), reference (" << ref.u << ", " << ref.v << "), got (" << out.u[i] << ", " << out.v[i]
-                << ")");
+                << "), reference (" << ref.u << ", " << ref.v << "), got (" << out.u[i] << ", " << out.v[i] << ")");
       REQUIRE(out.u[i] >= 0);
       REQUIRE(out.u[i] < camera.width);
       // Validity may differ only within the error bound of the FoV edges.
@@ -75,8 +74,8 @@ TEMPLATE_TEST_CASE("xyz_to_erp matches the long-double oracle at native resoluti
       worst_v = std::max(worst_v, std::abs(out.v[i] - ref.v));
       seen += out.valid[i];
     }
-    WARN(path << ": " << seen << " points in view; worst u error " << worst_u << " px, v error " << worst_v
-              << " px at " << camera.width << " x " << camera.height);
+    WARN(path << ": " << seen << " points in view; worst u error " << worst_u << " px, v error " << worst_v << " px at "
+              << camera.width << " x " << camera.height);
     CHECK(worst_u <= max_xyz_to_erp_error_px<S>);
     CHECK(worst_v <= max_xyz_to_erp_error_px<S>);
   }
@@ -93,8 +92,7 @@ TEMPLATE_TEST_CASE("erp_to_spherical and spherical_to_erp invert each other", "[
     const S u = static_cast<S>(u_dist(rng)), v = static_cast<S>(v_dist(rng));
     const auto s = erp_to_spherical(camera, u, v);
     const auto back = spherical_to_erp(camera, s.azimuth, s.elevation);
-    worst = std::max({worst,
-                      static_cast<double>(circular_pixel_distance(back.u, u, static_cast<ld>(camera.width))),
+    worst = std::max({worst, static_cast<double>(circular_pixel_distance(back.u, u, static_cast<ld>(camera.width))),
                       std::abs(static_cast<double>(back.v) - static_cast<double>(v))});
   }
   INFO("seed 11: worst round-trip error " << worst << " px");
@@ -167,8 +165,7 @@ TEMPLATE_TEST_CASE("ERP edge cases have their documented results", "[erp]", floa
   SECTION("u = W is u = 0: theta = -pi; u is periodic") {
     CHECK(erp_to_spherical(camera, width, S(1)).azimuth == -std::numbers::pi_v<S>);
     CHECK(erp_to_spherical(camera, S(0), S(1)).azimuth == -std::numbers::pi_v<S>);
-    CHECK(erp_to_spherical(camera, width + S(3), S(1)).azimuth ==
-          Approx(erp_to_spherical(camera, S(3), S(1)).azimuth));
+    CHECK(erp_to_spherical(camera, width + S(3), S(1)).azimuth == Approx(erp_to_spherical(camera, S(3), S(1)).azimuth));
     CHECK(erp_to_spherical(camera, S(-3), S(1)).azimuth ==
           Approx(erp_to_spherical(camera, width - S(3), S(1)).azimuth));
     CHECK(spherical_to_erp(camera, std::numbers::pi_v<S>, S(0)).u == 0);

@@ -111,7 +111,8 @@ TEMPLATE_TEST_CASE("xyz_to_erp with a pose matches the long-double oracle", "[po
       const ld u_error = std::min(du, camera.width - du);  // across the seam
       // Near the poles the azimuth of a nearly vertical ray is ill-conditioned.
       const ld rho = std::sqrt(q[0] * q[0] + q[1] * q[1]);
-      if (rho > 1e-3L * r) REQUIRE(u_error <= max_xyz_to_erp_error_px<S> + angle_bound * r / rho * camera.width / (2 * test::pi_ld));
+      if (rho > 1e-3L * r)
+        REQUIRE(u_error <= max_xyz_to_erp_error_px<S> + angle_bound * r / rho * camera.width / (2 * test::pi_ld));
       REQUIRE(std::abs(ld(got.v[i]) - ref.v) <= v_bound);
     }
   }

@@ -29,8 +29,8 @@ inline reference_direction reference_spherical(ld x, ld y, ld z) {
   // asin is ill-conditioned near ±1: there the same angle is taken as
   // acos(ρ / r), which is well-conditioned, so the oracle keeps its 64 bits.
   const ld ratio = r == 0 ? 0 : z / r;
-  const ld phi = std::abs(ratio) < ld(0.7) ? std::asin(ratio)
-                                           : std::copysign(std::acos(std::sqrt(x * x + y * y) / r), ratio);
+  const ld phi =
+      std::abs(ratio) < ld(0.7) ? std::asin(ratio) : std::copysign(std::acos(std::sqrt(x * x + y * y) / r), ratio);
   return {theta, phi, r};
 }
 
@@ -41,8 +41,8 @@ struct reference_pixel {
 inline reference_pixel reference_erp(const erp_camera& c, ld x, ld y, ld z) {
   const auto s = reference_spherical(x, y, z);
   return {(s.azimuth + pi_ld) / (2 * pi_ld) * static_cast<ld>(c.width),
-          (static_cast<ld>(c.phi_max) - s.elevation) /
-              (static_cast<ld>(c.phi_max) - static_cast<ld>(c.phi_min)) * static_cast<ld>(c.height)};
+          (static_cast<ld>(c.phi_max) - s.elevation) / (static_cast<ld>(c.phi_max) - static_cast<ld>(c.phi_min)) *
+              static_cast<ld>(c.height)};
 }
 
 // The shortest distance between two angles, in radians.
@@ -84,8 +84,8 @@ point_set<S> random_points(std::size_t n, std::uint64_t seed) {
 template <class S>
 point_set<S> adversarial_points() {
   using lim = std::numeric_limits<S>;
-  const S magnitudes[] = {lim::denorm_min(), S(1e-40f), lim::min(), S(1e-20), S(1e-10), S(0.5), S(1),
-                          S(3), S(1e10), S(1e19), S(1e30), lim::max() / 4, lim::max()};
+  const S magnitudes[] = {lim::denorm_min(), S(1e-40f), lim::min(), S(1e-20),       S(1e-10),  S(0.5), S(1), S(3),
+                          S(1e10),           S(1e19),   S(1e30),    lim::max() / 4, lim::max()};
   const S signs_of_zero[] = {S(0), -S(0)};
   point_set<S> p;
   for (S m : magnitudes) {

@@ -77,8 +77,7 @@ test::point_set<S> accuracy_points() {
 
 }  // namespace
 
-TEMPLATE_TEST_CASE("xyz_to_spherical matches the long-double oracle within its bound", "[spherical]",
-                   float, double) {
+TEMPLATE_TEST_CASE("xyz_to_spherical matches the long-double oracle within its bound", "[spherical]", float, double) {
   using S = TestType;
   const auto p = accuracy_points<S>();
   const ld eps = std::numeric_limits<S>::epsilon();
@@ -99,8 +98,8 @@ TEMPLATE_TEST_CASE("xyz_to_spherical matches the long-double oracle within its b
     CHECK(worst_azimuth <= max_xyz_to_spherical_angle_error_eps);
     CHECK(worst_elevation <= max_xyz_to_spherical_angle_error_eps);
     CHECK(worst_range <= max_spherical_range_error_eps);
-    WARN(path << ": worst azimuth " << worst_azimuth << " eps, elevation " << worst_elevation
-              << " eps, range " << worst_range << " eps");
+    WARN(path << ": worst azimuth " << worst_azimuth << " eps, elevation " << worst_elevation << " eps, range "
+              << worst_range << " eps");
   }
 }
 
@@ -124,8 +123,7 @@ TEMPLATE_TEST_CASE("SIMD lanes agree with the scalar path", "[spherical][simd]",
   CHECK(worst <= max_simd_vs_scalar_error_eps);
 }
 
-TEMPLATE_TEST_CASE("degenerate points have their documented results on every path", "[spherical]",
-                   float, double) {
+TEMPLATE_TEST_CASE("degenerate points have their documented results on every path", "[spherical]", float, double) {
   using S = TestType;
   constexpr S zero = 0, inf = std::numeric_limits<S>::infinity(), nan = std::numeric_limits<S>::quiet_NaN();
   constexpr S pi = std::numbers::pi_v<S>;

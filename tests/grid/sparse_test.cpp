@@ -74,7 +74,7 @@ TEMPLATE_TEST_CASE("sparse_to_dense rejects files whose every row is out of rang
   using T = TestType;
   const voxel_grid<> grid({200, 200, 16}, surroundocc_range);
   constexpr T big = std::numeric_limits<T>::max(), small = std::numeric_limits<T>::lowest();
-  std::vector<std::array<T, 4>> hostile = {{200, 0, 0, 1}, {0, 200, 0, 1}, {0, 0, 16, 1},  {-1, 0, 0, 1},
+  std::vector<std::array<T, 4>> hostile = {{200, 0, 0, 1}, {0, 200, 0, 1},   {0, 0, 16, 1},  {-1, 0, 0, 1},
                                            {big, 0, 0, 1}, {small, 0, 0, 1}, {0, 0, 0, 256}, {0, 0, 0, -1},
                                            {0, 0, 0, big}, {0, 0, 0, small}};
   if constexpr (std::is_floating_point_v<T>)

@@ -21,8 +21,8 @@ TEMPLATE_TEST_CASE("voxel centres in dense and query order", "[volumes]", float,
     const auto q = static_cast<std::size_t>(grid.query_index(v));
     const std::int64_t idx[3] = {v.i, v.j, v.k};
     for (int a = 0; a < 3; ++a) {
-      const ld want = ld(grid.range().min[a]) + (idx[a] + 0.5L) * (ld(grid.range().max[a]) - grid.range().min[a]) /
-                                                     grid.extent(a);
+      const ld want =
+          ld(grid.range().min[a]) + (idx[a] + 0.5L) * (ld(grid.range().max[a]) - grid.range().min[a]) / grid.extent(a);
       REQUIRE(std::abs(dense[3 * f + a] - want) <= tolerance);
       REQUIRE(query[3 * q + a] == dense[3 * f + a]);
     }

@@ -38,8 +38,8 @@ TEST_CASE("voxelize matches the numpy oracle, whatever the point order and threa
   for (const int seed : {1, 2, 3}) {
     for (const std::size_t fpp : {4u, 5u}) {
       INFO("tools/grid_oracle.py --seed " << seed << " --floats-per-point " << fpp);
-      auto oracle = test::run_python_oracle("tools/grid_oracle.py", "--seed " + std::to_string(seed) +
-                                                                         " --floats-per-point " + std::to_string(fpp));
+      auto oracle = test::run_python_oracle(
+          "tools/grid_oracle.py", "--seed " + std::to_string(seed) + " --floats-per-point " + std::to_string(fpp));
       const cloud c{oracle["points"].as<float>(), oracle["labels"].as<std::uint8_t>()};
       const auto want = oracle["dense"].as<std::uint8_t>();
       const auto counts = oracle["counts"].as<std::int64_t>();
@@ -104,13 +104,27 @@ TEST_CASE("voxelize: majority, ties, ignore, empty", "[voxelize]") {
 TEST_CASE("voxelize drops and counts points outside the grid and non-finite ones", "[voxelize]") {
   const occupancy_grid grid;
   const float below_max = std::nextafter(50.0f, 0.0f);  // inside: index 199
-  const std::vector<double> p = {std::nextafter(50.0, 0.0), 0, 0,  // rounds onto the max face: outside
-                                 50, 0, 0,                          // on the max face: outside
-                                 below_max, 0, 0,                   // inside
-                                 0, 0, 1e300,                       // huge: outside
-                                 nan_f, 0, 0,                       // NaN
-                                 0, -inf_f, 0,                      // -Inf
-                                 0, 0, 0};                          // inside
+  const std::vector<double> p = {std::nextafter(50.0, 0.0),
+                                 0,
+                                 0,  // rounds onto the max face: outside
+                                 50,
+                                 0,
+                                 0,  // on the max face: outside
+                                 below_max,
+                                 0,
+                                 0,  // inside
+                                 0,
+                                 0,
+                                 1e300,  // huge: outside
+                                 nan_f,
+                                 0,
+                                 0,  // NaN
+                                 0,
+                                 -inf_f,
+                                 0,  // -Inf
+                                 0,
+                                 0,
+                                 0};  // inside
   const std::vector<int> l = {1, 1, 2, 1, 1, 1, 3};
   const auto r = voxelize(grid, std::span<const double>(p), 3, std::span<const int>(l));
   CHECK(r.in_grid == 2);
@@ -154,7 +168,7 @@ TEST_CASE("voxelize of an Eigen point set equals the span overload; a pose maps 
   const std::span<const std::uint8_t> l(labels);
   const auto want = voxelize(grid, std::span<const float>(cloud.data(), static_cast<std::size_t>(cloud.size())), 4, l);
   const points3<float> packed = cloud.topRows<3>();
-  for (const auto& got : {voxelize(grid, points3_ref<float>(packed), l),               // read in place
+  for (const auto& got : {voxelize(grid, points3_ref<float>(packed), l),                 // read in place
                           voxelize(grid, points3_ref<float>(cloud.topRows<3>()), l)}) {  // copied
     CHECK(got.labels == want.labels);
     CHECK(got.in_grid == want.in_grid);

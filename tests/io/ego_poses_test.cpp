@@ -15,16 +15,16 @@ std::string doc(const std::string& frames) {
 
 std::string frame(const std::string& key, const std::string& scene, const std::string& time,
                   const std::string& ego = identity_rows, const std::string& extra = "") {
-  return R"({"key": ")" + key + R"(", "scene": ")" + scene + R"(", "timestamp": )" + time +
-         R"(, "ego_to_global": )" + ego + extra + "}";
+  return R"({"key": ")" + key + R"(", "scene": ")" + scene + R"(", "timestamp": )" + time + R"(, "ego_to_global": )" +
+         ego + extra + "}";
 }
 }  // namespace
 
 TEST_CASE("parse_ego_poses reads frames, lidar_to_ego defaulting to identity", "[io]") {
   const std::string yaw90 = "[[0,-1,0,10.5],[1,0,0,-2],[0,0,1,0.25],[0,0,0,1]]";
   const auto poses = io::parse_ego_poses(
-      doc(frame("a", "scene-1", "1533151603547590", yaw90, R"(, "lidar_to_ego": )" + yaw90 + R"(, "other": 1)") +
-          "," + frame("b", "scene-1", "7")),
+      doc(frame("a", "scene-1", "1533151603547590", yaw90, R"(, "lidar_to_ego": )" + yaw90 + R"(, "other": 1)") + "," +
+          frame("b", "scene-1", "7")),
       "poses.json");
   REQUIRE(poses.size() == 2);
   CHECK(poses[0].key == "a");

@@ -55,7 +55,7 @@ TEST_CASE("read_npy reads what numpy writes, write_npy writes what numpy writes"
     const auto& expected = oracle.at("values_" + std::to_string(k));
     const auto path = dir / ("case_" + std::to_string(k) + ".npy");
     INFO("case " << k << ": dtype " << meta[0] << ", big-endian " << meta[1] << ", version " << meta[2]
-                  << ", Fortran order " << meta[3]);
+                 << ", Fortran order " << meta[3]);
 
     const io::npy_array a = io::read_npy(path);
     CHECK(a.type == static_cast<io::dtype>(meta[0]));
@@ -108,9 +108,9 @@ TEST_CASE("make_npy_array rejects a shape that does not match the values") {
 
 TEST_CASE("parse_npy accepts the edge cases numpy accepts") {
   SECTION("rank 0 holds one element") {
-    const auto a = io::parse_npy(npy_file("{'descr': '<i8', 'fortran_order': False, 'shape': (), }",
-                                          std::string("\x2a\0\0\0\0\0\0\0", 8)),
-                                 "rank0");
+    const auto a = io::parse_npy(
+        npy_file("{'descr': '<i8', 'fortran_order': False, 'shape': (), }", std::string("\x2a\0\0\0\0\0\0\0", 8)),
+        "rank0");
     CHECK(a.shape.empty());
     CHECK(a.values<std::int64_t>()[0] == 42);
   }

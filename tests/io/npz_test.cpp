@@ -137,7 +137,8 @@ TEST_CASE("read_npz reads numpy's stored, deflated and zip64 archives") {
 
 TEST_CASE("parse_npz reads an empty archive and archives built here") {
   CHECK(io::parse_npz(build_zip({}), "empty.npz").empty());
-  const auto arrays = io::parse_npz(build_zip({{"x.npy", small_npy(), false}, {"d/y.npy", small_npy(), true}}), "two.npz");
+  const auto arrays =
+      io::parse_npz(build_zip({{"x.npy", small_npy(), false}, {"d/y.npy", small_npy(), true}}), "two.npz");
   REQUIRE(arrays.size() == 2);
   CHECK(arrays.at("d/y").values<std::int32_t>()[5] == 5);
   CHECK(arrays.at("x").shape == std::vector<std::int64_t>{2, 3});
@@ -145,7 +146,7 @@ TEST_CASE("parse_npz reads an empty archive and archives built here") {
 
 TEST_CASE("parse_npz rejects hostile archives with a clear error") {
   const auto npy = small_npy();
-  const std::size_t c = npy.size();               // stored: compressed size = npy size
+  const std::size_t c = npy.size();  // stored: compressed size = npy size
   const std::size_t directory = 35 + c, end = directory + 51;
   const auto stored = build_zip({{"a.npy", npy, false}});
   std::vector<sphereocc::test::bad_input<io::npz_limits>> cases;
@@ -187,10 +188,10 @@ TEST_CASE("parse_npz rejects hostile archives with a clear error") {
   });
   mutated("stored sizes differ", "stored member with different sizes",
           [&](auto& b) { put<std::uint32_t>(b, directory + 24, static_cast<std::uint32_t>(c - 1)); });
-  mutated("encrypted", "encrypted members are not supported", [&](auto& b) { put<std::uint16_t>(b, directory + 8, 1); });
-  mutated("bzip2", "compression method 12 is not supported", [&](auto& b) {
-    put<std::uint16_t>(b, 8, 12), put<std::uint16_t>(b, directory + 10, 12);
-  });
+  mutated("encrypted", "encrypted members are not supported",
+          [&](auto& b) { put<std::uint16_t>(b, directory + 8, 1); });
+  mutated("bzip2", "compression method 12 is not supported",
+          [&](auto& b) { put<std::uint16_t>(b, 8, 12), put<std::uint16_t>(b, directory + 10, 12); });
   mutated("CRC mismatch", "member 'a.npy': CRC-32 mismatch", [&](auto& b) { b[35 + c - 1] ^= std::byte{1}; });
   mutated("declared size over the member cap", "over the limit of 1073741824", [&](auto& b) {
     put<std::uint16_t>(b, 8, 8), put<std::uint16_t>(b, directory + 10, 8);
@@ -211,14 +212,17 @@ TEST_CASE("parse_npz rejects hostile archives with a clear error") {
     put<std::uint32_t>(bomb, 22, 1000);
     put<std::uint32_t>(bomb, bomb_directory + 24, 1000);
     cases.push_back({"zip bomb", bomb, "inflates to more than 1000 bytes"});
-    cases.push_back({"total over the cap", build_zip({{"a.npy", npy, false}, {"b.npy", npy, true}}),
-                     "over the limit of 300 (npz_limits::max_total_bytes)", {1 << 20, 300}});
+    cases.push_back({"total over the cap",
+                     build_zip({{"a.npy", npy, false}, {"b.npy", npy, true}}),
+                     "over the limit of 300 (npz_limits::max_total_bytes)",
+                     {1 << 20, 300}});
   }
   {  // Deflate streams: cut short, and followed by garbage.
     auto deflated = build_zip({{"a.npy", npy, true}});
     const std::size_t size = raw_deflate(npy).size(), d = 35 + size;
     auto cut = deflated;
-    cut.erase(cut.begin() + static_cast<std::ptrdiff_t>(35 + size - 4), cut.begin() + static_cast<std::ptrdiff_t>(35 + size));
+    cut.erase(cut.begin() + static_cast<std::ptrdiff_t>(35 + size - 4),
+              cut.begin() + static_cast<std::ptrdiff_t>(35 + size));
     put<std::uint32_t>(cut, 18, static_cast<std::uint32_t>(size - 4));
     put<std::uint32_t>(cut, d - 4 + 20, static_cast<std::uint32_t>(size - 4));
     put<std::uint32_t>(cut, d - 4 + 51 + 16, static_cast<std::uint32_t>(d - 4));

@@ -34,6 +34,9 @@ TEST_CASE("read_occ3d_labels reads a numpy-written labels.npz and rejects broken
   bad("stored.npz", "Occ3D labels: missing member 'semantics'");
   // A member cap below the 640000 bytes of one array stops the read before inflating.
   const auto path = dir / "labels.npz";
-  require_io_error([&] { (void)io::read_occ3d_labels(path, {100000, 1 << 30}); }, path.string(),
-                   "npz_limits::max_member_bytes");
+  require_io_error(
+      [&] {
+        (void)io::read_occ3d_labels(path, {100000, 1 << 30});
+      },
+      path.string(), "npz_limits::max_member_bytes");
 }

@@ -35,7 +35,8 @@ std::string chunk(const std::string& type, const std::string& data) {
   put_be32(out, static_cast<std::uint32_t>(data.size()));
   const std::string body = type + data;
   out += body;
-  put_be32(out, static_cast<std::uint32_t>(crc32(0, reinterpret_cast<const Bytef*>(body.data()), static_cast<uInt>(body.size()))));
+  put_be32(out, static_cast<std::uint32_t>(
+                    crc32(0, reinterpret_cast<const Bytef*>(body.data()), static_cast<uInt>(body.size()))));
   return out;
 }
 
@@ -51,7 +52,8 @@ std::string ihdr(std::uint32_t width, std::uint32_t height, int depth = 8, int c
 std::string zlib_compress(const std::string& raw) {
   std::string out(compressBound(raw.size()), '\0');
   uLongf size = out.size();
-  REQUIRE(compress2(reinterpret_cast<Bytef*>(out.data()), &size, reinterpret_cast<const Bytef*>(raw.data()), raw.size(), 6) == Z_OK);
+  REQUIRE(compress2(reinterpret_cast<Bytef*>(out.data()), &size, reinterpret_cast<const Bytef*>(raw.data()), raw.size(),
+                    6) == Z_OK);
   out.resize(size);
   return out;
 }
@@ -135,7 +137,9 @@ TEST_CASE("parse_png rejects hostile and unsupported files with a clear error") 
       {"zero width", png_of(ihdr(0, 3) + idat + iend), "width is 0"},
       {"oversized width", png_of(ihdr(40000, 3) + idat + iend), "width 40000 exceeds the limit of 32768"},
       {"oversized height", png_of(ihdr(4, 0x7fffffff) + idat + iend), "height 2147483647 exceeds the limit"},
-      {"over the byte cap", png_of(ihdr(100, 100) + idat + iend), "exceed the limit of 1000 (image_limits::max_bytes)",
+      {"over the byte cap",
+       png_of(ihdr(100, 100) + idat + iend),
+       "exceed the limit of 1000 (image_limits::max_bytes)",
        {1 << 15, 1000}},
       {"bad CRC", bad_crc, "bad CRC in chunk 'IHDR' at offset 8"},
       {"truncated chunk", good.substr(0, good.size() - 20), "chunk 'IDAT' at offset 33 is truncated"},
@@ -144,7 +148,8 @@ TEST_CASE("parse_png rejects hostile and unsupported files with a clear error") 
       {"invalid chunk type", png_of(ihdr(4, 3) + chunk("ID1T", "") + idat + iend), "invalid chunk type at offset 33"},
       {"unknown critical chunk", png_of(ihdr(4, 3) + chunk("ABCD", "") + idat + iend), "unknown critical chunk 'ABCD'"},
       {"second IHDR", png_of(ihdr(4, 3) + ihdr(4, 3) + idat + iend), "second IHDR chunk"},
-      {"IDATs not consecutive", png_of(ihdr(4, 3) + idat + chunk("tEXt", "a") + idat + iend), "IDAT chunks are not consecutive"},
+      {"IDATs not consecutive", png_of(ihdr(4, 3) + idat + chunk("tEXt", "a") + idat + iend),
+       "IDAT chunks are not consecutive"},
       {"no IDAT", png_of(ihdr(4, 3) + iend), "no IDAT chunk"},
       {"no IEND", png_of(ihdr(4, 3) + idat), "no IEND chunk: the file is truncated"},
       {"IEND not empty", png_of(ihdr(4, 3) + idat + chunk("IEND", "x")), "IEND chunk is not empty"},
@@ -157,14 +162,20 @@ TEST_CASE("parse_png rejects hostile and unsupported files with a clear error") 
        "image data: deflate stream ends early"},
       {"rows in excess", png_of(ihdr(4, 3) + chunk("IDAT", zlib_compress(raw_rows(4))) + iend),
        "image data: inflates to more than 39 bytes"},
-      {"not a zlib stream", png_of(ihdr(4, 3) + chunk("IDAT", "\x12\x34\x56\x78") + iend), "image data: malformed deflate stream"},
-      {"bad Adler-32", png_of(ihdr(4, 3) + chunk("IDAT", [] {
-         auto z = zlib_compress(raw_rows());
-         z.back() ^= 1;
-         return z;
-       }()) + iend),
+      {"not a zlib stream", png_of(ihdr(4, 3) + chunk("IDAT", "\x12\x34\x56\x78") + iend),
+       "image data: malformed deflate stream"},
+      {"bad Adler-32",
+       png_of(ihdr(4, 3) +
+              chunk("IDAT",
+                    [] {
+                      auto z = zlib_compress(raw_rows());
+                      z.back() ^= 1;
+                      return z;
+                    }()) +
+              iend),
        "image data: malformed deflate stream (zlib: incorrect data check)"},
-      {"bad filter type", png_of(ihdr(4, 3) + chunk("IDAT", zlib_compress(raw_rows(3, 5))) + iend), "bad filter type 5 in row 0"},
+      {"bad filter type", png_of(ihdr(4, 3) + chunk("IDAT", zlib_compress(raw_rows(3, 5))) + iend),
+       "bad filter type 5 in row 0"},
   };
   sphereocc::test::require_rejected(cases, "bad.png",
                                     [](const auto& c) { return io::parse_png(c.bytes, "bad.png", c.limits); });
@@ -187,7 +198,8 @@ TEST_CASE("every PNG filter type decodes as the specification says") {
       const int predicted[] = {0, a, b, (a + b) / 2, paeth};
       raw += static_cast<char>((row[i] - predicted[type]) & 0xff);
     }
-    const auto im = io::parse_png(to_bytes(png_of(ihdr(width, 2) + chunk("IDAT", zlib_compress(raw)) + chunk("IEND", ""))), "f.png");
+    const auto im = io::parse_png(
+        to_bytes(png_of(ihdr(width, 2) + chunk("IDAT", zlib_compress(raw)) + chunk("IEND", ""))), "f.png");
     for (int i = 0; i < stride; ++i) CHECK(im.pixels[static_cast<std::size_t>(stride + i)] == row[i]);
   }
 }
@@ -195,8 +207,16 @@ TEST_CASE("every PNG filter type decodes as the specification says") {
 TEST_CASE("write_png refuses an inconsistent image; read_png names the file") {
   sphereocc::test::scratch_dir dir;
   const auto path = dir / "x.png";
-  require_io_error([&] { io::write_png(path, {2, 2, 3, std::vector<std::uint8_t>(11)}); }, path.string(), "cannot hold 11 bytes");
-  require_io_error([&] { io::write_png(path, {2, 2, 5, std::vector<std::uint8_t>(20)}); }, path.string(), "cannot hold");
+  require_io_error(
+      [&] {
+        io::write_png(path, {2, 2, 3, std::vector<std::uint8_t>(11)});
+      },
+      path.string(), "cannot hold 11 bytes");
+  require_io_error(
+      [&] {
+        io::write_png(path, {2, 2, 5, std::vector<std::uint8_t>(20)});
+      },
+      path.string(), "cannot hold");
   require_io_error([&] { io::write_png(path, {0, 2, 1, {}}); }, path.string(), "cannot hold");
   CHECK_FALSE(std::filesystem::exists(path));
   require_io_error([&] { (void)io::read_png(path); }, path.string(), "cannot open");

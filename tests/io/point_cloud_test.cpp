@@ -61,7 +61,8 @@ TEST_CASE("point cloud files of the wrong size or record are rejected") {
   require_io_error([&] { (void)io::read_point_cloud_bin(odd, 5); }, odd.string(),
                    "size 48 bytes is not a multiple of the 20-byte record");
   sphereocc::test::write_bytes(odd, std::vector<std::byte>(17));
-  require_io_error([&] { (void)io::read_point_cloud_bin(odd, 4); }, odd.string(), "not a multiple of the 16-byte record");
+  require_io_error([&] { (void)io::read_point_cloud_bin(odd, 4); }, odd.string(),
+                   "not a multiple of the 16-byte record");
   CHECK_THROWS_AS(io::read_point_cloud_bin(odd, 0), std::invalid_argument);
   require_io_error([&] { (void)io::read_point_cloud_bin(dir / "none.bin", 4); }, (dir / "none.bin").string(),
                    "cannot open");
@@ -75,7 +76,8 @@ TEST_CASE("SemanticKITTI .label files: semantic label in the lower 16 bits") {
   sphereocc::test::scratch_dir dir;
   // Hand-made little-endian uint32s: 0x00050009 (instance 5, label 9), 0x0000ffff, 0x12340001.
   const auto made = dir / "made.label";
-  sphereocc::test::write_bytes(made, sphereocc::test::to_bytes(std::string("\x09\x00\x05\x00\xff\xff\x00\x00\x01\x00\x34\x12", 12)));
+  sphereocc::test::write_bytes(
+      made, sphereocc::test::to_bytes(std::string("\x09\x00\x05\x00\xff\xff\x00\x00\x01\x00\x34\x12", 12)));
   CHECK(io::read_point_labels(made) == std::vector<std::uint16_t>{9, 0xffff, 1});
 
   const std::vector<std::uint8_t> labels{0, 1, 9, 255};
@@ -90,6 +92,8 @@ TEST_CASE("SemanticKITTI .label files: semantic label in the lower 16 bits") {
   CHECK(io::read_point_labels(empty).empty());
   const auto odd = dir / "odd.label";
   sphereocc::test::write_bytes(odd, std::vector<std::byte>(6));
-  require_io_error([&] { (void)io::read_point_labels(odd); }, odd.string(), "size 6 bytes is not a multiple of the 4-byte label");
-  require_io_error([&] { (void)io::read_point_labels(dir / "none.label"); }, (dir / "none.label").string(), "cannot open");
+  require_io_error([&] { (void)io::read_point_labels(odd); }, odd.string(),
+                   "size 6 bytes is not a multiple of the 4-byte label");
+  require_io_error([&] { (void)io::read_point_labels(dir / "none.label"); }, (dir / "none.label").string(),
+                   "cannot open");
 }

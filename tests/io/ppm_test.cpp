@@ -61,7 +61,10 @@ TEST_CASE("parse_ppm rejects hostile and unsupported files with a clear error") 
       {"maxval 15", "P6\n1 1\n15\nabc", "maxval 15 is not supported"},
       {"zero width", "P6\n0 1\n255\n", "width is 0"},
       {"oversized height", "P5\n1 40000\n255\n", "height 40000 exceeds the limit of 32768"},
-      {"over the byte cap", "P6\n100 100\n255\n", "exceed the limit of 1000 (image_limits::max_bytes)", {1 << 15, 1000}},
+      {"over the byte cap",
+       "P6\n100 100\n255\n",
+       "exceed the limit of 1000 (image_limits::max_bytes)",
+       {1 << 15, 1000}},
       {"20-digit width", "P6\n12345678901234567890 1\n255\n", "width is too large"},
       {"data too short", "P6\n2 1\n255\nabcde", "pixel data is 5 bytes, shorter than the 6 bytes declared"},
       {"data too long", "P6\n2 1\n255\nabcdefg", "pixel data is 7 bytes, longer than the 6 bytes declared"},
@@ -74,7 +77,11 @@ TEST_CASE("parse_ppm rejects hostile and unsupported files with a clear error") 
 TEST_CASE("write_ppm refuses images PPM cannot hold") {
   sphereocc::test::scratch_dir dir;
   const auto path = dir / "x.ppm";
-  require_io_error([&] { io::write_ppm(path, {1, 1, 4, {1, 2, 3, 4}}); }, path.string(), "4-channel images have no PPM");
+  require_io_error(
+      [&] {
+        io::write_ppm(path, {1, 1, 4, {1, 2, 3, 4}});
+      },
+      path.string(), "4-channel images have no PPM");
   require_io_error([&] { io::write_ppm(path, {2, 1, 3, {1, 2, 3}}); }, path.string(), "cannot hold 3 bytes");
   CHECK_FALSE(std::filesystem::exists(path));
   require_io_error([&] { (void)io::read_ppm(path); }, path.string(), "cannot open");

@@ -45,8 +45,11 @@ expected_file expected_from(const sphereocc::test::oracle_result& oracle) {
     const std::string name = text_of(oracle.at("name_" + key));
     const auto shape = oracle.at("shape_" + key).as<std::uint64_t>();
     e.data[name] = bytes_of(oracle.at("data_" + key));
-    e.tensors[name] = {name, static_cast<io::safetensors_dtype>(oracle.at("dtype_" + key).as<std::int64_t>()[0]),
-                       shape, e.data[name], {}};
+    e.tensors[name] = {name,
+                       static_cast<io::safetensors_dtype>(oracle.at("dtype_" + key).as<std::int64_t>()[0]),
+                       shape,
+                       e.data[name],
+                       {}};
   }
   for (std::int64_t k = 0; k < counts[1]; ++k) {
     const auto key = std::to_string(k);
@@ -131,17 +134,19 @@ TEST_CASE("upstream's test vectors") {
   const std::string info = R"({"test":{"dtype":"I32","shape":[2,2],"data_offsets":[0,16]}})";
   SECTION("test_serialization: exact bytes") {
     const std::vector<float> values{0, 1, 2, 3, 4, 5};
-    const std::vector<io::tensor_view> tensors{{"attn.0", io::safetensors_dtype::f32, {1, 2, 3}, std::as_bytes(std::span(values)), {}}};
+    const std::vector<io::tensor_view> tensors{
+        {"attn.0", io::safetensors_dtype::f32, {1, 2, 3}, std::as_bytes(std::span(values)), {}}};
     const std::vector<unsigned char> upstream{
-        64, 0, 0, 0, 0, 0, 0, 0, 123, 34, 97, 116, 116, 110, 46, 48, 34, 58, 123, 34, 100, 116, 121, 112, 101, 34,
-        58, 34, 70, 51, 50, 34, 44, 34, 115, 104, 97, 112, 101, 34, 58, 91, 49, 44, 50, 44, 51, 93, 44, 34, 100,
-        97, 116, 97, 95, 111, 102, 102, 115, 101, 116, 115, 34, 58, 91, 48, 44, 50, 52, 93, 125, 125, 0, 0, 0, 0,
-        0, 0, 128, 63, 0, 0, 0, 64, 0, 0, 64, 64, 0, 0, 128, 64, 0, 0, 160, 64};
+        64,  0,  0,   0,  0,   0,  0,   0,   123, 34,  97,  116, 116, 110, 46,  48, 34, 58, 123, 34, 100, 116, 121, 112,
+        101, 34, 58,  34, 70,  51, 50,  34,  44,  34,  115, 104, 97,  112, 101, 34, 58, 91, 49,  44, 50,  44,  51,  93,
+        44,  34, 100, 97, 116, 97, 95,  111, 102, 102, 115, 101, 116, 115, 34,  58, 91, 48, 44,  50, 52,  93,  125, 125,
+        0,   0,  0,   0,  0,   0,  128, 63,  0,   0,   0,   64,  0,   0,   64,  64, 0,  0,  128, 64, 0,   0,   160, 64};
     CHECK(io::serialize_safetensors(tensors) == bytes_of(std::as_bytes(std::span(upstream))));
   }
   SECTION("test_serialization_forced_alignement: padded header") {
     const std::vector<float> values{0, 1, 2, 3, 4, 5};
-    const std::vector<io::tensor_view> tensors{{"attn0", io::safetensors_dtype::f32, {1, 1, 2, 3}, std::as_bytes(std::span(values)), {}}};
+    const std::vector<io::tensor_view> tensors{
+        {"attn0", io::safetensors_dtype::f32, {1, 1, 2, 3}, std::as_bytes(std::span(values)), {}}};
     const auto out = io::serialize_safetensors(tensors);
     CHECK(out[0] == std::byte{72});
     CHECK(std::string(reinterpret_cast<const char*>(out.data()) + 8 + 65, 7) == "       ");
@@ -150,7 +155,8 @@ TEST_CASE("upstream's test vectors") {
     const std::vector<std::byte> data{std::byte{0}};
     const std::vector<io::tensor_view> tensors{{"attn.0", io::safetensors_dtype::f4, {1, 2}, data, {}}};
     const auto out = io::serialize_safetensors(tensors);
-    CHECK(out == literal("@\0\0\0\0\0\0\0{\"attn.0\":{\"dtype\":\"F4\",\"shape\":[1,2],\"data_offsets\":[0,1]}}    \0", 73));
+    CHECK(out ==
+          literal("@\0\0\0\0\0\0\0{\"attn.0\":{\"dtype\":\"F4\",\"shape\":[1,2],\"data_offsets\":[0,1]}}    \0", 73));
     CHECK(io::parse_safetensors(out, "fp4").at("attn.0").data.size() == 1);
   }
   SECTION("test_empty, with and without metadata") {
@@ -164,7 +170,9 @@ TEST_CASE("upstream's test vectors") {
     CHECK(t.at("test").shape == std::vector<std::uint64_t>{2, 2});
     CHECK(t.at("test").values<std::int32_t>().size() == 4);
     const auto scalar = io::parse_safetensors(
-        literal("8\0\0\0\0\0\0\0{\"test\":{\"dtype\":\"I32\",\"shape\":[],\"data_offsets\":[0,4]}}\0\0\0\0", 8 + 56 + 4), "s");
+        literal("8\0\0\0\0\0\0\0{\"test\":{\"dtype\":\"I32\",\"shape\":[],\"data_offsets\":[0,4]}}\0\0\0\0",
+                8 + 56 + 4),
+        "s");
     CHECK(scalar.at("test").shape.empty());
     CHECK(scalar.at("test").size() == 1);
     const auto empty = io::parse_safetensors(
@@ -187,9 +195,11 @@ TEST_CASE("upstream's test vectors") {
     bad(literal("\x01\0\0\0\0\0\0\0{", 9), "invalid JSON in header");
     bad(literal("<\0\0\0\0\0\0\0{\"test\":{\"dtype\":\"I32\",\"shape\":[2,2],\"data_offsets\":[0, 4]}}", 68),
         "invalid shape, data type, or offset for tensor `test`");
-    bad(to_bytes(le8(79) + R"({"test":{"dtype":"I32","shape":[2,18446744073709551614],"data_offsets":[0,16]}})" + zeros16),
+    bad(to_bytes(le8(79) + R"({"test":{"dtype":"I32","shape":[2,18446744073709551614],"data_offsets":[0,16]}})" +
+                 zeros16),
         "overflow computing buffer size");
-    bad(to_bytes(le8(78) + R"({"test":{"dtype":"I32","shape":[2,9223372036854775807],"data_offsets":[0,16]}})" + zeros16),
+    bad(to_bytes(le8(78) + R"({"test":{"dtype":"I32","shape":[2,9223372036854775807],"data_offsets":[0,16]}})" +
+                 zeros16),
         "overflow computing buffer size");
   }
 }
@@ -239,7 +249,8 @@ TEST_CASE("the seed corpus: good files load, each bad file fails with its error"
       {"offsets_overlap", "invalid offset for tensor `b`: [4, 8], the previous tensor ends at 8"},
       {"offsets_reversed", "invalid offset for tensor `t`: [4, 0]"},
       {"offsets_not_from_zero", "invalid offset for tensor `t`: [4, 8], the previous tensor ends at 0"},
-      {"shape_mismatch", "invalid shape, data type, or offset for tensor `t`: I32 [2, 2] needs 16 bytes, the offsets give 4"},
+      {"shape_mismatch",
+       "invalid shape, data type, or offset for tensor `t`: I32 [2, 2] needs 16 bytes, the offsets give 4"},
       {"shape_overflow", "overflow computing buffer size from shape and/or element type for tensor `t`"},
       {"bits_overflow", "overflow computing buffer size from shape and/or element type for tensor `t`"},
       {"misaligned_slice", "misaligned slice: 12 bits are not whole bytes for tensor `t`"},
@@ -284,8 +295,9 @@ TEST_CASE("the seed corpus: good files load, each bad file fails with its error"
 TEST_CASE("tensor views check the type they are read as") {
   const std::vector<std::byte> bools{std::byte{0}, std::byte{1}, std::byte{2}};
   const std::vector<std::int16_t> shorts{1, -2};
-  const std::vector<io::tensor_view> tensors{{"b", io::safetensors_dtype::boolean, {3}, bools, {}},
-                                             {"s", io::safetensors_dtype::i16, {2}, std::as_bytes(std::span(shorts)), {}}};
+  const std::vector<io::tensor_view> tensors{
+      {"b", io::safetensors_dtype::boolean, {3}, bools, {}},
+      {"s", io::safetensors_dtype::i16, {2}, std::as_bytes(std::span(shorts)), {}}};
   const auto file = io::parse_safetensors(io::serialize_safetensors(tensors), "v.safetensors");
   CHECK(file.at("s").values<std::int16_t>()[1] == -2);
   require_io_error([&] { (void)file.at("b").values<std::uint8_t>(); }, "v.safetensors", "tensor 'b' is BOOL, not U8");
@@ -306,7 +318,8 @@ TEST_CASE("write_safetensors refuses what it could not read back") {
     CHECK_FALSE(std::filesystem::exists(path));
   };
   using io::safetensors_dtype;
-  refuse({{"a", safetensors_dtype::f32, {3}, data, {}}}, {}, "tensor `a` of type F32 and shape [3] can't be created from 16 bytes");
+  refuse({{"a", safetensors_dtype::f32, {3}, data, {}}}, {},
+         "tensor `a` of type F32 and shape [3] can't be created from 16 bytes");
   refuse({{"a", safetensors_dtype::f32, {4}, data, {}}, {"a", safetensors_dtype::f32, {2, 2}, data, {}}}, {},
          "tensor name `a` appears twice");
   refuse({{"__metadata__", safetensors_dtype::f32, {4}, data, {}}}, {}, "cannot be called __metadata__");

@@ -28,7 +28,7 @@ TEST_CASE("BEV mapping IoU matches numpy", "[bev]") {
     if (std::isnan(iou[c])) CHECK(std::isnan(acc.iou(c)));
     else CHECK(std::abs(acc.iou(c) - iou[c]) <= 1e-12);
   }
-  CHECK(acc.iou(3) == 0);          // never in ground truth
+  CHECK(acc.iou(3) == 0);         // never in ground truth
   CHECK(std::isnan(acc.iou(5)));  // never present: left out of the mean
   CHECK(std::abs(acc.miou() - r["miou"].as<double>()[0]) <= 1e-12);
 

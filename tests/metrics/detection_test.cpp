@@ -1,11 +1,11 @@
 #include <catch2/catch.hpp>
 
+#include <unistd.h>
 #include <cmath>
 #include <filesystem>
 #include <numbers>
 #include <random>
 #include <string>
-#include <unistd.h>
 #include <vector>
 
 #include "sphereocc/metrics/detection_json.hpp"
@@ -74,11 +74,13 @@ TEST_CASE("detection figures match the numpy re-implementation of the devkit", "
     const char* set;
     int samples;
   };
-  const scenario cases[] = {{1, "random", "nuscenes", 40}, {2, "ties", "nuscenes", 60}, {3, "ties", "taxonomy", 40},
+  const scenario cases[] = {{1, "random", "nuscenes", 40},
+                            {2, "ties", "nuscenes", 60},
+                            {3, "ties", "taxonomy", 40},
                             {4, "random", "taxonomy", 25}};
   for (const auto& sc : cases) {
-    const fs::path dir = fs::temp_directory_path() / ("sphereocc_detection_" + std::to_string(sc.seed) + "_" +
-                                                      std::to_string(::getpid()));
+    const fs::path dir = fs::temp_directory_path() /
+                         ("sphereocc_detection_" + std::to_string(sc.seed) + "_" + std::to_string(::getpid()));
     const std::string args = "--write " + dir.string() + " --seed " + std::to_string(sc.seed) + " --case " + sc.kind +
                              " --class-set " + sc.set + " --samples " + std::to_string(sc.samples);
     INFO("tools/metrics_detection.py " << args);
@@ -148,7 +150,8 @@ TEST_CASE("detection: hand-made cases", "[detection]") {
   SECTION("a centre exactly at the threshold is no match; strict class range") {
     detection_accumulator acc(cfg);
     // The ground truth at 50 m (the car range) is dropped, the prediction at 49.99 m kept: a false positive.
-    std::vector<detection_box> gt{box(car, 10, 0), box(car, 50, 0)}, pred{box(car, 12, 0, 0.9), box(car, 49.99, 0, 0.8)};
+    std::vector<detection_box> gt{box(car, 10, 0), box(car, 50, 0)},
+        pred{box(car, 12, 0, 0.9), box(car, 49.99, 0, 0.8)};
     acc.add({gt, pred, 0, std::nullopt, {}});
     const auto f = acc.evaluate().overall;
     CHECK(f.classes[car].ap[0] == 0);  // 0.5 m: no match, AP 0
@@ -304,9 +307,11 @@ TEST_CASE("detection: hostile results files", "[detection]") {
       {R"({"results": {"a": [{"translation": [1, 2, 3], "size": [1, 2, 3], "detection_name": "car"}]}})",
        "one of rotation and yaw"},
       {R"({"results": {"a": [{"translation": [1, 2, 3], "size": [1, 2, 3], "detection_name": "car", "yaw": 0,
-          "rotation": [1, 0, 0, 0]}]}})", "one of rotation and yaw"},
+          "rotation": [1, 0, 0, 0]}]}})",
+       "one of rotation and yaw"},
       {R"({"results": {"a": [{"translation": [1, 2, 3], "size": [1, 2, 3], "detection_name": "car",
-          "rotation": [0, 0, 0, 0]}]}})", "zero quaternion"},
+          "rotation": [0, 0, 0, 0]}]}})",
+       "zero quaternion"},
       {R"({"results": {"a": [{"num_pts": 1.5}]}})", "int64"},
       {R"({"results": {"a": [], "a": []}})", "appears twice"},
       {R"({"results": {"a": {}}})", "expected a sequence"},
@@ -342,7 +347,8 @@ TEST_CASE("detection: hostile results files", "[detection]") {
   CHECK_THROWS_WITH(add_samples(acc, gt, "gt.json", f, "res.json", 0, 1), Catch::Contains("samples differ"));
   const detection_file nan_box = read_detection_file(
       R"({"results": {"a": [{"translation": [null, 2, 3], "size": [1, 1, 1], "yaw": 0, "detection_name": "car"}],
-          "b": []}})", "res.json", cfg, false);
+          "b": []}})",
+      "res.json", cfg, false);
   CHECK_THROWS_WITH(add_samples(acc, gt, "gt.json", nan_box, "res.json", 0, 2),
                     Catch::Contains("res.json / gt.json: sample a: ") && Catch::Contains("centre is not finite"));
 
@@ -371,8 +377,7 @@ TEST_CASE("detection: hostile results files", "[detection]") {
       detection_accumulator m(cfg);
       if (trial % 2 == 0) add_samples(m, g, "m.json", g, "m.json", 0, g.tokens.size());
       ++parsed;
-    } catch (const std::runtime_error&) {
-    }
+    } catch (const std::runtime_error&) {}
   }
   CHECK(parsed > 0);
 }

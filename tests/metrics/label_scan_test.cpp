@@ -63,7 +63,8 @@ std::vector<std::uint32_t> reference_keys(const label_scan& s, std::uint64_t& vi
 TEST_CASE("pass 1: every form packs the keys a plain loop computes", "[metrics][label_scan]") {
   const unsigned seed = 17;
   std::mt19937 rng(seed);
-  for (const std::size_t n : {std::size_t{0}, std::size_t{63}, std::size_t{64}, std::size_t{1000}, std::size_t{64 * 700 + 37}}) {
+  for (const std::size_t n :
+       {std::size_t{0}, std::size_t{63}, std::size_t{64}, std::size_t{1000}, std::size_t{64 * 700 + 37}}) {
     for (const auto& [labels, bg] : {std::pair<std::uint8_t, std::uint8_t>{10, 0}, {18, 17}}) {
       for (const bool invalid : {false, true}) {
         if (invalid && n < 2) continue;
@@ -72,9 +73,17 @@ TEST_CASE("pass 1: every form packs the keys a plain loop computes", "[metrics][
           for (const bool cells : {false, true}) {
             INFO("seed " << seed << ", " << n << " voxels, " << int(labels) << " labels, masks " << masks
                          << (cells ? ", cells" : "") << (invalid ? ", an invalid label" : ""));
-            label_scan s{f.gt.data(), f.pred.data(), masks & 1 ? f.mask_a.data() : nullptr,
-                         masks & 2 ? f.mask_b.data() : nullptr, cells ? f.cell.data() : nullptr, nullptr, nullptr, n,
-                         nullptr, bg, labels};
+            label_scan s{f.gt.data(),
+                         f.pred.data(),
+                         masks & 1 ? f.mask_a.data() : nullptr,
+                         masks & 2 ? f.mask_b.data() : nullptr,
+                         cells ? f.cell.data() : nullptr,
+                         nullptr,
+                         nullptr,
+                         n,
+                         nullptr,
+                         bg,
+                         labels};
             std::uint64_t want_visible;
             bool want_bad;
             const auto want = reference_keys(s, want_visible, want_bad);
@@ -92,12 +101,15 @@ TEST_CASE("pass 1: every form packs the keys a plain loop computes", "[metrics][
             CHECK(p.invalid_label == want_bad);
             CHECK(p32.count == want.size());
             if (!want_bad) {
-              CHECK(std::vector<std::uint32_t>(keys16.begin(), keys16.begin() + static_cast<std::ptrdiff_t>(p.count)) == want);
-              CHECK(std::vector<std::uint32_t>(keys32.begin(), keys32.begin() + static_cast<std::ptrdiff_t>(p.count)) == want);
+              CHECK(std::vector<std::uint32_t>(keys16.begin(), keys16.begin() + static_cast<std::ptrdiff_t>(p.count)) ==
+                    want);
+              CHECK(std::vector<std::uint32_t>(keys32.begin(), keys32.begin() + static_cast<std::ptrdiff_t>(p.count)) ==
+                    want);
             }
             // Lane counts: visible voxels by position mod 64.
             std::array<std::uint64_t, 64> lanes{};
-            for (std::size_t v = 0; v < n; ++v) lanes[v % 64] += (!s.mask_a || s.mask_a[v]) && (!s.mask_b || s.mask_b[v]);
+            for (std::size_t v = 0; v < n; ++v)
+              lanes[v % 64] += (!s.mask_a || s.mask_a[v]) && (!s.mask_b || s.mask_b[v]);
             CHECK(lanes_portable == lanes);
 
             // The form this build dispatches to (AVX-512 where compiled).
@@ -116,7 +128,9 @@ TEST_CASE("pass 1: every form packs the keys a plain loop computes", "[metrics][
             CHECK(b.invalid_label == p.invalid_label);
             CHECK(bits_best == bits_portable);
             CHECK(lanes_best == lanes);
-            if (!want_bad) CHECK(std::equal(keys_best.begin(), keys_best.begin() + static_cast<std::ptrdiff_t>(b.count), keys16.begin()));
+            if (!want_bad)
+              CHECK(std::equal(keys_best.begin(), keys_best.begin() + static_cast<std::ptrdiff_t>(b.count),
+                               keys16.begin()));
           }
         }
       }
@@ -139,8 +153,17 @@ TEST_CASE("pass 1: the AVX-512 form's block shortcut for cells", "[metrics][labe
     for (std::size_t l = 0; l < 64; ++l)
       if (block_cell[b] != mixed_block) f.cell[64 * b + l] = static_cast<std::uint8_t>(block_cell[b] + lane_cell[l]);
   }
-  label_scan s{f.gt.data(), f.pred.data(), f.mask_a.data(), nullptr, f.cell.data(), block_cell.data(), lane_cell.data(),
-               n, nullptr, 0, 10};
+  label_scan s{f.gt.data(),
+               f.pred.data(),
+               f.mask_a.data(),
+               nullptr,
+               f.cell.data(),
+               block_cell.data(),
+               lane_cell.data(),
+               n,
+               nullptr,
+               0,
+               10};
   std::uint64_t visible;
   bool bad;
   const auto want = reference_keys(s, visible, bad);

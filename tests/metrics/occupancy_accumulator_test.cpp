@@ -41,9 +41,7 @@ void add_frames(occupancy_accumulator& acc, const oracle_frames& f, std::size_t 
     acc.add({f.gt[i], f.pred[i], f.mask[i], f.scenes[i] > 0 ? std::optional<int>(f.scenes[i]) : std::nullopt});
 }
 
-bool same(double got, double want) {
-  return std::isnan(want) ? std::isnan(got) : std::abs(got - want) <= 1e-9;
-}
+bool same(double got, double want) { return std::isnan(want) ? std::isnan(got) : std::abs(got - want) <= 1e-9; }
 
 // Checks entries against the oracle arrays <prefix>iou, miou, nanmiou, geo.
 void check_figures(const std::vector<named_matrix>& entries, test::oracle_result& r, const std::string& prefix,
@@ -119,8 +117,8 @@ TEST_CASE("surroundocc protocol matches SurroundOcc's evaluation in numpy", "[me
     check_parity("--protocol surroundocc --seed 3 --frames 4 --absent 3 8", p);
   }
   SECTION("16 classes (nuScenes), a grid whose Z has no layer groups") {
-    check_parity("--protocol surroundocc --classes 16 --seed 4 --frames 3 --extents 30 20 6",
-                 surroundocc_protocol(16), {}, {30, 20, 6});
+    check_parity("--protocol surroundocc --classes 16 --seed 4 --frames 3 --extents 30 20 6", surroundocc_protocol(16),
+                 {}, {30, 20, 6});
   }
 }
 
@@ -128,8 +126,7 @@ TEST_CASE("occ3d protocol matches Occ3D's Metric_mIoU in numpy", "[metrics][orac
   const auto p = occ3d_protocol();
   SECTION("random volumes") { check_parity("--protocol occ3d --seed 5 --frames 6", p); }
   SECTION("structured volumes, a full-size grid") {
-    check_parity("--protocol occ3d --kind structured --seed 6 --frames 2 --extents 200 200 16", p, {},
-                 {200, 200, 16});
+    check_parity("--protocol occ3d --kind structured --seed 6 --frames 2 --extents 200 200 16", p, {}, {200, 200, 16});
   }
   SECTION("absent classes") { check_parity("--protocol occ3d --seed 7 --frames 3 --absent 0 5 16", p); }
 }

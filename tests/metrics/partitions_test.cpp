@@ -39,8 +39,8 @@ TEST_CASE("azimuth sectors: exact on the boundaries, atan2 elsewhere", "[partiti
   std::uniform_real_distribution<double> u(-60, 60);
   for (int n = 0; n < 100'000; ++n) {
     const double x = u(rng), y = u(rng);
-    long double deg = std::atan2(static_cast<long double>(y), static_cast<long double>(x)) * 180 /
-                      std::numbers::pi_v<long double>;
+    long double deg =
+        std::atan2(static_cast<long double>(y), static_cast<long double>(x)) * 180 / std::numbers::pi_v<long double>;
     if (deg < 0) deg += 360;
     const long double frac = deg / 45 - std::floor(deg / 45);
     if (frac < 1e-9L || frac > 1 - 1e-9L) continue;
@@ -89,8 +89,8 @@ TEST_CASE("layer groups", "[partitions]") {
 TEST_CASE("reduced-FoV regions of voxels", "[partitions]") {
   const voxel_grid<> grid({20, 20, 8}, surroundocc_range);
   const erp_camera camera;
-  for (const reduced_fov fov : {reduced_fov{360, 136.7}, reduced_fov{120, 136.7}, reduced_fov{360, 46.7},
-                                reduced_fov{180, 76.7}}) {
+  for (const reduced_fov fov :
+       {reduced_fov{360, 136.7}, reduced_fov{120, 136.7}, reduced_fov{360, 46.7}, reduced_fov{180, 76.7}}) {
     const auto region = fov_region(grid, camera, fov);
     std::size_t differ = 0, kept = 0;
     grid.for_each_voxel([&](const voxel_index& v) {

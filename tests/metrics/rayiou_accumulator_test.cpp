@@ -76,7 +76,6 @@ TEST_CASE("RayIoU matches the numpy re-implementation of SparseOcc", "[metrics][
   }
 }
 
-
 TEST_CASE("rayiou_accumulator rejects hostile frames and stays unchanged", "[metrics]") {
   const voxel_grid<> grid({10, 10, 4}, {{-2, -2, -0.8}, {2, 2, 0.8}});
   rayiou_accumulator acc(occ3d_protocol(), grid);

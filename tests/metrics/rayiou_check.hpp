@@ -37,7 +37,7 @@ inline voxel_grid<> grid_of(oracle_result& r) {
 
 // Checks frame f's per-ray hits (every ray of every origin) against the oracle's.
 inline void check_hits(oracle_result& r, std::size_t f, const voxel_grid<>& grid, const origin_list& origins,
-                thread_pool* pool) {
+                       thread_pool* pool) {
   const std::string k = std::to_string(f);
   const auto gt = r["gt" + k].as<std::uint8_t>(), pred = r["pred" + k].as<std::uint8_t>();
   const std::size_t n = origins.size() * lidar_ray_count;
@@ -52,9 +52,9 @@ inline void check_hits(oracle_result& r, std::size_t f, const voxel_grid<>& grid
   for (std::size_t i = 0; i < n; ++i) {
     const bool ok = g[i].label == gl[i] && g[i].depth == gd[i] && p[i].label == pl[i] && p[i].depth == pd[i];
     if (!ok && wrong++ < 5)
-      FAIL_CHECK("frame " << f << " ray " << i << ": gt " << int(g[i].label) << " @ " << g[i].depth << " vs "
-                          << gl[i] << " @ " << gd[i] << ", pred " << int(p[i].label) << " @ " << p[i].depth << " vs "
-                          << pl[i] << " @ " << pd[i]);
+      FAIL_CHECK("frame " << f << " ray " << i << ": gt " << int(g[i].label) << " @ " << g[i].depth << " vs " << gl[i]
+                          << " @ " << gd[i] << ", pred " << int(p[i].label) << " @ " << p[i].depth << " vs " << pl[i]
+                          << " @ " << pd[i]);
   }
   CHECK(wrong == 0);
 }
@@ -67,7 +67,7 @@ inline void check_counts_and_figures(const rayiou_accumulator& acc, oracle_resul
   CHECK(c.pred == pred);
   for (std::size_t t = 0; t < 3; ++t)
     CHECK(c.tp[t] == std::vector<std::uint64_t>(tp.begin() + static_cast<std::ptrdiff_t>(t * gt.size()),
-                                                 tp.begin() + static_cast<std::ptrdiff_t>((t + 1) * gt.size())));
+                                                tp.begin() + static_cast<std::ptrdiff_t>((t + 1) * gt.size())));
   CHECK(c.evaluated_rays == r["valid_rays"].as<std::uint64_t>()[0]);
   const rayiou_figures f = acc.figures();
   const auto iou = r["iou"].as<double>(), at = r["rayiou_at"].as<double>();
@@ -126,7 +126,8 @@ inline void check_case(const std::string& args) {
 
 inline std::string sequence_key(std::int64_t f, std::int64_t frames) {
   char key[64];
-  std::snprintf(key, sizeof key, "s%lldf%02lld", static_cast<long long>(f / frames), static_cast<long long>(f % frames));
+  std::snprintf(key, sizeof key, "s%lldf%02lld", static_cast<long long>(f / frames),
+                static_cast<long long>(f % frames));
   return key;
 }
 }  // namespace sphereocc::test

@@ -1,10 +1,10 @@
 #include <catch2/catch.hpp>
 
+#include <array>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <random>
-#include <array>
 #include <string>
 #include <vector>
 
@@ -29,7 +29,8 @@ occupancy_accumulator sample(const protocol_spec& p, unsigned seed) {
       pred[v] = coin(rng) < 6 ? p.free_label : static_cast<std::uint8_t>(label(rng));
       mask[v] = coin(rng) < 7;
     }
-    acc.add({gt, pred, p.kind == protocol::occ3d ? std::span<const std::uint8_t>(mask) : std::span<const std::uint8_t>{},
+    acc.add({gt, pred,
+             p.kind == protocol::occ3d ? std::span<const std::uint8_t>(mask) : std::span<const std::uint8_t>{},
              f == 3 ? std::nullopt : std::optional<int>(1 + f * 4)});
   }
   return acc;

@@ -43,8 +43,8 @@ rt::tensor tensor_of(const test::oracle_array& a, const std::string& name) {
 }  // namespace
 
 TEST_CASE("DCNv3 module matches upstream's PyTorch module", "[model][dcnv3]") {
-  const auto r = test::run_python_oracle("tools/sampling_dcnv3.py",
-                                         "--seed " + std::to_string(seed) + " --dtype f4 --module");
+  const auto r =
+      test::run_python_oracle("tools/sampling_dcnv3.py", "--seed " + std::to_string(seed) + " --dtype f4 --module");
   for (std::int64_t i = 0; i < r.at("m.cases").as<std::int64_t>()[0]; ++i) {
     const std::string name = "m." + std::to_string(i);
     const auto ch = r.at(name + ".channels").as<std::int64_t>();
@@ -69,21 +69,18 @@ TEST_CASE("DCNv3 module matches upstream's PyTorch module", "[model][dcnv3]") {
       // max |got − want| / max(1, max |want|), as the runtime's op tests.
       double worst = 0, scale = 1;
       for (const float w : want) scale = std::max(scale, static_cast<double>(std::abs(w)));
-      for (std::size_t k = 0; k < v.size(); ++k)
-        worst = std::max(worst, std::abs(static_cast<double>(v[k]) - want[k]));
+      for (std::size_t k = 0; k < v.size(); ++k) worst = std::max(worst, std::abs(static_cast<double>(v[k]) - want[k]));
       INFO(threads << " threads");
       CHECK(worst / scale <= 1e-5);
-      if (threads == 1)
-        first.assign(v.begin(), v.end());
-      else
-        CHECK(std::memcmp(first.data(), v.data(), v.size() * sizeof(float)) == 0);
+      if (threads == 1) first.assign(v.begin(), v.end());
+      else CHECK(std::memcmp(first.data(), v.data(), v.size() * sizeof(float)) == 0);
     }
   }
 }
 
 TEST_CASE("DCNv3 module rejects what it does not support", "[model][dcnv3]") {
-  const auto r = test::run_python_oracle("tools/sampling_dcnv3.py",
-                                         "--seed " + std::to_string(seed) + " --dtype f4 --module");
+  const auto r =
+      test::run_python_oracle("tools/sampling_dcnv3.py", "--seed " + std::to_string(seed) + " --dtype f4 --module");
   auto weights = weights_of(r, "m.0");
   rt::graph g;
   const rt::node_id x = g.input("x", rt::dtype::f32, {1, 12, 29, 64});

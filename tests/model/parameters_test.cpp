@@ -42,7 +42,8 @@ TEST_CASE("the sphereocc configuration has the paper's parameter counts", "[mode
   const auto dir = std::filesystem::temp_directory_path() / "sphereocc_parameters_ii_test";
   std::filesystem::create_directories(dir);
   const auto path = dir / "sphereocc.safetensors";
-  test::run_python("tools/reference/sphereocc_ref/run.py", "--config sphereocc --seed 1 --write-weights " + path.string());
+  test::run_python("tools/reference/sphereocc_ref/run.py",
+                   "--config sphereocc --seed 1 --write-weights " + path.string());
 
   rt::weight_store weights(path);
   const auto report = model::count_parameters(weights.file());
@@ -92,7 +93,8 @@ TEST_CASE("the loader names the tensor that is missing, mis-shaped or unexpected
   no_ser.ser = false;
   {
     rt::weight_store weights(good);
-    CHECK_THROWS_WITH(model::network(no_ser, weights), Catch::Contains("unexpected weight") && Catch::Contains("pts_bbox_head.ser.0"));
+    CHECK_THROWS_WITH(model::network(no_ser, weights),
+                      Catch::Contains("unexpected weight") && Catch::Contains("pts_bbox_head.ser.0"));
   }
   // More tensors needed than the file has (CSRR and SER on, a file without them).
   const auto bare = dir / "bare.safetensors";

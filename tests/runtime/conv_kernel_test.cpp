@@ -81,11 +81,12 @@ std::vector<double> naive_conv(const conv_problem<R>& p, const std::vector<float
 template <std::size_t R>
 void check_conv(const conv_problem<R>& p, bool with_bias, std::mt19937& rng) {
   p.validate("test");
-  const auto x = random_values(static_cast<std::size_t>(p.batch * p.c_in * [&] {
-                                 std::int64_t s = 1;
-                                 for (auto v : p.in) s *= v;
-                                 return s;
-                               }()),
+  const auto x = random_values(static_cast<std::size_t>(p.batch * p.c_in *
+                                                        [&] {
+                                                          std::int64_t s = 1;
+                                                          for (auto v : p.in) s *= v;
+                                                          return s;
+                                                        }()),
                                rng);
   const auto w = random_values(static_cast<std::size_t>(p.taps() * (p.c_in / p.groups) * p.c_out), rng);
   const auto bias = with_bias ? random_values(static_cast<std::size_t>(p.c_out), rng) : std::vector<float>{};
@@ -99,10 +100,8 @@ void check_conv(const conv_problem<R>& p, bool with_bias, std::mt19937& rng) {
     conv(p, x.data(), pw, with_bias ? bias.data() : nullptr, y.data(), pool);
     INFO(threads << " threads");
     CHECK(scaled_error(y, want) <= 1e-5);
-    if (threads == 1)
-      first = y;
-    else
-      CHECK(std::memcmp(first.data(), y.data(), y.size() * sizeof(float)) == 0);
+    if (threads == 1) first = y;
+    else CHECK(std::memcmp(first.data(), y.data(), y.size() * sizeof(float)) == 0);
   }
 }
 
@@ -115,16 +114,16 @@ TEST_CASE("conv2d kernel matches the definition at every tiling edge", "[runtime
     std::int64_t batch, h, w, kh, kw, stride, pad, dil, c_in, c_out, groups;
   };
   const shape2 shapes[] = {
-      {1, 7, 9, 3, 3, 1, 1, 1, 5, 1, 1},        // one output channel, rows not a multiple of the tile
-      {2, 6, 5, 3, 3, 2, 1, 1, 8, 33, 1},       // a panel and a 1-column tail, stride 2, batch 2
-      {1, 5, 6, 3, 3, 1, 2, 2, 6, 64, 1},       // dilation 2, two full panels
-      {1, 9, 8, 3, 3, 1, 1, 1, 300, 40, 1},     // C_in > 256: a tap's channels split into two chunks
-      {1, 6, 7, 3, 3, 2, 1, 1, 33, 45, 3},      // groups of 11 → 15, stride 2
-      {1, 11, 13, 7, 7, 2, 3, 1, 3, 19, 1},     // the stem's shape: 3 channels per tap, many taps per chunk
-      {1, 4, 5, 1, 1, 1, 0, 1, 70, 300, 1},     // 1×1, more than 8 panels (two panel blocks)
-      {1, 1, 1, 3, 3, 1, 1, 1, 4, 5, 1},        // one pixel: every tap but the centre in the padding
-      {1, 3, 4, 3, 3, 1, 4, 1, 2, 3, 1},        // padding wider than the reach: rows of only zeros
-      {1, 5, 5, 2, 3, 1, 0, 1, 128, 37, 1},     // taps × C_in = 768: three whole-tap chunks
+      {1, 7, 9, 3, 3, 1, 1, 1, 5, 1, 1},     // one output channel, rows not a multiple of the tile
+      {2, 6, 5, 3, 3, 2, 1, 1, 8, 33, 1},    // a panel and a 1-column tail, stride 2, batch 2
+      {1, 5, 6, 3, 3, 1, 2, 2, 6, 64, 1},    // dilation 2, two full panels
+      {1, 9, 8, 3, 3, 1, 1, 1, 300, 40, 1},  // C_in > 256: a tap's channels split into two chunks
+      {1, 6, 7, 3, 3, 2, 1, 1, 33, 45, 3},   // groups of 11 → 15, stride 2
+      {1, 11, 13, 7, 7, 2, 3, 1, 3, 19, 1},  // the stem's shape: 3 channels per tap, many taps per chunk
+      {1, 4, 5, 1, 1, 1, 0, 1, 70, 300, 1},  // 1×1, more than 8 panels (two panel blocks)
+      {1, 1, 1, 3, 3, 1, 1, 1, 4, 5, 1},     // one pixel: every tap but the centre in the padding
+      {1, 3, 4, 3, 3, 1, 4, 1, 2, 3, 1},     // padding wider than the reach: rows of only zeros
+      {1, 5, 5, 2, 3, 1, 0, 1, 128, 37, 1},  // taps × C_in = 768: three whole-tap chunks
   };
   for (const auto& s : shapes) {
     conv_problem<2> p;
@@ -139,8 +138,8 @@ TEST_CASE("conv2d kernel matches the definition at every tiling edge", "[runtime
     p.groups = s.groups;
     for (bool bias : {false, true}) {
       INFO("seed " << seed << ", " << s.batch << "x" << s.h << "x" << s.w << " k" << s.kh << "x" << s.kw << " s"
-                   << s.stride << " p" << s.pad << " d" << s.dil << " " << s.c_in << "->" << s.c_out << " g"
-                   << s.groups << (bias ? " bias" : ""));
+                   << s.stride << " p" << s.pad << " d" << s.dil << " " << s.c_in << "->" << s.c_out << " g" << s.groups
+                   << (bias ? " bias" : ""));
       check_conv(p, bias, rng);
     }
   }
@@ -191,8 +190,8 @@ TEST_CASE("conv-transpose3d k2 s2 kernel matches the definition", "[runtime][ker
 
 TEST_CASE("linear kernel matches the definition; empty shapes write what they should", "[runtime][kernels]") {
   std::mt19937 rng(seed + 3);
-  for (auto [rows, k, n] : {std::tuple<std::int64_t, std::int64_t, std::int64_t>{100, 300, 45}, {13, 1, 1}, {7, 0, 5},
-                            {0, 4, 3}}) {
+  for (auto [rows, k, n] :
+       {std::tuple<std::int64_t, std::int64_t, std::int64_t>{100, 300, 45}, {13, 1, 1}, {7, 0, 5}, {0, 4, 3}}) {
     const auto x = random_values(static_cast<std::size_t>(rows * k), rng);
     const auto w = random_values(static_cast<std::size_t>(k * n), rng);
     const auto bias = random_values(static_cast<std::size_t>(n), rng);
@@ -223,7 +222,7 @@ TEST_CASE("NaN and Inf propagate through the convolution", "[runtime][kernels]")
   p.c_in = 2;
   p.c_out = 3;
   std::vector<float> x(32, 1.0f), w(54, 0.5f), packed(static_cast<std::size_t>(conv_weight_layout(p).floats()));
-  x[0] = NAN;                  // pixel (0, 0), channel 0
+  x[0] = NAN;                     // pixel (0, 0), channel 0
   x[2 * (3 * 4 + 3)] = INFINITY;  // pixel (3, 3), channel 0
   const auto pw = pack_conv_weights(p, w.data(), packed.data());
   std::vector<float> y(48);

@@ -44,7 +44,8 @@ TEST_CASE("building checks shapes and names the node", "[runtime][graph]") {
   const node_id x = g.input("x", dtype::f32, {1, 8, 8, 4});
   const node_id w = g.constant(tensor::zeros(dtype::f32, {3, 3, 5, 6}, "w"));
   const node_id idx = g.constant(tensor::zeros(dtype::f32, {3}, "idx"));
-  CHECK_THROWS_WITH(g.conv(x, w, no_node, {}, "stem"), Catch::Contains("'stem' (conv)") && Catch::Contains("input channels 4"));
+  CHECK_THROWS_WITH(g.conv(x, w, no_node, {}, "stem"),
+                    Catch::Contains("'stem' (conv)") && Catch::Contains("input channels 4"));
   CHECK_THROWS_WITH(g.conv(x, no_node, no_node, {}, "stem"), Catch::Contains("'stem'") && Catch::Contains("missing"));
   CHECK_THROWS_WITH(g.relu(node_id{99}, "act"), Catch::Contains("'act'") && Catch::Contains("99 is dangling"));
   CHECK_THROWS_WITH(g.add(x, g.constant(tensor::zeros(dtype::f32, {3}, "b")), "sum"),
@@ -101,8 +102,8 @@ TEST_CASE("the planner reuses dead buffers and runs elementwise ops in place", "
         if (p.in_place[j] && nodes[j].inputs[0] == i) continue;  // j takes over i's buffer
         // i is live from i to last_use[i]; j is written at j.
         const bool live_together = j <= p.last_use[i];
-        const bool overlap = p.offset[i] < p.offset[j] + aligned_bytes(nodes[j]) &&
-                             p.offset[j] < p.offset[i] + aligned_bytes(nodes[i]);
+        const bool overlap =
+            p.offset[i] < p.offset[j] + aligned_bytes(nodes[j]) && p.offset[j] < p.offset[i] + aligned_bytes(nodes[i]);
         INFO("nodes " << nodes[i].name << " and " << nodes[j].name);
         CHECK_FALSE((live_together && overlap));
       }
@@ -114,7 +115,7 @@ TEST_CASE("inputs and outputs are never overwritten", "[runtime][planner]") {
   const node_id x = g.input("x", dtype::f32, {4, 5});
   const node_id r = g.relu(x, "r");  // must not run in place over the input
   const node_id s = g.sigmoid(r, "s");
-  g.output(r, "relu_out");           // an output that is also read later
+  g.output(r, "relu_out");  // an output that is also read later
   g.output(g.relu(s, "t"), "final");
   const plan p = make_plan(g);
   CHECK_FALSE(p.in_place[r]);
@@ -194,8 +195,8 @@ TEST_CASE("reshape shares its buffer; reshaped outputs are copied out", "[runtim
 TEST_CASE("gather_rows and scatter_rows reject index tensors entirely out of range", "[runtime][hostile]") {
   thread_pool pool(2);
   const std::int64_t rows = 4, c = 3;
-  for (const std::int64_t bad : {std::int64_t{-1}, rows, std::numeric_limits<std::int64_t>::max(),
-                                 std::numeric_limits<std::int64_t>::min()}) {
+  for (const std::int64_t bad :
+       {std::int64_t{-1}, rows, std::numeric_limits<std::int64_t>::max(), std::numeric_limits<std::int64_t>::min()}) {
     INFO("every index " << bad);
     const std::vector<std::int64_t> index(64, bad);
     const std::vector<float> x(static_cast<std::size_t>(64 * c), 1.0f);

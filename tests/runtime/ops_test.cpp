@@ -51,7 +51,9 @@ struct built {
 // Builds the graph of case `k` from the oracle's params and inputs.
 built build_case(const test::oracle_result& r, int k) {
   const auto p = r.at(std::to_string(k) + ".params").as<std::int64_t>();
-  auto in = [&](int i) { return from_oracle(r.at(std::to_string(k) + ".in" + std::to_string(i)), "in" + std::to_string(i)); };
+  auto in = [&](int i) {
+    return from_oracle(r.at(std::to_string(k) + ".in" + std::to_string(i)), "in" + std::to_string(i));
+  };
   auto has = [&](int i) { return r.count(std::to_string(k) + ".in" + std::to_string(i)) > 0; };
   built b;
   auto& g = b.g;
@@ -96,7 +98,8 @@ built build_case(const test::oracle_result& r, int k) {
       b.channels_first_output = false;
       break;
     case 6:
-      g.output(g.group_norm(feed(channels_last(in(0))), g.constant(in(1)), g.constant(in(2)), p[3], 1e-5f, "gn"), "out");
+      g.output(g.group_norm(feed(channels_last(in(0))), g.constant(in(1)), g.constant(in(2)), p[3], 1e-5f, "gn"),
+               "out");
       break;
     case 7:
       g.output(g.softmax(feed(in(0)), "softmax"), "out");
@@ -110,9 +113,7 @@ built build_case(const test::oracle_result& r, int k) {
       g.output(g.binary(static_cast<kernels::binary_op>(p[1]), feed(in(0)), feed(in(1)), "binary"), "out");
       b.channels_first_output = false;
       break;
-    case 10:
-      g.output(g.max_pool2d(feed(channels_last(in(0))), {p[5], p[6], p[7]}, "maxpool"), "out");
-      break;
+    case 10: g.output(g.max_pool2d(feed(channels_last(in(0))), {p[5], p[6], p[7]}, "maxpool"), "out"); break;
     case 11: {
       const std::vector<std::int64_t> factor(p.size() - 4, p[3]);
       g.output(g.upsample_nearest(feed(channels_last(in(0))), {factor}, "upsample"), "out");
@@ -152,14 +153,14 @@ built build_case(const test::oracle_result& r, int k) {
       b.channels_first_output = false;
       break;
     }
-    default:
-      FAIL("unknown op code " << p[0]);
+    default: FAIL("unknown op code " << p[0]);
   }
   return b;
 }
 
 void run_suite(bool full) {
-  const auto r = test::run_python_oracle("tools/runtime_oracle.py", "--seed " + std::to_string(seed) + (full ? " --full" : ""));
+  const auto r =
+      test::run_python_oracle("tools/runtime_oracle.py", "--seed " + std::to_string(seed) + (full ? " --full" : ""));
   const auto count = r.at("count").as<std::int64_t>()[0];
   for (int k = 0; k < count; ++k) {
     auto b = build_case(r, k);

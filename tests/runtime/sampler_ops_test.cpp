@@ -64,10 +64,8 @@ TEST_CASE("grid_sample graph op matches PyTorch", "[runtime][sampler_ops]") {
             const tensor want = from_oracle(r.at(key));
             REQUIRE(got.shape() == want.shape());
             CHECK(scaled_error(got, want) <= 1e-5);
-            if (threads == 1)
-              first = got;
-            else
-              CHECK(std::memcmp(first.raw(), got.raw(), got.bytes()) == 0);
+            if (threads == 1) first = got;
+            else CHECK(std::memcmp(first.raw(), got.raw(), got.bytes()) == 0);
           }
           ++compared;
         }

@@ -35,7 +35,8 @@ TEST_CASE("weight_store hands out checked views and reports what it did not use"
   const auto path = dir / "w.safetensors";
   const auto a = random_values(6, 1), b = random_values(4, 2);
   const std::vector<std::int32_t> c{1, 2, 3};
-  std::vector<io::tensor_view> views{view_of("layer.weight", {2, 3}, a), view_of("layer.bias", {4}, b),
+  std::vector<io::tensor_view> views{view_of("layer.weight", {2, 3}, a),
+                                     view_of("layer.bias", {4}, b),
                                      {"steps", io::safetensors_dtype::i32, {3}, std::as_bytes(std::span(c)), {}}};
   io::write_safetensors(path, views);
 

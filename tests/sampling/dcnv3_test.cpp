@@ -30,7 +30,7 @@ dcnv3_case<T> load_case(const oracle_result& r, const std::string& name) {
   c.shape = {in[0], in[3], in[1], in[2]};
   if (r.count(name + ".params")) {
     const auto q = oracle_values<std::int64_t>(r, name + ".params");
-    c.params = {q[0], q[1], q[2], q[3], q[4], q[5], q[6], q[7], q[8], oracle_values<double>(r, name + ".scale")[0],
+    c.params = {q[0],     q[1], q[2], q[3], q[4], q[5], q[6], q[7], q[8], oracle_values<double>(r, name + ".scale")[0],
                 q[9] != 0};
   } else {
     c.params.groups = 4;  // the hostile case: stage 1
@@ -64,13 +64,13 @@ TEMPLATE_TEST_CASE("dcnv3_core matches dcnv3_core_pytorch and the tiled wrap ref
     const auto c = load_case<T>(r, name);
     INFO("case " << name << ": C " << c.shape.channels << " in " << c.params.groups << " groups at " << c.shape.height
                  << " x " << c.shape.width << ", kernel " << c.params.kernel_h << " x " << c.params.kernel_w);
-    worst = std::max(worst, check_against(run(c), oracle_values<double>(r, name + ".out"),
-                                          oracle_values<double>(r, name + ".mag")));
+    worst = std::max(
+        worst, check_against(run(c), oracle_values<double>(r, name + ".out"), oracle_values<double>(r, name + ".mag")));
     INFO("wrap_x vs the tiled map");
     const auto mag = with_tiling_shift<T>(oracle_values<double>(r, name + ".wrapmag"), c.input, c.shape.width,
                                           oracle_values<std::int64_t>(r, name + ".tiles")[0]);
-    worst_wrap = std::max(worst_wrap,
-                          check_against(run(c, sampling_padding::wrap_x()), oracle_values<double>(r, name + ".wrap"), mag));
+    worst_wrap = std::max(
+        worst_wrap, check_against(run(c, sampling_padding::wrap_x()), oracle_values<double>(r, name + ".wrap"), mag));
   }
   WARN("dcnv3_core vs dcnv3_core_pytorch, " << dtype_flag<T>() << ": max |err| / magnitude = " << worst);
   WARN("dcnv3_core wrap_x vs tiled reference, " << dtype_flag<T>() << ": max |err| / magnitude = " << worst_wrap);
@@ -167,16 +167,16 @@ TEST_CASE("dcnv3_core rejects bad parameters and sizes", "[dcnv3][errors]") {
   const auto fails = [&](const feature_map_shape& s, dcnv3_params p) {
     CHECK_THROWS_AS(dcnv3_core<float>(input, s, offset, mask, out, p), std::invalid_argument);
   };
-  fails(shape, {0});                          // groups
-  fails(shape, {3});                          // 3 groups do not divide 8 channels
-  fails(shape, {2, 0});                       // kernel
-  fails(shape, {2, 3, 3, 0});                 // stride
-  fails(shape, {2, 3, 3, 1, 1, -1});          // padding
-  fails(shape, {2, 3, 3, 1, 1, 1, 1, 0});     // dilation
-  fails(shape, {2, 9, 3, 1, 1, 0, 0});        // kernel larger than the input
+  fails(shape, {0});                                     // groups
+  fails(shape, {3});                                     // 3 groups do not divide 8 channels
+  fails(shape, {2, 0});                                  // kernel
+  fails(shape, {2, 3, 3, 0});                            // stride
+  fails(shape, {2, 3, 3, 1, 1, -1});                     // padding
+  fails(shape, {2, 3, 3, 1, 1, 1, 1, 0});                // dilation
+  fails(shape, {2, 9, 3, 1, 1, 0, 0});                   // kernel larger than the input
   fails(shape, {2, 3, 5, 1, 1, 1, 1, 1, 1, 1.0, true});  // remove_center, non-square
-  fails({1, 8, 0, 6}, params);                // empty map
-  fails({1, 8, 5, 7}, params);                // sizes no longer match
+  fails({1, 8, 0, 6}, params);                           // empty map
+  fails({1, 8, 5, 7}, params);                           // sizes no longer match
   dcnv3_params border = params;
   border.padding = sampling_padding::border();
   fails(shape, border);

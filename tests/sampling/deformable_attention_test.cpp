@@ -59,8 +59,8 @@ TEMPLATE_TEST_CASE("deformable attention matches mmcv's PyTorch algorithm and th
   for (std::int64_t i = 0; i < case_count(r); ++i) {
     const std::string name = std::to_string(i);
     const auto c = load_case<T>(r, name);
-    INFO("case " << name << ": heads " << c.shape.heads << ", dim " << c.shape.head_dim << ", points "
-                 << c.shape.points << ", levels " << c.levels.size());
+    INFO("case " << name << ": heads " << c.shape.heads << ", dim " << c.shape.head_dim << ", points " << c.shape.points
+                 << ", levels " << c.levels.size());
     {
       INFO("zeros padding vs mmcv");
       worst = std::max(worst, check_against(run(c, sampling_padding::zeros()), oracle_values<double>(r, name + ".out"),
@@ -70,8 +70,8 @@ TEMPLATE_TEST_CASE("deformable attention matches mmcv's PyTorch algorithm and th
     std::int64_t widest = 0;
     for (const auto& l : c.levels) widest = std::max(widest, l.width);
     const auto mag = with_tiling_shift<T>(oracle_values<double>(r, name + ".wrapmag"), c.value, widest);
-    worst_wrap = std::max(worst_wrap, check_against(run(c, sampling_padding::wrap_x()),
-                                                    oracle_values<double>(r, name + ".wrap"), mag));
+    worst_wrap = std::max(
+        worst_wrap, check_against(run(c, sampling_padding::wrap_x()), oracle_values<double>(r, name + ".wrap"), mag));
   }
   WARN("deformable attention vs mmcv algorithm, " << dtype_flag<T>() << ": max |err| / magnitude = " << worst);
   WARN("deformable attention wrap_x vs tiled reference, " << dtype_flag<T>() << ": max error = " << worst_wrap);
@@ -168,9 +168,9 @@ TEST_CASE("deformable attention rejects inconsistent shapes and levels", "[msda]
                   std::invalid_argument);
   CHECK_THROWS_AS(multi_scale_deformable_attention<float>(value, levels, loc, attn, std::span(out).first(7), shape),
                   std::invalid_argument);
-  CHECK_THROWS_AS(multi_scale_deformable_attention<float>(value, levels, loc, attn, out, shape,
-                                                          {edge_rule::wrap, edge_rule::wrap}),
-                  std::invalid_argument);
+  CHECK_THROWS_AS(
+      multi_scale_deformable_attention<float>(value, levels, loc, attn, out, shape, {edge_rule::wrap, edge_rule::wrap}),
+      std::invalid_argument);
   CHECK(out == std::vector<float>(8, -1.0f));
   // No levels, or an empty level: the queries attend to nothing.
   std::vector<float> none;
@@ -188,9 +188,9 @@ TEMPLATE_TEST_CASE("deformable attention: every location hostile reads nothing",
   const auto samples = static_cast<std::size_t>(300 * 2 * 2 * 4);
   const std::vector<T> value(static_cast<std::size_t>(shape.value_rows * 2 * 8), T(1));
   const std::vector<T> weights(samples, T(1));
-  for (const T bad : {std::numeric_limits<T>::quiet_NaN(), std::numeric_limits<T>::infinity(),
-                      -std::numeric_limits<T>::infinity(), std::numeric_limits<T>::max(),
-                      std::numeric_limits<T>::lowest(), T(-1.5), T(2.5)}) {
+  for (const T bad :
+       {std::numeric_limits<T>::quiet_NaN(), std::numeric_limits<T>::infinity(), -std::numeric_limits<T>::infinity(),
+        std::numeric_limits<T>::max(), std::numeric_limits<T>::lowest(), T(-1.5), T(2.5)}) {
     INFO("every coordinate " << bad);
     const std::vector<T> locations(2 * samples, bad);
     std::vector<T> out(static_cast<std::size_t>(300 * 2 * 8), T(-1));

@@ -96,7 +96,8 @@ TEMPLATE_TEST_CASE("deformable_conv2d: non-finite offsets and masks", "[dcn][edg
   const feature_map_shape shape{1, 1, 2, 3};
   const std::vector<T> input = {1, 2, 3, 4, 5, 6}, weight = {1}, none;
   const deformable_conv_params params{1, 1, 1, 1, 1, 0, 0, 1, 1, 1, 1};
-  std::vector<T> workspace(static_cast<std::size_t>(deformable_conv_workspace_size<T>(shape, params, default_pool().size())));
+  std::vector<T> workspace(
+      static_cast<std::size_t>(deformable_conv_workspace_size<T>(shape, params, default_pool().size())));
   const auto conv = [&](std::vector<T> offset, std::vector<T> mask) {
     std::vector<T> out(6);
     deformable_conv2d<T>(input, shape, offset, mask, weight, none, out, params, workspace);
@@ -138,23 +139,23 @@ TEST_CASE("deformable_conv2d rejects bad parameters and sizes", "[dcn][errors]")
     CHECK_THROWS_AS(deformable_conv2d<float>(input, s, offset, mask, weight, bias, out, p, workspace, two),
                     std::invalid_argument);
   };
-  fails(shape, {4, 0});                               // kernel
-  fails(shape, {4, 3, 3, 0});                         // stride
-  fails(shape, {4, 3, 3, 1, 1, -1});                  // padding
-  fails(shape, {4, 3, 3, 1, 1, 1, 1, 1, 1, 3});       // groups do not divide 4
-  fails(shape, {4, 3, 3, 1, 1, 1, 1, 1, 1, 1, 3});    // deform groups do not divide 4
-  fails(shape, {4, 9, 9, 1, 1, 0, 0});                // kernel larger than the input
-  fails({1, 4, 0, 6}, params);                        // empty map
-  fails({1, 4, 5, 6}, {5});                           // weight size
-  fails({1, 3, 5, 6}, {4});                           // input size
+  fails(shape, {4, 0});                             // kernel
+  fails(shape, {4, 3, 3, 0});                       // stride
+  fails(shape, {4, 3, 3, 1, 1, -1});                // padding
+  fails(shape, {4, 3, 3, 1, 1, 1, 1, 1, 1, 3});     // groups do not divide 4
+  fails(shape, {4, 3, 3, 1, 1, 1, 1, 1, 1, 1, 3});  // deform groups do not divide 4
+  fails(shape, {4, 9, 9, 1, 1, 0, 0});              // kernel larger than the input
+  fails({1, 4, 0, 6}, params);                      // empty map
+  fails({1, 4, 5, 6}, {5});                         // weight size
+  fails({1, 3, 5, 6}, {4});                         // input size
   CHECK_THROWS_AS(deformable_conv2d<float>(input, shape, offset, mask, weight, bias, out, params,
                                            std::span(workspace).first(workspace.size() - 1), two),
                   std::invalid_argument);
   CHECK_THROWS_AS(deformable_conv2d<float>(input, shape, std::span(offset).first(10), mask, weight, bias, out, params,
                                            workspace, two),
                   std::invalid_argument);
-  CHECK_THROWS_AS(deformable_conv2d<float>(input, shape, offset, mask, weight, std::vector<float>(3), out, params,
-                                           workspace, two),
-                  std::invalid_argument);
+  CHECK_THROWS_AS(
+      deformable_conv2d<float>(input, shape, offset, mask, weight, std::vector<float>(3), out, params, workspace, two),
+      std::invalid_argument);
   CHECK(out == std::vector<float>(120, -1.0f));
 }

@@ -78,8 +78,9 @@ TEMPLATE_TEST_CASE("grid_sample matches torch grid_sample", "[grid_sample]", flo
             const auto ours = run_grid_sample(input, c, grid, options);
             const auto ref = oracle_values<double>(r, name + ".out." + key);
             // Nearest copies a value: it must be the very same value.
-            const auto mag = mode == "nearest" ? std::vector<double>{}
-                                               : oracle_values<double>(r, name + ".mag." + padding + "." + std::to_string(align));
+            const auto mag = mode == "nearest"
+                                 ? std::vector<double>{}
+                                 : oracle_values<double>(r, name + ".mag." + padding + "." + std::to_string(align));
             worst = std::max(worst, check_against(ours, ref, mag));
           }
   }
@@ -107,12 +108,11 @@ TEMPLATE_TEST_CASE("wrap_x matches torch on the horizontally tiled map", "[grid_
                                               sampling_padding::wrap_x(rule), align == 1, layout};
             const auto ours = run_grid_sample(input, c, grid, options);
             const auto ref = oracle_values<double>(r, name + ".wrap." + key);
-            const auto mag =
-                mode == "nearest"
-                    ? std::vector<double>{}
-                    : with_tiling_shift<T>(
-                          oracle_values<double>(r, name + ".wrapmag." + vertical + "." + std::to_string(align)), input,
-                          c.shape.width);
+            const auto mag = mode == "nearest"
+                                 ? std::vector<double>{}
+                                 : with_tiling_shift<T>(oracle_values<double>(r, name + ".wrapmag." + vertical + "." +
+                                                                                     std::to_string(align)),
+                                                        input, c.shape.width);
             worst = std::max(worst, check_against(ours, ref, mag));
           }
   }
@@ -181,8 +181,7 @@ TEMPLATE_TEST_CASE("non-finite and huge coordinates give the padding result", "[
         for (const auto layout : {channel_layout::channels_first, channel_layout::channels_last}) {
           INFO("g = " << h.g << ", padding x " << to_string(padding.x) << " y " << to_string(padding.y)
                       << (mode == interpolation::nearest ? ", nearest " : ", bilinear ") << layout_name(layout));
-          const std::vector<T> input =
-              layout == channel_layout::channels_first ? map : to_channels_last(map, 1, 3, 32);
+          const std::vector<T> input = layout == channel_layout::channels_first ? map : to_channels_last(map, 1, 3, 32);
           std::vector<T> out(3, T(-1));
           grid_sample<T>(input, shape, grid, 1, 1, out, {mode, padding, false, layout});
           for (std::int64_t c = 0; c < 3; ++c) {
@@ -204,8 +203,7 @@ TEMPLATE_TEST_CASE("non-finite and huge coordinates give the padding result", "[
     std::vector<T> out(3);
     for (const auto padding : {sampling_padding::zeros(), sampling_padding::border(), sampling_padding::reflection(),
                                sampling_padding::wrap_x()}) {
-      grid_sample<T>(map, shape, std::vector<T>{col2, std::numeric_limits<T>::quiet_NaN()}, 1, 1, out,
-                     {mode, padding});
+      grid_sample<T>(map, shape, std::vector<T>{col2, std::numeric_limits<T>::quiet_NaN()}, 1, 1, out, {mode, padding});
       CHECK(out == std::vector<T>(3, T(0)));
     }
     grid_sample<T>(map, shape, std::vector<T>{col2, std::numeric_limits<T>::infinity()}, 1, 1, out,
@@ -237,7 +235,8 @@ TEST_CASE("grid_sample indexes maps beyond 2^31 elements with 64-bit offsets", "
   for (const auto layout : {channel_layout::channels_first, channel_layout::channels_last})
     for (const auto mode : {interpolation::bilinear, interpolation::nearest}) {
       std::vector<float> out(1, -1.0f);
-      grid_sample<float>(input, {1, 1, height, width}, grid, 1, 1, out, {mode, sampling_padding::zeros(), false, layout});
+      grid_sample<float>(input, {1, 1, height, width}, grid, 1, 1, out,
+                         {mode, sampling_padding::zeros(), false, layout});
       CHECK(out[0] == 42.0f);
     }
   munmap(memory, bytes);
@@ -269,8 +268,7 @@ TEST_CASE("grid_sample rejects inconsistent shapes and paddings", "[grid_sample]
   CHECK_THROWS_AS(grid_sample<float>(input, shape, grid, 1, 5, std::span(out).first(9)), std::invalid_argument);
   CHECK_THROWS_AS(grid_sample<float>(input, shape, grid, -1, -5, out), std::invalid_argument);
   CHECK_THROWS_AS(grid_sample<float>(input, {1, 2, 3, -4}, grid, 1, 5, out), std::invalid_argument);
-  CHECK_THROWS_AS(grid_sample<float>(input, {std::int64_t{1} << 62, 4, 3, 4}, grid, 1, 5, out),
-                  std::invalid_argument);
+  CHECK_THROWS_AS(grid_sample<float>(input, {std::int64_t{1} << 62, 4, 3, 4}, grid, 1, 5, out), std::invalid_argument);
   CHECK_THROWS_AS(grid_sample<float>(input, shape, grid, 1, 5, out,
                                      {interpolation::bilinear, {edge_rule::wrap, edge_rule::reflection}}),
                   std::invalid_argument);
@@ -291,9 +289,9 @@ TEMPLATE_TEST_CASE("grid_sample: a grid entirely hostile reads nothing under zer
   using T = TestType;
   const feature_map_shape shape{2, 5, 6, 10};
   const std::vector<T> map(static_cast<std::size_t>(shape.elements("test")), T(1));
-  for (const T bad : {std::numeric_limits<T>::quiet_NaN(), std::numeric_limits<T>::infinity(),
-                      -std::numeric_limits<T>::infinity(), std::numeric_limits<T>::max(),
-                      std::numeric_limits<T>::lowest(), T(-1.5), T(1.5)})
+  for (const T bad :
+       {std::numeric_limits<T>::quiet_NaN(), std::numeric_limits<T>::infinity(), -std::numeric_limits<T>::infinity(),
+        std::numeric_limits<T>::max(), std::numeric_limits<T>::lowest(), T(-1.5), T(1.5)})
     for (const auto mode : {interpolation::bilinear, interpolation::nearest})
       for (const auto layout : {channel_layout::channels_first, channel_layout::channels_last}) {
         INFO("every grid value " << bad << (mode == interpolation::nearest ? ", nearest " : ", bilinear ")

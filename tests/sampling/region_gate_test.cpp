@@ -68,7 +68,8 @@ TEMPLATE_TEST_CASE("region gate and gated residual match PyTorch", "[region_gate
                           : to_channels_last(features, 1, channels, static_cast<std::int64_t>(voxels));
       std::vector<T> out(in.size());
       gated_channel_residual<T>(in, gate, residual, layout, out);
-      if (layout == channel_layout::channels_last) out = to_channels_first(out, 1, channels, static_cast<std::int64_t>(voxels));
+      if (layout == channel_layout::channels_last)
+        out = to_channels_first(out, 1, channels, static_cast<std::int64_t>(voxels));
       worst = std::max(worst, check_against(out, gated_ref, gated_mag));
     }
   }
@@ -117,12 +118,12 @@ TEST_CASE("region gate rejects regions that do not divide the volume", "[region_
   CHECK_THROWS_AS(region_average_pool<float>(scores, {6, 4, 2}, {3, 4, 2}, std::span(weights).first(1)),
                   std::invalid_argument);
   std::vector<float> features(3 * 4, 1.0f), g(4, 2.0f), b(3, 0.5f), out(12);
-  CHECK_THROWS_AS(gated_channel_residual<float>(std::span(features).first(11), g, b, channel_layout::channels_last,
-                                                out),
-                  std::invalid_argument);
-  CHECK_THROWS_AS(gated_channel_residual<float>(features, g, b, channel_layout::channels_last,
-                                                std::span(out).first(11)),
-                  std::invalid_argument);
+  CHECK_THROWS_AS(
+      gated_channel_residual<float>(std::span(features).first(11), g, b, channel_layout::channels_last, out),
+      std::invalid_argument);
+  CHECK_THROWS_AS(
+      gated_channel_residual<float>(features, g, b, channel_layout::channels_last, std::span(out).first(11)),
+      std::invalid_argument);
   // In place: F̄ = 1 + 2 · 0.5.
   gated_channel_residual<float>(features, g, b, channel_layout::channels_first, features);
   CHECK(features == std::vector<float>(12, 2.0f));

@@ -79,7 +79,8 @@ TEST_CASE("write_frame's files read back through the io readers", "[frame]") {
   // The rows are SurroundOcc's: back to the dense volume that voxelize made.
   const occupancy_grid grid;
   CHECK(sparse_to_dense(grid, gt.values<std::int64_t>()) == f.ground_truth.labels);
-  const auto again = voxelize(grid, std::span<const float>(cloud.values), 4, std::span<const std::uint8_t>(f.sweep.labels));
+  const auto again =
+      voxelize(grid, std::span<const float>(cloud.values), 4, std::span<const std::uint8_t>(f.sweep.labels));
   CHECK(again.labels == f.ground_truth.labels);
   for (std::size_t r = 0; r < static_cast<std::size_t>(gt.shape[0]); ++r) {
     const std::int64_t label = gt.values<std::int64_t>()[4 * r + 3];

@@ -44,7 +44,8 @@ struct oracle_hit {
 // of the unit shapes solved on its own (no slabs, no shared code with the
 // raycaster), the nearest crossing with t > 0 kept.
 inline oracle_hit oracle(const synthetic_scene& s, const xyz<double>& origin, const xyz<double>& dir) {
-  const ld len = std::sqrt(static_cast<ld>(dir.x) * dir.x + static_cast<ld>(dir.y) * dir.y + static_cast<ld>(dir.z) * dir.z);
+  const ld len =
+      std::sqrt(static_cast<ld>(dir.x) * dir.x + static_cast<ld>(dir.y) * dir.y + static_cast<ld>(dir.z) * dir.z);
   const ld d[3] = {dir.x / len, dir.y / len, dir.z / len};
   std::vector<std::pair<ld, int>> all;  // every crossing, for the margin
   oracle_hit best;

@@ -15,9 +15,9 @@ TEST_CASE("splitmix64 and xoshiro256** give the reference implementations' outpu
                                        4593380528125082431ull, 16408922859458223821ull})
     CHECK(splitmix64(state) == expected);
   auto r = rng::from_state(1, 2, 3, 4);
-  for (const std::uint64_t expected : {11520ull, 0ull, 1509978240ull, 1215971899390074240ull, 1216172134540287360ull,
-                                       607988272756665600ull, 16172922978634559625ull, 8476171486693032832ull,
-                                       10595114339597558777ull, 2904607092377533576ull})
+  for (const std::uint64_t expected :
+       {11520ull, 0ull, 1509978240ull, 1215971899390074240ull, 1216172134540287360ull, 607988272756665600ull,
+        16172922978634559625ull, 8476171486693032832ull, 10595114339597558777ull, 2904607092377533576ull})
     CHECK(r.next() == expected);
 }
 

@@ -6,18 +6,18 @@
 #include <limits>
 #include <vector>
 
+#include "oracle.hpp"
 #include "sphereocc/sim/raycast.hpp"
 #include "sphereocc/sim/scene.hpp"
-#include "oracle.hpp"
 
 using namespace sphereocc;
 using namespace sphereocc::sim;
 
 namespace {
+using test::ambiguous;
 using test::ld;
 using test::oracle;
 using test::oracle_hit;
-using test::ambiguous;
 constexpr double inf = std::numeric_limits<double>::infinity();
 constexpr double nan_d = std::numeric_limits<double>::quiet_NaN();
 
@@ -40,8 +40,8 @@ xyz<double> random_direction(rng& r) {
   }
 }
 
-void compare_with_oracle(const synthetic_scene& s, const raycaster& rc, const xyz<double>& origin, const xyz<double>& dir,
-                         int& compared, int& ambiguous_rays) {
+void compare_with_oracle(const synthetic_scene& s, const raycaster& rc, const xyz<double>& origin,
+                         const xyz<double>& dir, int& compared, int& ambiguous_rays) {
   const ray_hit h = rc.cast(origin, dir);
   const oracle_hit o = oracle(s, origin, dir);
   INFO("origin (" << origin.x << ", " << origin.y << ", " << origin.z << ") direction (" << dir.x << ", " << dir.y
@@ -51,16 +51,20 @@ void compare_with_oracle(const synthetic_scene& s, const raycaster& rc, const xy
     return;
   }
   REQUIRE(h.hit());
-  CHECK(std::abs(h.distance - static_cast<double>(o.t)) <= distance_rel_error * std::max(1.0, static_cast<double>(o.t)));
+  CHECK(std::abs(h.distance - static_cast<double>(o.t)) <=
+        distance_rel_error * std::max(1.0, static_cast<double>(o.t)));
   if (o.margin < ambiguous) {
     ++ambiguous_rays;
     return;
   }
   ++compared;
   CHECK(h.primitive == std::max(o.primitive, -1));
-  const std::uint8_t label = o.primitive >= 0 ? s.primitives[static_cast<std::size_t>(o.primitive)].label
-                                              : s.ground_label_at(origin.x + static_cast<double>(o.t) * dir.x / std::sqrt(dir.x * dir.x + dir.y * dir.y + dir.z * dir.z),
-                                                                  origin.y + static_cast<double>(o.t) * dir.y / std::sqrt(dir.x * dir.x + dir.y * dir.y + dir.z * dir.z));
+  const std::uint8_t label =
+      o.primitive >= 0
+          ? s.primitives[static_cast<std::size_t>(o.primitive)].label
+          : s.ground_label_at(
+                origin.x + static_cast<double>(o.t) * dir.x / std::sqrt(dir.x * dir.x + dir.y * dir.y + dir.z * dir.z),
+                origin.y + static_cast<double>(o.t) * dir.y / std::sqrt(dir.x * dir.x + dir.y * dir.y + dir.z * dir.z));
   CHECK(h.label == label);
   const double dot = h.normal.x * static_cast<double>(o.n[0]) + h.normal.y * static_cast<double>(o.n[1]) +
                      h.normal.z * static_cast<double>(o.n[2]);
@@ -78,7 +82,8 @@ TEST_CASE("raycast matches a brute-force long-double oracle on random rays", "[r
     int compared = 0, ambiguous_rays = 0;
     // From the sensor, and from random points of the scene's box above the
     // ground: inside objects and in free space.
-    for (int i = 0; i < rays_per_case; ++i) compare_with_oracle(s, rc, {0, 0, 0}, random_direction(r), compared, ambiguous_rays);
+    for (int i = 0; i < rays_per_case; ++i)
+      compare_with_oracle(s, rc, {0, 0, 0}, random_direction(r), compared, ambiguous_rays);
     // Origins inside objects apart: rays down from inside an object standing
     // on the ground leave through its bottom face, which is the ground plane,
     // a near tie every time.
@@ -174,8 +179,13 @@ TEST_CASE("tangent and grazing rays: hit at the touching point, miss just outsid
 TEST_CASE("degenerate rays miss; max_distance bounds hits", "[raycast]") {
   const synthetic_scene s = generate_scene(3, scene_kind::urban);
   const raycaster rc(s);
-  for (const xyz<double> d : {xyz<double>{nan_d, 0, -1}, {0, nan_d, -1}, {0, 0, nan_d}, {0, inf, -1}, {-inf, 0, -1},
-                              {0, 0, -inf}, {0, 0, 0}}) {
+  for (const xyz<double> d : {xyz<double>{nan_d, 0, -1},
+                              {0, nan_d, -1},
+                              {0, 0, nan_d},
+                              {0, inf, -1},
+                              {-inf, 0, -1},
+                              {0, 0, -inf},
+                              {0, 0, 0}}) {
     const ray_hit h = rc.cast({0, 0, 0}, d);
     CHECK_FALSE(h.hit());
     CHECK(h.distance == inf);

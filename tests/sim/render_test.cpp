@@ -25,8 +25,9 @@ std::array<ld, 3> pixel_ray(const erp_camera& c, std::size_t i, std::size_t j) {
 }
 }  // namespace
 
-TEST_CASE("render_erp: a sphere's silhouette, its Lambert shading, ground and sky, against docs/spec.md §1 in long double",
-          "[render]") {
+TEST_CASE(
+    "render_erp: a sphere's silhouette, its Lambert shading, ground and sky, against docs/spec.md §1 in long double",
+    "[render]") {
   const ld R = 2;
   synthetic_scene s;
   s.ground_z = -1.8;

@@ -5,9 +5,9 @@
 #include <stdexcept>
 #include <string>
 
+#include "oracle.hpp"
 #include "sphereocc/sim/scene.hpp"
 #include "sphereocc/taxonomy/scene_taxonomy.hpp"
-#include "oracle.hpp"
 
 using namespace sphereocc;
 using namespace sphereocc::sim;

@@ -71,8 +71,8 @@ TEST_CASE("overlap tests agree with a fine-grid minimum of the shape's implicit 
     for (int a = 0; a < n; ++a)
       for (int b = 0; b < n; ++b)
         for (int c = 0; c < n; ++c)
-          best = std::min(best, implicit(p, lo[0] + (hi[0] - lo[0]) * a / (n - 1), lo[1] + (hi[1] - lo[1]) * b / (n - 1),
-                                         lo[2] + (hi[2] - lo[2]) * c / (n - 1)));
+          best = std::min(best, implicit(p, lo[0] + (hi[0] - lo[0]) * a / (n - 1),
+                                         lo[1] + (hi[1] - lo[1]) * b / (n - 1), lo[2] + (hi[2] - lo[2]) * c / (n - 1)));
     // The true minimum lies within half a grid cell's diagonal of a grid point;
     // the implicit function changes by at most 1 / min(half) per metre there.
     const double cell = std::hypot(hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]) / (n - 1) / 2;
@@ -108,7 +108,8 @@ TEST_CASE("complete ground truth: every primitive's centre voxel is occupied; th
     }
     // The ground's top layer (k = 6 for the ground 1.8 m below the sensor) is all occupied.
     for (std::int64_t i = 0; i < 200; i += 7)
-      for (std::int64_t j = 0; j < 200; j += 7) CHECK(labels[static_cast<std::size_t>(grid.flat_index({i, j, 6}))] != 0);
+      for (std::int64_t j = 0; j < 200; j += 7)
+        CHECK(labels[static_cast<std::size_t>(grid.flat_index({i, j, 6}))] != 0);
     thread_pool one(1), three(3);
     CHECK(voxelize_scene(s, grid, {}, one) == labels);
     CHECK(voxelize_scene(s, grid, {}, three) == labels);
@@ -162,7 +163,8 @@ TEST_CASE("one-sweep ground truth lies inside the complete one, but for points o
     const raycaster rc(s);
     const lidar_sweep sweep = simulate_lidar(rc);
     const auto complete = voxelize_scene(s, grid);
-    const auto one = voxelize(grid, std::span<const float>(sweep.points), 4, std::span<const std::uint8_t>(sweep.labels));
+    const auto one =
+        voxelize(grid, std::span<const float>(sweep.points), 4, std::span<const std::uint8_t>(sweep.labels));
     for (std::size_t v = 0; v < one.labels.size(); ++v)
       if (one.labels[v]) ++sweep_voxels, outside += complete[v] == 0, agree += complete[v] == one.labels[v];
     // Every point in a voxel the complete truth calls empty sits on a face of
@@ -180,7 +182,8 @@ TEST_CASE("one-sweep ground truth lies inside the complete one, but for points o
     }
   }
   INFO(sweep_voxels << " sweep voxels, " << outside << " empty in the complete truth, " << agree << " same label");
-  WARN("one-sweep voxels outside the complete truth: " << outside << " of " << sweep_voxels << "; same label: " << agree);
+  WARN("one-sweep voxels outside the complete truth: " << outside << " of " << sweep_voxels
+                                                       << "; same label: " << agree);
   CHECK(outside * 100 < sweep_voxels);
 }
 
@@ -231,7 +234,8 @@ TEST_CASE("camera visibility: everything a marched ray passes before its first o
   for (std::int64_t i = 0; i < 10; ++i)
     for (std::int64_t j = 0; j < 4; ++j)
       for (std::int64_t k = 0; k < 4; ++k)
-        CHECK(behind[static_cast<std::size_t>(small.flat_index({i, j, k}))] == (i <= 4 ? 1 : 0));  // i = 4 is the wall's face
+        CHECK(behind[static_cast<std::size_t>(small.flat_index({i, j, k}))] ==
+              (i <= 4 ? 1 : 0));  // i = 4 is the wall's face
 }
 
 TEST_CASE("complete ground truth and visibility reject what they cannot use", "[scene_voxels]") {

@@ -53,12 +53,13 @@ TEST_CASE("LiDAR points projected with the library land on pixels of their own c
   };
   const std::vector<run> runs{
 #ifdef NDEBUG
-      {1, scene_kind::urban, erp_camera::spheriverse()},   {2, scene_kind::rural, erp_camera::spheriverse()},
-      {3, scene_kind::structural, erp_camera{624, 128}},   {4, scene_kind::expressway, erp_camera{624, 128}},
+      {1, scene_kind::urban, erp_camera::spheriverse()},      {2, scene_kind::rural, erp_camera::spheriverse()},
+      {3, scene_kind::structural, erp_camera{624, 128}},      {4, scene_kind::expressway, erp_camera{624, 128}},
       {5, scene_kind::functional, erp_camera::spheriverse()},
 #else
       // Sanitizer builds: one default-size image, one small.
-      {1, scene_kind::urban, erp_camera::spheriverse()},   {3, scene_kind::structural, erp_camera{624, 128}},
+      {1, scene_kind::urban, erp_camera::spheriverse()},
+      {3, scene_kind::structural, erp_camera{624, 128}},
 #endif
   };
   for (const auto& [seed, kind, camera] : runs) {
@@ -141,9 +142,10 @@ TEST_CASE("simulate_lidar: counts, labels, ranges, intensities, and rays match c
       const ray_hit h = rc.cast({0, 0, 0}, directions[sweep.rays[p]], o.max_range);
       CHECK(h.label == sweep.labels[p]);
       CHECK(std::abs(r - h.distance) <= 1e-5 * h.distance);
-      CHECK(q[3] == Approx(class_reflectivity(h.label) *
-                            std::abs(h.normal.x * directions[sweep.rays[p]].x + h.normal.y * directions[sweep.rays[p]].y +
-                                     h.normal.z * directions[sweep.rays[p]].z)).epsilon(1e-6));
+      CHECK(q[3] == Approx(class_reflectivity(h.label) * std::abs(h.normal.x * directions[sweep.rays[p]].x +
+                                                                  h.normal.y * directions[sweep.rays[p]].y +
+                                                                  h.normal.z * directions[sweep.rays[p]].z))
+                        .epsilon(1e-6));
     }
   }
   // Rays that miss: the upper beams into the open sky.

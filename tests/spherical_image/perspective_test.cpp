@@ -60,8 +60,8 @@ TEST_CASE("perspective pixels look along R (1, a, -b)", "[spherical_image][persp
   const Eigen::Matrix3d r = Eigen::AngleAxisd(cam.yaw, Eigen::Vector3d::UnitZ()) *
                             Eigen::AngleAxisd(-cam.pitch, Eigen::Vector3d::UnitY()) *
                             Eigen::AngleAxisd(cam.roll, Eigen::Vector3d::UnitX()).toRotationMatrix();
-  CHECK((r * Eigen::Vector3d::UnitX() - Eigen::Vector3d(std::cos(0.3) * std::cos(0.7), std::cos(0.3) * std::sin(0.7),
-                                                        std::sin(0.3)))
+  CHECK((r * Eigen::Vector3d::UnitX() -
+         Eigen::Vector3d(std::cos(0.3) * std::cos(0.7), std::cos(0.3) * std::sin(0.7), std::sin(0.3)))
             .norm() < 1e-12);
   double worst = 0;
   for (std::size_t i = 0; i < cam.height; ++i)

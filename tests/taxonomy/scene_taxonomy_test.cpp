@@ -40,8 +40,9 @@ TEST_CASE("scene taxonomy: every row of the paper's split table and category lis
   // The numbered circles: \newcommand{\N..}[1][0.30]{% \Nbase[#1]{<colour>}{white}{<id>}}.
   std::map<std::string, int> id_of_macro;
   std::map<int, std::string> colour_of_id;
-  for (const auto& m :
-       test::matches(*paper, "\\\\newcommand\\{\\\\(N\\w+)\\}\\[1\\]\\[0\\.30\\]\\{%\\s*\\\\Nbase\\[#1\\]\\{(\\w+)\\}\\{white\\}\\{(\\d+)\\}")) {
+  for (const auto& m : test::matches(*paper,
+                                     "\\\\newcommand\\{\\\\(N\\w+)\\}\\[1\\]\\[0\\.30\\]\\{%\\s*\\\\Nbase\\[#1\\]\\{("
+                                     "\\w+)\\}\\{white\\}\\{(\\d+)\\}")) {
     id_of_macro[m[0]] = std::stoi(m[2]);
     colour_of_id[std::stoi(m[2])] = m[1];
   }

@@ -20,7 +20,7 @@ TEST_CASE("semantic hierarchy: hand-transcribed from the paper's table", "[taxon
     CHECK(fine_attribute_by_id(f).id == f);
     CHECK(fine_to_unified(f) == unified_of_fine[f - 1]);
   }
-  const char* benchmark[9] = {"Person", "Vehicle", "Bike", "Building", "Vegetation",
+  const char* benchmark[9] = {"Person", "Vehicle", "Bike",    "Building", "Vegetation",
                               "Pillar", "Road",    "Surface", "Others"};
   const unsigned colours[9] = {0x9C27B0, 0xFFA726, 0x4285F4, 0x7E57C2, 0x43A047,
                                0x8D6E63, 0x546E7A, 0xB0BEC5, 0xEC407A};
@@ -157,8 +157,9 @@ TEST_CASE("semantic hierarchy: benchmark names and colours of the paper's tables
     for (char ch : std::string(c.benchmark_name)) ab += static_cast<char>(std::tolower(ch));
     CHECK(defined.at(ab) == c.colour);
   }
-  const auto names = test::matches(*paper, "In the benchmark tables, (\\w+), (\\w+), and (\\w+) correspond to "
-                                           "([\\w ]+), ([\\w ]+), and ([^,]+), respectively");
+  const auto names = test::matches(*paper,
+                                   "In the benchmark tables, (\\w+), (\\w+), and (\\w+) correspond to "
+                                   "([\\w ]+), ([\\w ]+), and ([^,]+), respectively");
   REQUIRE(names.size() == 1);
   for (int k = 0; k < 3; ++k) {
     const auto id = unified_class_by_name(names[0][static_cast<std::size_t>(k)]);
@@ -172,7 +173,8 @@ TEST_CASE("semantic hierarchy: relabelling a volume whose every label is invalid
     std::vector<std::uint8_t> labels(4096, static_cast<std::uint8_t>(value));
     const auto before = labels;
     INFO("every label " << value);
-    CHECK_THROWS_WITH(fine_to_unified_labels(labels), Catch::Contains("label " + std::to_string(value) + " at position 0"));
+    CHECK_THROWS_WITH(fine_to_unified_labels(labels),
+                      Catch::Contains("label " + std::to_string(value) + " at position 0"));
     CHECK(labels == before);  // unchanged
   }
 }

@@ -114,20 +114,20 @@ TEST_CASE("a column shows its highest class voxel; ignore only where there is no
   const rgb8 c2 = viz::label_colour(2), c9 = viz::label_colour(9);
   const auto q = viz::bev_pixel(grid, 5, 5, 1), r = viz::bev_pixel(grid, 7, 7, 1);
   const auto f5 = 0.55 + 0.45 * 5 / 7, f2 = 0.55 + 0.45 * 2 / 7;
-  CHECK(shaded.at(q[0], q[1]) ==
-        rgb8{std::uint8_t(std::lround(f5 * c2.r)), std::uint8_t(std::lround(f5 * c2.g)), std::uint8_t(std::lround(f5 * c2.b))});
-  CHECK(shaded.at(r[0], r[1]) ==
-        rgb8{std::uint8_t(std::lround(f2 * c9.r)), std::uint8_t(std::lround(f2 * c9.g)), std::uint8_t(std::lround(f2 * c9.b))});
+  CHECK(shaded.at(q[0], q[1]) == rgb8{std::uint8_t(std::lround(f5 * c2.r)), std::uint8_t(std::lround(f5 * c2.g)),
+                                      std::uint8_t(std::lround(f5 * c2.b))});
+  CHECK(shaded.at(r[0], r[1]) == rgb8{std::uint8_t(std::lround(f2 * c9.r)), std::uint8_t(std::lround(f2 * c9.g)),
+                                      std::uint8_t(std::lround(f2 * c9.b))});
 }
 
 TEST_CASE("the agreement panel colours each column by how GT and prediction compare") {
   auto gt = empty_volume(), pred = empty_volume();
-  at(gt, 1, 1, 2) = 5, at(pred, 1, 1, 4) = 5;  // same class on top (at different heights)
-  at(gt, 2, 2, 2) = 5, at(pred, 2, 2, 2) = 4;  // other class
-  at(gt, 3, 3, 0) = 1;                          // missed
-  at(pred, 4, 4, 0) = 1;                        // spurious
-  at(gt, 5, 5, 0) = 255, at(pred, 5, 5, 0) = 3; // GT ignore: not judged
-  at(gt, 6, 6, 0) = 8, at(pred, 6, 6, 0) = 255; // prediction ignore counts as empty: missed
+  at(gt, 1, 1, 2) = 5, at(pred, 1, 1, 4) = 5;    // same class on top (at different heights)
+  at(gt, 2, 2, 2) = 5, at(pred, 2, 2, 2) = 4;    // other class
+  at(gt, 3, 3, 0) = 1;                           // missed
+  at(pred, 4, 4, 0) = 1;                         // spurious
+  at(gt, 5, 5, 0) = 255, at(pred, 5, 5, 0) = 3;  // GT ignore: not judged
+  at(gt, 6, 6, 0) = 8, at(pred, 6, 6, 0) = 255;  // prediction ignore counts as empty: missed
   const auto c = viz::bev_agreement(gt, pred, grid, plain);
   const auto colour_at = [&](std::int64_t i) {
     const auto p = viz::bev_pixel(grid, i, i, 3);
@@ -152,7 +152,7 @@ TEST_CASE("the figure holds each titled BEV, the legend asked, the agreement pan
   const auto g = find_in(fig, viz::titled(viz::bev(gt, grid, options.view), "ground truth"));
   const auto p = find_in(fig, viz::titled(viz::bev(pred, grid, options.view), "prediction"));
   const auto a = find_in(fig, viz::titled(viz::bev_agreement(gt, pred, grid, options.view), "agreement"));
-  CHECK(g.first == 8);  // inside the 8-pixel border
+  CHECK(g.first == 8);                  // inside the 8-pixel border
   CHECK(p.first == g.first + 71 + 12);  // "ground truth" is wider than the panel
   CHECK(a.first == p.first + 60 + 12);
   CHECK(g.second == p.second);
@@ -166,7 +166,12 @@ TEST_CASE("the figure holds each titled BEV, the legend asked, the agreement pan
   // Without a legend and agreement: the panel and the caption only.
   const viz::bev_panel one[] = {{gt, "ground truth"}};
   const auto single = viz::bev_figure(one, grid, {.view = {.scale = 1}, .legend = {}});
-  CHECK(single.width() == 8 + std::max<std::int64_t>(viz::measure_text("ground truth").width, viz::measure_text("up: +x (forward), left: +y; cross: ego; 1 voxel = 0.5 m = 1 px").width) + 8);
+  CHECK(single.width() ==
+        8 +
+            std::max<std::int64_t>(
+                viz::measure_text("ground truth").width,
+                viz::measure_text("up: +x (forward), left: +y; cross: ego; 1 voxel = 0.5 m = 1 px").width) +
+            8);
 
   // Written as PNG and read back: identical pixels.
   sphereocc::test::scratch_dir dir;

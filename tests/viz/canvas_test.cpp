@@ -23,7 +23,8 @@ viz::canvas random_canvas(std::int64_t w, std::int64_t h, unsigned seed) {
   viz::canvas c(w, h);
   for (std::int64_t y = 0; y < h; ++y)
     for (std::int64_t x = 0; x < w; ++x)
-      c.set(x, y, {static_cast<std::uint8_t>(rng()), static_cast<std::uint8_t>(rng()), static_cast<std::uint8_t>(rng())});
+      c.set(x, y,
+            {static_cast<std::uint8_t>(rng()), static_cast<std::uint8_t>(rng()), static_cast<std::uint8_t>(rng())});
   return c;
 }
 }  // namespace
@@ -50,7 +51,7 @@ TEST_CASE("drawing outside the canvas is clipped; reading outside throws") {
   c.set(0, 4, red);
   c.fill_rect(-10, -10, 12, 11, red);  // covers x ∈ [0, 2), y ∈ [0, 1)
   c.fill_rect(3, 3, 100, 100, blue);
-  c.fill_rect(0, 0, -3, 5, blue);      // negative size: nothing
+  c.fill_rect(0, 0, -3, 5, blue);  // negative size: nothing
   int reds = 0;
   for (std::int64_t y = 0; y < 4; ++y)
     for (std::int64_t x = 0; x < 4; ++x) reds += c.at(x, y) == red;

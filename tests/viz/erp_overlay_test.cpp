@@ -58,7 +58,8 @@ TEST_CASE("a point at a known direction lands on the pixel xyz_to_erp gives") {
   const auto px = changed(out.image);
   REQUIRE(px.size() == 1);
   CHECK(px[0].first == 180);
-  CHECK(px[0].second == static_cast<std::int64_t>(std::floor(std::numbers::pi / 2 / (std::numbers::pi / 2 + 0.815) * 120)));
+  CHECK(px[0].second ==
+        static_cast<std::int64_t>(std::floor(std::numbers::pi / 2 / (std::numbers::pi / 2 + 0.815) * 120)));
   CHECK(out.image.at(180, px[0].second) == viz::colours::unlabelled);
 }
 
@@ -115,12 +116,12 @@ TEST_CASE("points off the image, outside a reduced FoV or not finite are skipped
   const viz::canvas image(camera.width, camera.height, ground);
   constexpr float nan = std::numeric_limits<float>::quiet_NaN(), inf = std::numeric_limits<float>::infinity();
   const std::vector<float> p{
-      10,  0,   0,     // drawn
-      0,   0,   0,     // the origin: no direction
-      1,   0,   -5,    // below the lower edge (-78.7° < -46.7°)
-      nan, 0,   0,     // not finite
-      0,   inf, 0,     // not finite
-      -10, 0.1f, 0,    // behind: drawn without a reduced FoV
+      10,  0,    0,   // drawn
+      0,   0,    0,   // the origin: no direction
+      1,   0,    -5,  // below the lower edge (-78.7° < -46.7°)
+      nan, 0,    0,   // not finite
+      0,   inf,  0,   // not finite
+      -10, 0.1f, 0,   // behind: drawn without a reduced FoV
   };
   const auto all = viz::overlay_points(image, camera, p, 3, {});
   CHECK(all.drawn == 2);
@@ -142,8 +143,8 @@ TEST_CASE("points off the image, outside a reduced FoV or not finite are skipped
   CHECK(faded.image.at(0, 0) == rgb8{100, 50, 26});
   CHECK(faded.image.at(static_cast<std::int64_t>(e.u), static_cast<std::int64_t>(e.v)) == viz::label_colour(2));
   // Greyscale: Rec. 709 luma of (200, 100, 51) = 117.6 -> 118, then faded by half -> 59.
-  const auto greyed = viz::overlay_points(grey, camera, one, 3, std::span(&vehicle, 1),
-                                          {.radius = 0, .fade = 0.5, .greyscale = true});
+  const auto greyed =
+      viz::overlay_points(grey, camera, one, 3, std::span(&vehicle, 1), {.radius = 0, .fade = 0.5, .greyscale = true});
   CHECK(greyed.image.at(0, 0) == rgb8{59, 59, 59});
   CHECK(greyed.image.at(static_cast<std::int64_t>(e.u), static_cast<std::int64_t>(e.v)) == viz::label_colour(2));
   CHECK(viz::overlay_points(grey, camera, {}, 3, {}, {.greyscale = true}).image.at(3, 2) == rgb8{118, 118, 118});
@@ -159,7 +160,8 @@ TEST_CASE("mismatched or malformed input is rejected with a clear message") {
   const std::vector<std::uint8_t> one{1}, bad{1, 10};
   erp_camera other = camera;
   other.width = 200;
-  require_invalid([&] { viz::overlay_points(image, other, p, 3, {}); }, "the camera is 200 x 120 but the image 360 x 120");
+  require_invalid([&] { viz::overlay_points(image, other, p, 3, {}); },
+                  "the camera is 200 x 120 but the image 360 x 120");
   other = camera;
   other.phi_min = 2;
   require_invalid([&] { viz::overlay_points(image, other, p, 3, {}); }, "phi_min");

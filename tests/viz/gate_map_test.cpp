@@ -35,7 +35,8 @@ viz::gate_bins indexed_bins(std::int64_t a_n, std::int64_t r_n, double max_range
   return b;
 }
 rgb8 indexed_colour(const viz::gate_bins& b, std::int64_t a, std::int64_t r) {
-  return viz::colour_map(static_cast<double>(r * b.azimuth_bins + a) / static_cast<double>(b.azimuth_bins * b.range_bins - 1));
+  return viz::colour_map(static_cast<double>(r * b.azimuth_bins + a) /
+                         static_cast<double>(b.azimuth_bins * b.range_bins - 1));
 }
 }  // namespace
 
@@ -46,11 +47,14 @@ TEST_CASE("bin_gate matches the numpy oracle on random volumes with NaN, Inf and
     viz::gate_binning binning;
   };
   const std::vector<oracle_case> cases{
-      {{200, 200, 16}, sphereocc::surroundocc_range, {}},                                // the output grid, defaults
+      {{200, 200, 16}, sphereocc::surroundocc_range, {}},                                   // the output grid, defaults
       {{50, 50, 4}, sphereocc::surroundocc_range, {.azimuth_bins = 36, .range_bins = 25}},  // level 1
-      {{30, 20, 3}, {{-5, -12, -1}, {25, 8, 2}}, {.azimuth_bins = 16, .range_bins = 8, .max_range = 20}},  // off-centre, some beyond
+      {{30, 20, 3},
+       {{-5, -12, -1}, {25, 8, 2}},
+       {.azimuth_bins = 16, .range_bins = 8, .max_range = 20}},  // off-centre, some beyond
       {{7, 9, 1}, {{-3.5, -4.5, 0}, {3.5, 4.5, 1}}, {.azimuth_bins = 1, .range_bins = 1}},
-      {{24, 18, 5}, {{-12, -9, -2}, {12, 9, 3}},  // the model's query order [z][y][x]
+      {{24, 18, 5},
+       {{-12, -9, -2}, {12, 9, 3}},  // the model's query order [z][y][x]
        {.azimuth_bins = 24, .range_bins = 6, .max_range = 0, .order = sphereocc::voxel_order::query}},
   };
   int seed = 100;
@@ -81,7 +85,8 @@ TEST_CASE("bin_gate matches the numpy oracle on random volumes with NaN, Inf and
     std::int64_t wrong = 0, filled = 0;
     for (std::size_t b = 0; b < mean.size(); ++b) {
       filled += !std::isnan(mean[b]);
-      if (std::isnan(mean[b]) ? !std::isnan(bins.mean[b]) : !(std::abs(bins.mean[b] - mean[b]) <= 1e-12 * std::max(1.0, std::abs(mean[b]))))
+      if (std::isnan(mean[b]) ? !std::isnan(bins.mean[b])
+                              : !(std::abs(bins.mean[b] - mean[b]) <= 1e-12 * std::max(1.0, std::abs(mean[b]))))
         ++wrong;
     }
     CHECK(wrong == 0);
@@ -97,8 +102,8 @@ TEST_CASE("bin_gate: the documented conventions on hand-made volumes") {
     g[static_cast<std::size_t>(grid.flat_index({i, j, 0}))] = lo;
     g[static_cast<std::size_t>(grid.flat_index({i, j, 1}))] = hi;
   };
-  set(3, 2, 1, 3);  // (1.5, 0.5): θ = 18.4°, ρ = 1.58 m; mean over height 2
-  set(2, 3, 5, 7);  // (0.5, 1.5): θ = 71.6°, same ρ; 6
+  set(3, 2, 1, 3);                                       // (1.5, 0.5): θ = 18.4°, ρ = 1.58 m; mean over height 2
+  set(2, 3, 5, 7);                                       // (0.5, 1.5): θ = 71.6°, same ρ; 6
   set(0, 1, 4, std::numeric_limits<float>::infinity());  // (-1.5, -0.5): θ = -161.6°; only the finite 4 counts
   const auto bins = viz::bin_gate(g, grid, {.azimuth_bins = 4, .range_bins = 2, .max_range = 2});
   // Azimuth bins of 90° from -180°: [0, 90) is bin 2; range bins of 1 m: 1.58 m is bin 1.
@@ -194,8 +199,9 @@ TEST_CASE("the gate map figure holds the heat map, its axis labels and the colou
       const auto zero = sphereocc::test::find_in(fig, viz::text_canvas("0"));
       CHECK(zero.first >= 0);
     } else {
-      CHECK(sphereocc::test::find_in(fig, viz::text_canvas("up: +x (ahead), left: +y; radius 0 .. 70.7 m; azimuth 0 = up, 90 = left")).second >
-            at.second + map.height());
+      CHECK(sphereocc::test::find_in(
+                fig, viz::text_canvas("up: +x (ahead), left: +y; radius 0 .. 70.7 m; azimuth 0 = up, 90 = left"))
+                .second > at.second + map.height());
     }
   }
 }

@@ -35,7 +35,8 @@ inline pixel_box box_of(const viz::canvas& c, rgb8 ground) {
   pixel_box b{c.width(), c.height(), 0, 0};
   for (std::int64_t y = 0; y < c.height(); ++y)
     for (std::int64_t x = 0; x < c.width(); ++x)
-      if (c.at(x, y) != ground) b = {std::min(b.x0, x), std::min(b.y0, y), std::max(b.x1, x + 1), std::max(b.y1, y + 1)};
+      if (c.at(x, y) != ground)
+        b = {std::min(b.x0, x), std::min(b.y0, y), std::max(b.x1, x + 1), std::max(b.y1, y + 1)};
   return b.x1 == 0 ? pixel_box{0, 0, 0, 0} : b;
 }
 

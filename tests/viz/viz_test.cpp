@@ -20,7 +20,8 @@ TEST_CASE("every picture of docs/viz.md is drawn from one small scene and reads 
   std::vector<std::uint8_t> labels;
   for (int a = 0; a < 360; ++a) {
     const double th = a * 3.141592653589793 / 180;
-    points.insert(points.end(), {static_cast<float>(12 * std::cos(th)), static_cast<float>(12 * std::sin(th)), -1.0f, 0.5f});
+    points.insert(points.end(),
+                  {static_cast<float>(12 * std::cos(th)), static_cast<float>(12 * std::sin(th)), -1.0f, 0.5f});
     labels.push_back(static_cast<std::uint8_t>(1 + a % 9));
   }
   const sphereocc::erp_camera camera{720, 256};

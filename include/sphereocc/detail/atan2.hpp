@@ -29,7 +29,7 @@ T atan2(T y, T x) {
     const T ax = abs(x), ay = abs(y);
     const auto steep = ay > ax;
     const T num = select(steep, ax, ay), den = select(steep, ay, ax);  // num ≤ den
-    const auto wide = num > T(0.41421356f) * den;                       // t > tan(π/8)
+    const auto wide = num > T(0.41421356f) * den;                      // t > tan(π/8)
     const T t = select(wide, num - den, num) / select(wide, num + den, den);
     const T z = t * t;
     const T p = ((T(0.08054945f) * z - T(0.13878040f)) * z + T(0.19977741f)) * z - T(0.33332950f);

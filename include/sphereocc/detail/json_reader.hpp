@@ -99,7 +99,9 @@ class json_reader {
   [[noreturn]] void fail(const std::string& message) const { throw json_error(message, pos_); }
 
   void skip_space() {
-    while (pos_ < text_.size() && (text_[pos_] == ' ' || text_[pos_] == '\t' || text_[pos_] == '\n' || text_[pos_] == '\r')) ++pos_;
+    while (pos_ < text_.size() &&
+           (text_[pos_] == ' ' || text_[pos_] == '\t' || text_[pos_] == '\n' || text_[pos_] == '\r'))
+      ++pos_;
   }
   // Returns: the next non-space character. Fails at the end of the text.
   char peek() {
@@ -171,7 +173,8 @@ class json_reader {
       if (pos_ >= text_.size()) fail("EOF while parsing a string");
       const char c = text_[pos_++];
       if (c == '"') return out;
-      if (static_cast<unsigned char>(c) < 0x20) fail("control character (\\u0000-\\u001F) found while parsing a string");
+      if (static_cast<unsigned char>(c) < 0x20)
+        fail("control character (\\u0000-\\u001F) found while parsing a string");
       if (c != '\\') {
         out += c;
         continue;
@@ -277,7 +280,10 @@ class json_reader {
     unsigned value = 0;
     for (int k = 0; k < 4; ++k) {
       const char h = text_[pos_++];
-      const int d = h >= '0' && h <= '9' ? h - '0' : h >= 'a' && h <= 'f' ? h - 'a' + 10 : h >= 'A' && h <= 'F' ? h - 'A' + 10 : -1;
+      const int d = h >= '0' && h <= '9'   ? h - '0'
+                    : h >= 'a' && h <= 'f' ? h - 'a' + 10
+                    : h >= 'A' && h <= 'F' ? h - 'A' + 10
+                                           : -1;
       if (d < 0) fail("invalid escape");
       value = value * 16 + static_cast<unsigned>(d);
     }

@@ -55,8 +55,12 @@ scaled_polar<T> scaled_polar_of(const descriptor_scaling& k, T x, T y, T z) {
   const T nan(std::numeric_limits<S>::quiet_NaN());
   const auto finite = all_finite(x, y, z);
   auto f = [&](T value) { return select(finite, value, nan); };
-  return {f(x * inv_half), f(y * inv_half), f((z - z_mid) * z_scale), f(rho * inv_half),
-          f(select(axis, zero, y / d)), f(select(axis, one, x / d))};
+  return {f(x * inv_half),
+          f(y * inv_half),
+          f((z - z_mid) * z_scale),
+          f(rho * inv_half),
+          f(select(axis, zero, y / d)),
+          f(select(axis, one, x / d))};
 }
 }  // namespace detail
 

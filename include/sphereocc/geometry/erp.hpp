@@ -48,8 +48,8 @@ struct erp_camera {
   // Throws std::invalid_argument when the invariant does not hold.
   void validate() const {
     if (width <= 0 || height <= 0)
-      throw std::invalid_argument("erp_camera: size " + std::to_string(width) + "x" +
-                                  std::to_string(height) + " is not positive");
+      throw std::invalid_argument("erp_camera: size " + std::to_string(width) + "x" + std::to_string(height) +
+                                  " is not positive");
     if (!(phi_min >= -std::numbers::pi / 2 && phi_min < phi_max && phi_max <= std::numbers::pi / 2))
       throw std::invalid_argument("erp_camera: need -pi/2 <= phi_min < phi_max <= pi/2, got [" +
                                   std::to_string(phi_min) + ", " + std::to_string(phi_max) + "]");

@@ -31,9 +31,8 @@ inline void check_same_size(std::size_t n, std::initializer_list<std::size_t> si
 
 // Projects every point with `camera`, in batches (or scalars), storing u, v, valid.
 template <std::floating_point S>
-void project_points(const erp_camera& camera, std::span<const S> x, std::span<const S> y,
-                    std::span<const S> z, std::span<S> u, std::span<S> v, std::span<std::uint8_t> valid,
-                    const char* what) {
+void project_points(const erp_camera& camera, std::span<const S> x, std::span<const S> y, std::span<const S> z,
+                    std::span<S> u, std::span<S> v, std::span<std::uint8_t> valid, const char* what) {
   const std::size_t n = x.size();
   check_same_size(n, {y.size(), z.size(), u.size(), v.size(), valid.size()}, what);
 #if SPHEREOCC_HAS_SIMD
@@ -82,16 +81,15 @@ void project_points(const erp_camera& camera, std::span<const S> x, std::span<co
 // valid as 0 or 1. Empty spans do nothing.
 // Throws std::invalid_argument when the spans differ in length.
 template <std::floating_point S>
-void xyz_to_erp(const erp_camera& camera, std::span<const S> x, std::span<const S> y,
-                std::span<const S> z, std::span<S> u, std::span<S> v, std::span<std::uint8_t> valid) {
+void xyz_to_erp(const erp_camera& camera, std::span<const S> x, std::span<const S> y, std::span<const S> z,
+                std::span<S> u, std::span<S> v, std::span<std::uint8_t> valid) {
   detail::project_points(camera, x, y, z, u, v, valid, "xyz_to_erp");
 }
 
 // The same as xyz_to_erp over spans, giving normalised coordinates s = (u / W, v / H).
 template <std::floating_point S>
-void xyz_to_erp_normalized(const erp_camera& camera, std::span<const S> x, std::span<const S> y,
-                           std::span<const S> z, std::span<S> sx, std::span<S> sy,
-                           std::span<std::uint8_t> valid) {
+void xyz_to_erp_normalized(const erp_camera& camera, std::span<const S> x, std::span<const S> y, std::span<const S> z,
+                           std::span<S> sx, std::span<S> sy, std::span<std::uint8_t> valid) {
   detail::project_points(normalized(camera), x, y, z, sx, sy, valid, "xyz_to_erp_normalized");
 }
 

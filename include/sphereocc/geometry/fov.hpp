@@ -40,8 +40,7 @@ inline bool fov_keeps(const erp_camera& camera, const reduced_fov& fov, double a
     throw std::invalid_argument("reduced_fov: horizontal FoV " + std::to_string(fov.horizontal_deg) +
                                 "° is outside (0, 360]");
   if (!(fov.vertical_deg > 0))
-    throw std::invalid_argument("reduced_fov: vertical FoV " + std::to_string(fov.vertical_deg) +
-                                "° is not positive");
+    throw std::invalid_argument("reduced_fov: vertical FoV " + std::to_string(fov.vertical_deg) + "° is not positive");
   const double half_h = fov.horizontal_deg * std::numbers::pi / 360.0;
   const double top = camera.phi_min + fov.vertical_deg * std::numbers::pi / 180.0;
   return std::abs(azimuth) <= half_h && elevation <= top && elevation >= camera.phi_min;

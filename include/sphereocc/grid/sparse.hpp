@@ -63,8 +63,7 @@ std::vector<std::uint8_t> sparse_to_dense(const voxel_grid<X, Y, Z>& grid, std::
                         detail::integral_in_range(row[2], grid.extent(2))};
     const std::int64_t label = detail::integral_in_range(row[3], 256);
     auto where = [&] { return "sparse_to_dense: row " + std::to_string(r) + ": "; };
-    if (!grid.contains(v))
-      throw std::invalid_argument(where() + "voxel index is not an integer inside the grid");
+    if (!grid.contains(v)) throw std::invalid_argument(where() + "voxel index is not an integer inside the grid");
     if (label < 0) throw std::invalid_argument(where() + "label is not an integer in [0, 255]");
     const auto value = static_cast<std::uint8_t>(label == 0 && options.zero_is_ignore ? 255 : label);
     const auto flat = static_cast<std::size_t>(grid.flat_index(v));

@@ -87,12 +87,10 @@ constexpr std::int64_t checked_volume(std::int64_t x, std::int64_t y, std::int64
 
 template <std::int64_t X = dynamic_extent, std::int64_t Y = X, std::int64_t Z = X>
 class voxel_grid {
-  static_assert((X == dynamic_extent || X > 0) && (Y == dynamic_extent || Y > 0) &&
-                    (Z == dynamic_extent || Z > 0),
+  static_assert((X == dynamic_extent || X > 0) && (Y == dynamic_extent || Y > 0) && (Z == dynamic_extent || Z > 0),
                 "voxel_grid: a static extent must be positive");
   static constexpr bool all_static = X != dynamic_extent && Y != dynamic_extent && Z != dynamic_extent;
-  static_assert(!all_static || detail::checked_volume(X, Y, Z) > 0,
-                "voxel_grid: X·Y·Z overflows std::int64_t");
+  static_assert(!all_static || detail::checked_volume(X, Y, Z) > 0, "voxel_grid: X·Y·Z overflows std::int64_t");
 
  public:
   // The template extents, dynamic_extent where chosen at run time.
@@ -123,10 +121,8 @@ class voxel_grid {
         throw std::invalid_argument("voxel_grid: extent " + std::to_string(extents[a]) + " on axis " +
                                     std::to_string(a) + " differs from the static extent " +
                                     std::to_string(static_extents[a]));
-      if (!(detail::finite_value(range.min[a]) && detail::finite_value(range.max[a]) &&
-            range.min[a] < range.max[a]))
-        throw std::invalid_argument("voxel_grid: range on axis " + std::to_string(a) +
-                                    " is not finite with min < max");
+      if (!(detail::finite_value(range.min[a]) && detail::finite_value(range.max[a]) && range.min[a] < range.max[a]))
+        throw std::invalid_argument("voxel_grid: range on axis " + std::to_string(a) + " is not finite with min < max");
       voxel_size_[a] = (range.max[a] - range.min[a]) / static_cast<double>(extents[a]);
     }
     if (detail::checked_volume(extents[0], extents[1], extents[2]) < 0)
@@ -162,9 +158,7 @@ class voxel_grid {
       : voxel_grid(other.extents(), other.range()) {}
 
   // Precondition: axis ∈ {0, 1, 2} (any other value reads the z extent).
-  constexpr std::int64_t extent(int axis) const {
-    return axis == 0 ? x_.value() : axis == 1 ? y_.value() : z_.value();
-  }
+  constexpr std::int64_t extent(int axis) const { return axis == 0 ? x_.value() : axis == 1 ? y_.value() : z_.value(); }
   constexpr std::array<std::int64_t, 3> extents() const { return {x_.value(), y_.value(), z_.value()}; }
   // Returns: X·Y·Z, the number of voxels (checked not to overflow).
   constexpr std::int64_t size() const { return x_.value() * y_.value() * z_.value(); }
@@ -244,8 +238,8 @@ class voxel_grid {
     static_assert((X == dynamic_extent || X % f == 0) && (Y == dynamic_extent || Y % f == 0) &&
                       (Z == dynamic_extent || Z % f == 0),
                   "voxel_grid: a static extent is not divisible by the level's factor");
-    using level_grid = voxel_grid<X == dynamic_extent ? X : X / f, Y == dynamic_extent ? Y : Y / f,
-                                  Z == dynamic_extent ? Z : Z / f>;
+    using level_grid =
+        voxel_grid<X == dynamic_extent ? X : X / f, Y == dynamic_extent ? Y : Y / f, Z == dynamic_extent ? Z : Z / f>;
     return level_grid(coarsened(f));
   }
 

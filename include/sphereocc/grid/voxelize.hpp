@@ -63,8 +63,8 @@ placement<T> place(T x, T y, T z, const std::array<double, 3>& lo, const std::ar
   const T fx = floor((x - T(lo[0])) / T(size[0])), fy = floor((y - T(lo[1])) / T(size[1])),
           fz = floor((z - T(lo[2])) / T(size[2]));
   // NaN fails every comparison, so it is neither inside nor finite.
-  const auto inside = fx >= T(0) && fx < T(extent[0]) && fy >= T(0) && fy < T(extent[1]) && fz >= T(0) &&
-                      fz < T(extent[2]);
+  const auto inside =
+      fx >= T(0) && fx < T(extent[0]) && fy >= T(0) && fy < T(extent[1]) && fz >= T(0) && fz < T(extent[2]);
   const auto finite = abs(x) <= T(largest) && abs(y) <= T(largest) && abs(z) <= T(largest);
   const T one(1), zero(0);
   return {select(inside, (fx * T(extent[1]) + fy) * T(extent[2]) + fz, zero), select(inside, one, zero),
@@ -96,8 +96,8 @@ void key_points(const voxel_grid<X, Y, Z>& grid, const P* points, std::size_t st
 #if SPHEREOCC_HAS_SIMD
     using B = xsimd::batch<double>;
     for (; q + B::size <= m; q += B::size) {
-      const auto r = place(B::load_aligned(x + q), B::load_aligned(y + q), B::load_aligned(z + q),
-                           grid.range().min, grid.voxel_size(), extent, largest);
+      const auto r = place(B::load_aligned(x + q), B::load_aligned(y + q), B::load_aligned(z + q), grid.range().min,
+                           grid.voxel_size(), extent, largest);
       r.flat.store_aligned(flat + q);
       r.inside.store_aligned(inside + q);
       r.finite.store_aligned(finite + q);
@@ -110,7 +110,8 @@ void key_points(const voxel_grid<X, Y, Z>& grid, const P* points, std::size_t st
       finite[q] = r.finite;
     }
     for (q = 0; q < m; ++q) {
-      const std::uint64_t key = static_cast<std::uint64_t>(flat[q]) << 8 | static_cast<std::uint64_t>(labels[first + q]);
+      const std::uint64_t key =
+          static_cast<std::uint64_t>(flat[q]) << 8 | static_cast<std::uint64_t>(labels[first + q]);
       const std::uint64_t keep = std::uint64_t{0} - static_cast<std::uint64_t>(inside[q]);
       keys[first + q] = (key & keep) | ((outside - 1 + static_cast<std::uint64_t>(finite[q])) & ~keep);
     }
@@ -201,8 +202,7 @@ voxelization voxelize(const voxel_grid<X, Y, Z>& grid, std::span<const P> points
       detail::key_points<4>(grid, xyz, 4, labels.data(), keys.data(), begin, end, dropped_outside);
     else if (floats_per_point == 5)
       detail::key_points<5>(grid, xyz, 5, labels.data(), keys.data(), begin, end, dropped_outside);
-    else
-      detail::key_points<0>(grid, xyz, floats_per_point, labels.data(), keys.data(), begin, end, dropped_outside);
+    else detail::key_points<0>(grid, xyz, floats_per_point, labels.data(), keys.data(), begin, end, dropped_outside);
   });
 
   voxelization result;

@@ -34,8 +34,8 @@
 #include <vector>
 
 #include "sphereocc/detail/json.hpp"
-#include "sphereocc/io/file.hpp"
 #include "sphereocc/io/error.hpp"
+#include "sphereocc/io/file.hpp"
 
 namespace sphereocc::io {
 
@@ -81,8 +81,8 @@ inline rigid_matrix rigid_from_json(const sphereocc::detail::json_value& v, cons
       if (!(std::abs(dot - (i == j ? 1.0 : 0.0)) <= 1e-6))
         throw json_error(std::string(what) + "'s rotation is not orthonormal");
     }
-  const double det = m[0] * (m[5] * m[10] - m[6] * m[9]) - m[1] * (m[4] * m[10] - m[6] * m[8]) +
-                     m[2] * (m[4] * m[9] - m[5] * m[8]);
+  const double det =
+      m[0] * (m[5] * m[10] - m[6] * m[9]) - m[1] * (m[4] * m[10] - m[6] * m[8]) + m[2] * (m[4] * m[9] - m[5] * m[8]);
   if (!(std::abs(det - 1) <= 1e-6)) throw json_error(std::string(what) + "'s rotation is a reflection");
   return m;
 }
@@ -137,8 +137,8 @@ inline std::vector<ego_pose> read_ego_poses(const std::filesystem::path& path) {
   const mapped_file file(path);
   const auto bytes = file.bytes();
   if (bytes.size() > max_ego_pose_bytes)
-    throw io_error(path.string(), std::to_string(bytes.size()) + " bytes exceed the limit of " +
-                                      std::to_string(max_ego_pose_bytes));
+    throw io_error(path.string(),
+                   std::to_string(bytes.size()) + " bytes exceed the limit of " + std::to_string(max_ego_pose_bytes));
   return parse_ego_poses(std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()), path.string());
 }
 

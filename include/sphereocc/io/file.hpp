@@ -39,9 +39,7 @@ namespace sphereocc::io {
 namespace detail {
 
 // Returns: "<what>: <strerror(errno)>", for io_error messages.
-inline std::string system_problem(const std::string& what) {
-  return what + ": " + std::strerror(errno);
-}
+inline std::string system_problem(const std::string& what) { return what + ": " + std::strerror(errno); }
 
 // A file descriptor closed on scope exit.
 class unique_fd {
@@ -114,8 +112,7 @@ class mapped_file {
 // Throws: io_error naming `path` when the temporary file cannot be created,
 // written or renamed; the temporary file is removed then and `path` is left
 // as it was.
-inline void write_file(const std::filesystem::path& path,
-                       std::span<const std::span<const std::byte>> pieces) {
+inline void write_file(const std::filesystem::path& path, std::span<const std::span<const std::byte>> pieces) {
   static std::atomic<unsigned> counter{0};
   const std::string name = path.string();
   std::string temporary;

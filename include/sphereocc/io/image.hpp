@@ -26,7 +26,7 @@ struct image {
 // Caps on what an image file may make a reader allocate (our choice: the
 // Spheriverse ERP images, 5188 × 1979 RGB, fit with room to spare).
 struct image_limits {
-  std::size_t max_dimension = 1 << 15;     // 32768 pixels of width or height
+  std::size_t max_dimension = 1 << 15;           // 32768 pixels of width or height
   std::size_t max_bytes = std::size_t{1} << 30;  // 1 GiB of pixels
 };
 
@@ -34,8 +34,8 @@ namespace detail {
 
 // Throws: io_error naming `file` when width or height is 0 or over the cap
 // or width · height · channels exceeds limits.max_bytes.
-inline void check_image_size(const std::string& file, std::uint64_t width, std::uint64_t height,
-                             std::uint64_t channels, const image_limits& limits) {
+inline void check_image_size(const std::string& file, std::uint64_t width, std::uint64_t height, std::uint64_t channels,
+                             const image_limits& limits) {
   for (const auto& [value, what] : {std::pair{width, "width"}, std::pair{height, "height"}}) {
     if (value == 0) throw io_error(file, std::string(what) + " is 0");
     if (value > limits.max_dimension) {
@@ -60,7 +60,8 @@ inline void check_image(const std::string& file, const image& im) {
   const auto bytes = pixels ? checked_mul(*pixels, im.channels) : std::nullopt;
   if (im.width == 0 || im.height == 0 || im.channels < 1 || im.channels > 4 || bytes != im.pixels.size()) {
     throw io_error(file, "image of " + std::to_string(im.width) + " x " + std::to_string(im.height) + " x " +
-                             std::to_string(im.channels) + " cannot hold " + std::to_string(im.pixels.size()) + " bytes");
+                             std::to_string(im.channels) + " cannot hold " + std::to_string(im.pixels.size()) +
+                             " bytes");
   }
 }
 

@@ -43,8 +43,8 @@
 #include <vector>
 
 #include "sphereocc/io/detail/bytes.hpp"
-#include "sphereocc/io/file.hpp"
 #include "sphereocc/io/error.hpp"
+#include "sphereocc/io/file.hpp"
 
 namespace sphereocc::io {
 
@@ -72,9 +72,8 @@ constexpr std::string_view dtype_name(dtype type) noexcept {
 
 // The C++ element types that have a dtype.
 template <class T>
-concept npy_element = std::same_as<T, std::uint8_t> || std::same_as<T, std::int32_t> ||
-                      std::same_as<T, std::int64_t> || std::same_as<T, float> ||
-                      std::same_as<T, double> || std::same_as<T, bool>;
+concept npy_element = std::same_as<T, std::uint8_t> || std::same_as<T, std::int32_t> || std::same_as<T, std::int64_t> ||
+                      std::same_as<T, float> || std::same_as<T, double> || std::same_as<T, bool>;
 
 // The dtype of the C++ element type T.
 template <npy_element T>
@@ -124,8 +123,7 @@ struct npy_array {
   void check_type(dtype wanted) const {
     if (wanted != type) {
       throw io_error(source.empty() ? std::string("npy_array") : source,
-                     "holds " + std::string(dtype_name(type)) + " elements, not " +
-                         std::string(dtype_name(wanted)));
+                     "holds " + std::string(dtype_name(type)) + " elements, not " + std::string(dtype_name(wanted)));
     }
   }
 };
@@ -190,8 +188,12 @@ inline std::optional<std::pair<dtype, bool>> parse_descr(std::string_view descr)
   if (descr.size() != 3) return std::nullopt;
   const std::string_view code = descr.substr(1);
   static constexpr std::array<std::pair<std::string_view, dtype>, 6> codes{{
-      {"u1", dtype::u1}, {"i4", dtype::i4}, {"i8", dtype::i8},
-      {"f4", dtype::f4}, {"f8", dtype::f8}, {"b1", dtype::b1},
+      {"u1", dtype::u1},
+      {"i4", dtype::i4},
+      {"i8", dtype::i8},
+      {"f4", dtype::f4},
+      {"f8", dtype::f8},
+      {"b1", dtype::b1},
   }};
   const auto* it = std::find_if(codes.begin(), codes.end(), [&](const auto& c) { return c.first == code; });
   if (it == codes.end()) return std::nullopt;
@@ -270,7 +272,9 @@ class npy_literal_parser {
     ++pos_;
   }
   void skip_space() {
-    while (pos_ < text_.size() && (text_[pos_] == ' ' || text_[pos_] == '\t' || text_[pos_] == '\n' || text_[pos_] == '\r')) ++pos_;
+    while (pos_ < text_.size() &&
+           (text_[pos_] == ' ' || text_[pos_] == '\t' || text_[pos_] == '\n' || text_[pos_] == '\r'))
+      ++pos_;
   }
   void mark(bool& seen, const std::string& key) const {
     if (seen) fail("duplicate key '" + key + "' in the header");
@@ -407,8 +411,8 @@ inline std::vector<std::byte> npy_header_bytes(dtype type, std::span<const std::
 // Returns: the elements of a Fortran-order array (first axis fastest) of
 // `shape` and `item`-byte elements in C order (last axis fastest).
 // Precondition: data holds exactly the shape's elements.
-inline std::vector<std::byte> c_order_of_fortran(std::span<const std::byte> data, const std::vector<std::int64_t>& shape,
-                                                 std::size_t item) {
+inline std::vector<std::byte> c_order_of_fortran(std::span<const std::byte> data,
+                                                 const std::vector<std::int64_t>& shape, std::size_t item) {
   std::vector<std::byte> out(data.size());
   if (data.empty()) return out;
   const std::size_t rank = shape.size();
@@ -454,10 +458,8 @@ inline npy_array parse_npy(std::span<const std::byte> bytes, const std::string& 
   npy_array a{header.type, header.shape, {}, name};
   const auto data = bytes.subspan(header.data_offset);
   const std::size_t item = dtype_size(a.type);
-  if (header.fortran_order && header.shape.size() > 1)
-    a.data = detail::c_order_of_fortran(data, header.shape, item);
-  else
-    a.data.assign(data.begin(), data.end());
+  if (header.fortran_order && header.shape.size() > 1) a.data = detail::c_order_of_fortran(data, header.shape, item);
+  else a.data.assign(data.begin(), data.end());
   if (header.big_endian) {
     for (auto it = a.data.begin(); it != a.data.end(); it += static_cast<std::ptrdiff_t>(item)) {
       std::reverse(it, it + static_cast<std::ptrdiff_t>(item));
@@ -493,10 +495,11 @@ inline void write_npy(const std::filesystem::path& path, const npy_array& array)
     throw io_error(name, "array data is " + std::to_string(array.data.size()) + " bytes, shape " +
                              shape_string(array.shape) + " needs " + std::to_string(*n));
   }
-  if (array.type == dtype::b1 && detail::find_bad_bool(array.data)) throw io_error(name, "bool data holds a byte other than 0 or 1");
+  if (array.type == dtype::b1 && detail::find_bad_bool(array.data))
+    throw io_error(name, "bool data holds a byte other than 0 or 1");
   const auto header = detail::npy_header_bytes(array.type, array.shape);
   const std::array<std::span<const std::byte>, 2> pieces{std::span<const std::byte>(header),
-                                                          std::span<const std::byte>(array.data)};
+                                                         std::span<const std::byte>(array.data)};
   write_file(path, pieces);
 }
 

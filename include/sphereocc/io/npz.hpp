@@ -36,9 +36,9 @@
 #include <vector>
 
 #include "sphereocc/io/detail/bytes.hpp"
-#include "sphereocc/io/file.hpp"
 #include "sphereocc/io/detail/zlib.hpp"
 #include "sphereocc/io/error.hpp"
+#include "sphereocc/io/file.hpp"
 #include "sphereocc/io/npy.hpp"
 
 namespace sphereocc::io {
@@ -131,7 +131,8 @@ class zip_parser {
     }
     if (!end_record) fail("not a zip archive: no end of central directory record");
     const std::size_t at = *end_record;
-    if (u16(at + 4) != 0 || u16(at + 6) != 0 || u16(at + 8) != u16(at + 10)) fail("multi-disk archives are not supported");
+    if (u16(at + 4) != 0 || u16(at + 6) != 0 || u16(at + 8) != u16(at + 10))
+      fail("multi-disk archives are not supported");
     directory_location d{u32(at + 16), u32(at + 12), u16(at + 10)};
     std::uint64_t limit = at;  // the directory ends before the end records
     // As Python's zipfile, prefer the zip64 end record whenever its locator is there.
@@ -168,7 +169,8 @@ class zip_parser {
       require_within(at, 46, end, "central directory entry " + std::to_string(k));
       if (u32(at) != 0x02014b50) fail("bad central directory entry signature (entry " + std::to_string(k) + ")");
       const std::uint64_t name_length = u16(at + 28), extra_length = u16(at + 30), comment_length = u16(at + 32);
-      require_within(at + 46, name_length + extra_length + comment_length, end, "central directory entry " + std::to_string(k));
+      require_within(at + 46, name_length + extra_length + comment_length, end,
+                     "central directory entry " + std::to_string(k));
       zip_member m;
       m.flags = u16(at + 8);
       m.method = u16(at + 10);
@@ -241,7 +243,8 @@ class zip_parser {
   }
 
   void check_no_overlap(std::vector<zip_member> members) const {
-    std::sort(members.begin(), members.end(), [](const auto& a, const auto& b) { return a.local_offset < b.local_offset; });
+    std::sort(members.begin(), members.end(),
+              [](const auto& a, const auto& b) { return a.local_offset < b.local_offset; });
     for (std::size_t k = 1; k < members.size(); ++k) {
       if (members[k].local_offset < members[k - 1].data_offset + members[k - 1].compressed) {
         fail("members '" + members[k - 1].name + "' and '" + members[k].name + "' overlap");

@@ -32,9 +32,9 @@
 #include <vector>
 
 #include "sphereocc/io/detail/bytes.hpp"
-#include "sphereocc/io/file.hpp"
 #include "sphereocc/io/detail/zlib.hpp"
 #include "sphereocc/io/error.hpp"
+#include "sphereocc/io/file.hpp"
 #include "sphereocc/io/image.hpp"
 
 namespace sphereocc::io {
@@ -123,8 +123,9 @@ inline void append_png_chunk(std::vector<std::byte>& out, std::string_view type,
 inline image parse_png(std::span<const std::byte> bytes, const std::string& name, const image_limits& limits = {}) {
   using detail::load_be;
   const auto fail = [&](const std::string& problem) { throw io_error(name, problem); };
-  if (bytes.size() < 8 || !std::equal(detail::png_signature.begin(), detail::png_signature.end(), bytes.begin(),
-                                      [](unsigned char a, std::byte b) { return a == static_cast<unsigned char>(b); })) {
+  if (bytes.size() < 8 ||
+      !std::equal(detail::png_signature.begin(), detail::png_signature.end(), bytes.begin(),
+                  [](unsigned char a, std::byte b) { return a == static_cast<unsigned char>(b); })) {
     fail("bad signature: not a PNG file");
   }
   image im;
@@ -137,7 +138,8 @@ inline image parse_png(std::span<const std::byte> bytes, const std::string& name
     if (bytes.size() - at < 12) fail("chunk at offset " + std::to_string(at) + " is truncated");
     const std::uint32_t length = load_be<std::uint32_t>(bytes.data() + at);
     const std::string type(detail::as_chars(bytes.subspan(at + 4, 4)));
-    if (!std::all_of(type.begin(), type.end(), [](char c) { return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z'); })) {
+    if (!std::all_of(type.begin(), type.end(),
+                     [](char c) { return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z'); })) {
       fail("invalid chunk type at offset " + std::to_string(at));
     }
     if (length > 0x7fffffffu) fail("chunk '" + type + "' declares a length over 2^31 - 1");
@@ -151,7 +153,8 @@ inline image parse_png(std::span<const std::byte> bytes, const std::string& name
     }
     at += 12 + length;
 
-    if ((index == 0) != (type == "IHDR")) fail(index == 0 ? "first chunk is '" + type + "', not IHDR" : "second IHDR chunk");
+    if ((index == 0) != (type == "IHDR"))
+      fail(index == 0 ? "first chunk is '" + type + "', not IHDR" : "second IHDR chunk");
     if (seen_idat && type != "IDAT") idat_ended = true;
     if (type == "IHDR") {
       if (length != 13) fail("IHDR chunk of " + std::to_string(length) + " bytes, not 13");
@@ -159,7 +162,8 @@ inline image parse_png(std::span<const std::byte> bytes, const std::string& name
       const auto depth = static_cast<unsigned>(data[8]), colour = static_cast<unsigned>(data[9]);
       channels = detail::png_channels(name, colour);
       if (depth != 8) fail("bit depth " + std::to_string(depth) + " is not supported (only 8)");
-      if (data[10] != std::byte{0}) fail("unknown compression method " + std::to_string(static_cast<unsigned>(data[10])));
+      if (data[10] != std::byte{0})
+        fail("unknown compression method " + std::to_string(static_cast<unsigned>(data[10])));
       if (data[11] != std::byte{0}) fail("unknown filter method " + std::to_string(static_cast<unsigned>(data[11])));
       if (data[12] == std::byte{1}) fail("interlaced (Adam7) images are not supported");
       if (data[12] != std::byte{0}) fail("unknown interlace method " + std::to_string(static_cast<unsigned>(data[12])));
@@ -186,7 +190,8 @@ inline image parse_png(std::span<const std::byte> bytes, const std::string& name
 
   const std::size_t stride = im.width * im.channels;
   std::vector<std::uint8_t> raw(im.height * (stride + 1));
-  const std::string problem = detail::inflate_exact(compressed, std::as_writable_bytes(std::span(raw)), detail::deflate_format::zlib);
+  const std::string problem =
+      detail::inflate_exact(compressed, std::as_writable_bytes(std::span(raw)), detail::deflate_format::zlib);
   if (!problem.empty()) fail("image data: " + problem);
   // Unfiltered in place: row y moves from y·(stride + 1) + 1 to y·stride, so
   // every byte is written at or before where it is read, after it is read,
@@ -218,7 +223,8 @@ inline image read_png(const std::filesystem::path& path, const image_limits& lim
 // dimension exceeds 2^31 − 1 (PNG's limit).
 inline std::vector<std::byte> encode_png(const image& im, const std::string& name = "png") {
   detail::check_image(name, im);
-  if (im.width > 0x7fffffffu || im.height > 0x7fffffffu) throw io_error(name, "dimensions over 2^31 - 1 do not fit a PNG");
+  if (im.width > 0x7fffffffu || im.height > 0x7fffffffu)
+    throw io_error(name, "dimensions over 2^31 - 1 do not fit a PNG");
   constexpr std::array<unsigned char, 5> colour_types{0, 0, 4, 2, 6};  // by channel count
   const std::size_t stride = im.width * im.channels;
   std::vector<std::uint8_t> filtered(im.height * (stride + 1));
@@ -226,13 +232,15 @@ inline std::vector<std::byte> encode_png(const image& im, const std::string& nam
   const std::vector<std::uint8_t> zeros(stride);
   for (std::size_t y = 0; y < im.height; ++y) {
     const auto row = std::span(im.pixels).subspan(y * stride, stride);
-    const std::span<const std::uint8_t> previous = y == 0 ? std::span(zeros) : std::span(im.pixels).subspan((y - 1) * stride, stride);
+    const std::span<const std::uint8_t> previous =
+        y == 0 ? std::span(zeros) : std::span(im.pixels).subspan((y - 1) * stride, stride);
     const auto out = std::span(filtered).subspan(y * (stride + 1), stride + 1);
     std::uint64_t best_cost = UINT64_MAX;
     for (int type = 0; type <= 4; ++type) {
       detail::png_filter_row(type, row, previous, im.channels, candidate);
       std::uint64_t cost = 0;
-      for (const auto b : candidate) cost += static_cast<std::uint64_t>(std::abs(static_cast<int>(static_cast<std::int8_t>(b))));
+      for (const auto b : candidate)
+        cost += static_cast<std::uint64_t>(std::abs(static_cast<int>(static_cast<std::int8_t>(b))));
       if (cost < best_cost) {
         best_cost = cost;
         out[0] = static_cast<std::uint8_t>(type);
@@ -254,7 +262,8 @@ inline std::vector<std::byte> encode_png(const image& im, const std::string& nam
   detail::append_png_chunk(png, "IHDR", header);
   constexpr std::size_t max_idat = 1 << 20;
   for (std::size_t done = 0; done < compressed.size(); done += max_idat) {
-    detail::append_png_chunk(png, "IDAT", std::span(compressed).subspan(done, std::min(max_idat, compressed.size() - done)));
+    detail::append_png_chunk(png, "IDAT",
+                             std::span(compressed).subspan(done, std::min(max_idat, compressed.size() - done)));
   }
   detail::append_png_chunk(png, "IEND", {});
   return png;

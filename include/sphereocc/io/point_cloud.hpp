@@ -21,8 +21,8 @@
 #include <string>
 #include <vector>
 
-#include "sphereocc/io/file.hpp"
 #include "sphereocc/io/error.hpp"
+#include "sphereocc/io/file.hpp"
 
 namespace sphereocc::io {
 
@@ -84,7 +84,8 @@ inline std::vector<std::uint16_t> read_point_labels(const std::filesystem::path&
   const mapped_file file(path);
   const auto bytes = file.bytes();
   if (bytes.size() % sizeof(std::uint32_t) != 0)
-    throw io_error(path.string(), "size " + std::to_string(bytes.size()) + " bytes is not a multiple of the 4-byte label");
+    throw io_error(path.string(),
+                   "size " + std::to_string(bytes.size()) + " bytes is not a multiple of the 4-byte label");
   std::vector<std::uint32_t> raw(bytes.size() / sizeof(std::uint32_t));
   if (!bytes.empty()) std::memcpy(raw.data(), bytes.data(), bytes.size());
   return {raw.begin(), raw.end()};  // the conversion keeps the lower 16 bits

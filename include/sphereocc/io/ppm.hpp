@@ -20,8 +20,8 @@
 #include <string_view>
 
 #include "sphereocc/io/detail/bytes.hpp"
-#include "sphereocc/io/file.hpp"
 #include "sphereocc/io/error.hpp"
+#include "sphereocc/io/file.hpp"
 #include "sphereocc/io/image.hpp"
 
 namespace sphereocc::io {
@@ -37,7 +37,9 @@ inline image parse_ppm(std::span<const std::byte> bytes, const std::string& name
   }
   const std::size_t channels = text[1] == '6' ? 3 : 1;
   std::size_t at = 2;
-  const auto is_space = [](char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\v' || c == '\f'; };
+  const auto is_space = [](char c) {
+    return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\v' || c == '\f';
+  };
   const auto number = [&](const char* what) {
     bool separated = false;
     while (at < text.size() && (is_space(text[at]) || text[at] == '#')) {
@@ -71,7 +73,8 @@ inline image parse_ppm(std::span<const std::byte> bytes, const std::string& name
   image im{width, height, channels, {}};
   const auto pixels = bytes.subspan(at);
   im.pixels.resize(size);
-  std::transform(pixels.begin(), pixels.end(), im.pixels.begin(), [](std::byte b) { return static_cast<std::uint8_t>(b); });
+  std::transform(pixels.begin(), pixels.end(), im.pixels.begin(),
+                 [](std::byte b) { return static_cast<std::uint8_t>(b); });
   return im;
 }
 
@@ -94,7 +97,7 @@ inline void write_ppm(const std::filesystem::path& path, const image& im) {
   const std::string header = std::string(im.channels == 3 ? "P6" : "P5") + "\n" + std::to_string(im.width) + " " +
                              std::to_string(im.height) + "\n255\n";
   const std::array<std::span<const std::byte>, 2> pieces{std::as_bytes(std::span(header)),
-                                                          std::as_bytes(std::span(im.pixels))};
+                                                         std::as_bytes(std::span(im.pixels))};
   write_file(path, pieces);
 }
 

@@ -24,10 +24,12 @@ inline image read_image(const std::filesystem::path& path, const image_limits& l
 // Throws io_error naming `file` for grey or grey + alpha images.
 inline std::vector<std::uint8_t> rgb_samples(const image& im, const std::string& file) {
   if (im.channels == 3) return im.pixels;
-  if (im.channels != 4) throw io_error(file, "needs an RGB or RGBA image, has " + std::to_string(im.channels) + " channels");
+  if (im.channels != 4)
+    throw io_error(file, "needs an RGB or RGBA image, has " + std::to_string(im.channels) + " channels");
   std::vector<std::uint8_t> rgb;
   rgb.reserve(im.width * im.height * 3);
-  for (std::size_t p = 0; p < im.width * im.height; ++p) rgb.insert(rgb.end(), &im.pixels[p * 4], &im.pixels[p * 4 + 3]);
+  for (std::size_t p = 0; p < im.width * im.height; ++p)
+    rgb.insert(rgb.end(), &im.pixels[p * 4], &im.pixels[p * 4 + 3]);
   return rgb;
 }
 

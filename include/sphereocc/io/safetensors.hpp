@@ -48,10 +48,10 @@
 #include <utility>
 #include <vector>
 
-#include "sphereocc/io/detail/bytes.hpp"
 #include "sphereocc/detail/json_reader.hpp"
-#include "sphereocc/io/file.hpp"
+#include "sphereocc/io/detail/bytes.hpp"
 #include "sphereocc/io/error.hpp"
+#include "sphereocc/io/file.hpp"
 
 namespace sphereocc::io {
 namespace detail {
@@ -63,8 +63,28 @@ using sphereocc::detail::json_reader;
 
 // Element types, in upstream's order (the writer sorts by it, largest first).
 enum class safetensors_dtype {
-  boolean, f4, f6_e2m3, f6_e3m2, u8, i8, f8_e5m2, f8_e4m3, f8_e8m0, f8_e4m3fnuz, f8_e5m2fnuz,
-  i16, u16, f16, bf16, i32, u32, f32, c64, f64, i64, u64
+  boolean,
+  f4,
+  f6_e2m3,
+  f6_e3m2,
+  u8,
+  i8,
+  f8_e5m2,
+  f8_e4m3,
+  f8_e8m0,
+  f8_e4m3fnuz,
+  f8_e5m2fnuz,
+  i16,
+  u16,
+  f16,
+  bf16,
+  i32,
+  u32,
+  f32,
+  c64,
+  f64,
+  i64,
+  u64
 };
 
 namespace detail {
@@ -73,10 +93,10 @@ struct safetensors_dtype_info {
   std::size_t bits;       // per element
 };
 inline constexpr std::array<safetensors_dtype_info, 22> safetensors_dtypes{{
-    {"BOOL", 8}, {"F4", 4}, {"F6_E2M3", 6}, {"F6_E3M2", 6}, {"U8", 8}, {"I8", 8}, {"F8_E5M2", 8},
-    {"F8_E4M3", 8}, {"F8_E8M0", 8}, {"F8_E4M3FNUZ", 8}, {"F8_E5M2FNUZ", 8}, {"I16", 16}, {"U16", 16},
-    {"F16", 16}, {"BF16", 16}, {"I32", 32}, {"U32", 32}, {"F32", 32}, {"C64", 64}, {"F64", 64},
-    {"I64", 64}, {"U64", 64},
+    {"BOOL", 8},    {"F4", 4},      {"F6_E2M3", 6}, {"F6_E3M2", 6},     {"U8", 8},          {"I8", 8},
+    {"F8_E5M2", 8}, {"F8_E4M3", 8}, {"F8_E8M0", 8}, {"F8_E4M3FNUZ", 8}, {"F8_E5M2FNUZ", 8}, {"I16", 16},
+    {"U16", 16},    {"F16", 16},    {"BF16", 16},   {"I32", 32},        {"U32", 32},        {"F32", 32},
+    {"C64", 64},    {"F64", 64},    {"I64", 64},    {"U64", 64},
 }};
 }  // namespace detail
 
@@ -100,25 +120,24 @@ constexpr std::optional<safetensors_dtype> safetensors_dtype_from_name(std::stri
 
 // The C++ types that view tensor data directly.
 template <class T>
-concept safetensors_element = std::same_as<T, bool> || std::same_as<T, std::uint8_t> || std::same_as<T, std::int8_t> ||
-                              std::same_as<T, std::int16_t> || std::same_as<T, std::uint16_t> ||
-                              std::same_as<T, std::int32_t> || std::same_as<T, std::uint32_t> ||
-                              std::same_as<T, std::int64_t> || std::same_as<T, std::uint64_t> ||
-                              std::same_as<T, float> || std::same_as<T, double>;
+concept safetensors_element =
+    std::same_as<T, bool> || std::same_as<T, std::uint8_t> || std::same_as<T, std::int8_t> ||
+    std::same_as<T, std::int16_t> || std::same_as<T, std::uint16_t> || std::same_as<T, std::int32_t> ||
+    std::same_as<T, std::uint32_t> || std::same_as<T, std::int64_t> || std::same_as<T, std::uint64_t> ||
+    std::same_as<T, float> || std::same_as<T, double>;
 
 template <safetensors_element T>
-inline constexpr safetensors_dtype safetensors_dtype_of =
-    std::same_as<T, bool> ? safetensors_dtype::boolean
-    : std::same_as<T, std::uint8_t>  ? safetensors_dtype::u8
-    : std::same_as<T, std::int8_t>   ? safetensors_dtype::i8
-    : std::same_as<T, std::int16_t>  ? safetensors_dtype::i16
-    : std::same_as<T, std::uint16_t> ? safetensors_dtype::u16
-    : std::same_as<T, std::int32_t>  ? safetensors_dtype::i32
-    : std::same_as<T, std::uint32_t> ? safetensors_dtype::u32
-    : std::same_as<T, std::int64_t>  ? safetensors_dtype::i64
-    : std::same_as<T, std::uint64_t> ? safetensors_dtype::u64
-    : std::same_as<T, float>         ? safetensors_dtype::f32
-                                     : safetensors_dtype::f64;
+inline constexpr safetensors_dtype safetensors_dtype_of = std::same_as<T, bool>            ? safetensors_dtype::boolean
+                                                          : std::same_as<T, std::uint8_t>  ? safetensors_dtype::u8
+                                                          : std::same_as<T, std::int8_t>   ? safetensors_dtype::i8
+                                                          : std::same_as<T, std::int16_t>  ? safetensors_dtype::i16
+                                                          : std::same_as<T, std::uint16_t> ? safetensors_dtype::u16
+                                                          : std::same_as<T, std::int32_t>  ? safetensors_dtype::i32
+                                                          : std::same_as<T, std::uint32_t> ? safetensors_dtype::u32
+                                                          : std::same_as<T, std::int64_t>  ? safetensors_dtype::i64
+                                                          : std::same_as<T, std::uint64_t> ? safetensors_dtype::u64
+                                                          : std::same_as<T, float>         ? safetensors_dtype::f32
+                                                                                           : safetensors_dtype::f64;
 
 // The largest header the reader accepts and the writer writes (upstream's MAX_HEADER_SIZE).
 inline constexpr std::uint64_t max_safetensors_header_bytes = 100'000'000;
@@ -162,7 +181,8 @@ namespace detail {
 // Returns: the byte size of a tensor of `type` and `shape`, or upstream's
 // error text: ValidationOverflow when elements · bits overflow 64 bits,
 // MisalignedSlice when the bits are not whole bytes.
-inline std::pair<std::uint64_t, std::string> tensor_bytes(safetensors_dtype type, std::span<const std::uint64_t> shape) {
+inline std::pair<std::uint64_t, std::string> tensor_bytes(safetensors_dtype type,
+                                                          std::span<const std::uint64_t> shape) {
   std::optional<std::uint64_t> elements = 1;
   for (const auto d : shape) {
     if (elements) elements = checked_mul(*elements, d);
@@ -361,8 +381,8 @@ inline safetensors_file parse_safetensors(std::span<const std::byte> bytes, cons
   }
   const std::uint64_t data_bytes = bytes.size() - 8 - n;
   if (start != data_bytes) {
-    fail("incomplete metadata, file not fully covered: the tensors cover " + std::to_string(start) +
-         " bytes of the " + std::to_string(data_bytes) + "-byte data section");
+    fail("incomplete metadata, file not fully covered: the tensors cover " + std::to_string(start) + " bytes of the " +
+         std::to_string(data_bytes) + "-byte data section");
   }
 
   safetensors_file file;
@@ -486,7 +506,8 @@ inline safetensors_layout layout_safetensors(std::span<const tensor_view> tensor
     if (json.size() > max_safetensors_header_bytes) fail("header too large");
   }
   std::sort(names.begin(), names.end(), [](const auto* a, const auto* b) { return *a < *b; });
-  const auto repeated = std::adjacent_find(names.begin(), names.end(), [](const auto* a, const auto* b) { return *a == *b; });
+  const auto repeated =
+      std::adjacent_find(names.begin(), names.end(), [](const auto* a, const auto* b) { return *a == *b; });
   if (repeated != names.end()) fail("tensor name `" + **repeated + "` appears twice");
   json += '}';
   json.append((8 - json.size() % 8) % 8, ' ');

@@ -24,8 +24,8 @@
 namespace sphereocc {
 
 struct bev_frame {
-  std::span<const std::uint8_t> gt;    // [C][X][Y]
-  std::span<const std::uint8_t> pred;  // [C][X][Y]
+  std::span<const std::uint8_t> gt;         // [C][X][Y]
+  std::span<const std::uint8_t> pred;       // [C][X][Y]
   std::span<const std::uint8_t> mask = {};  // [X][Y]; empty: every cell
 };
 

@@ -93,8 +93,7 @@ inline double label_iou(const confusion_matrix& m, int c) {
   for (int p = 0; p < m.side(); ++p) gt += m(c, p);
   for (int g = 0; g < m.num_labels(); ++g) pred += m(g, c);
   const std::uint64_t tp = m(c, c), union_ = gt + pred - tp;
-  return union_ == 0 ? std::numeric_limits<double>::quiet_NaN()
-                     : static_cast<double>(tp) / static_cast<double>(union_);
+  return union_ == 0 ? std::numeric_limits<double>::quiet_NaN() : static_cast<double>(tp) / static_cast<double>(union_);
 }
 
 // Returns: the GeoIoU of the header, occupied meaning ≠ free_label.

@@ -55,9 +55,9 @@ namespace sphereocc {
 // One prediction after matching.
 struct detection_record {
   double score;
-  std::int64_t order;  // of its sample
-  std::int32_t index;  // in its sample's predictions
-  std::uint8_t scene;  // 0 = none, else the fine scene 1..13
+  std::int64_t order;    // of its sample
+  std::int32_t index;    // in its sample's predictions
+  std::uint8_t scene;    // 0 = none, else the fine scene 1..13
   std::uint8_t matched;  // bit t: a true positive at dist_ths[t]
   // TP errors at dist_th_tp in tp_error order (ATE, ASE, AOE, AVE, AAE);
   // NaN when unmatched there, AVE NaN for unknown velocities, AAE NaN for a
@@ -76,7 +76,7 @@ inline constexpr std::size_t detection_scene_slots = num_scenes + 1;  // 0 = no 
 
 struct detection_class_counts {
   std::array<std::int64_t, detection_scene_slots> gt{};  // evaluated ground-truth boxes per scene slot
-  std::vector<detection_record> records;  // ascending (order, index)
+  std::vector<detection_record> records;                 // ascending (order, index)
   bool operator==(const detection_class_counts&) const = default;
 };
 
@@ -89,7 +89,7 @@ struct detection_counts {
 };
 
 struct detection_class_figures {
-  std::vector<double> ap;                        // per distance threshold
+  std::vector<double> ap;                       // per distance threshold
   std::array<double, num_tp_errors> tp_errors;  // at dist_th_tp; NaN where undefined
 };
 
@@ -262,7 +262,8 @@ class detection_accumulator {
       });
       auto& records = added[c].records;
       for (const std::size_t p : pred) {
-        detection_record r{s.pred[p].score, s.order, static_cast<std::int32_t>(p), static_cast<std::uint8_t>(slot), 0, {}};
+        detection_record r{
+            s.pred[p].score, s.order, static_cast<std::int32_t>(p), static_cast<std::uint8_t>(slot), 0, {}};
         r.errors.fill(std::numeric_limits<double>::quiet_NaN());
         records.push_back(r);
       }
@@ -291,8 +292,9 @@ class detection_accumulator {
       auto& rs = added[c].records;
       std::sort(rs.begin(), rs.end(), position_less);
       auto& into = counts_.classes[c].records;
-      into.insert(std::upper_bound(into.begin(), into.end(), rs.empty() ? detection_record{} : rs.front(), position_less),
-                  rs.begin(), rs.end());
+      into.insert(
+          std::upper_bound(into.begin(), into.end(), rs.empty() ? detection_record{} : rs.front(), position_less),
+          rs.begin(), rs.end());
     }
   }
 
@@ -300,7 +302,8 @@ class detection_accumulator {
   // Throws std::invalid_argument, this unchanged, when the configurations
   // differ or a sample order is in both.
   void merge(const detection_accumulator& other) {
-    if (!(other.config_ == config_)) throw std::invalid_argument("detection_accumulator::merge: different configurations");
+    if (!(other.config_ == config_))
+      throw std::invalid_argument("detection_accumulator::merge: different configurations");
     std::vector<std::int64_t> orders;
     std::merge(counts_.orders.begin(), counts_.orders.end(), other.counts_.orders.begin(), other.counts_.orders.end(),
                std::back_inserter(orders));
@@ -377,13 +380,13 @@ class detection_accumulator {
       detection_class_figures cf;
       for (std::size_t t = 0; t < config_.dist_ths.size(); ++t) {
         const auto bit = static_cast<std::uint8_t>(1u << t);
-        const auto cv = detail::curves(part, npos, [bit](const detection_record& r) { return (r.matched & bit) != 0; },
-                                       t == tp_index);
+        const auto cv = detail::curves(
+            part, npos, [bit](const detection_record& r) { return (r.matched & bit) != 0; }, t == tp_index);
         cf.ap.push_back(detail::average_precision(cv, config_));
         if (t == tp_index)
           for (int e = 0; e < num_tp_errors; ++e)
-            cf.tp_errors[e] = config_.classes[c].defines(static_cast<tp_error>(e)) ? detail::tp_error_mean(cv, config_, e)
-                                                                                  : nan;
+            cf.tp_errors[e] =
+                config_.classes[c].defines(static_cast<tp_error>(e)) ? detail::tp_error_mean(cv, config_, e) : nan;
       }
       double mean = 0;
       for (const double a : cf.ap) mean += a;

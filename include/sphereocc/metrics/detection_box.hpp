@@ -27,9 +27,9 @@ struct detection_box {
   std::array<double, 3> size{};         // w, l, h
   double yaw = 0;
   std::array<double, 2> velocity{std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN()};
-  int label = 0;       // index of the class in detection_config::classes
-  double score = -1;   // predictions: the detection score (the devkit's default is -1)
-  int attribute = -1;  // index in detection_config::attribute_names; -1 = none
+  int label = 0;              // index of the class in detection_config::classes
+  double score = -1;          // predictions: the detection score (the devkit's default is -1)
+  int attribute = -1;         // index in detection_config::attribute_names; -1 = none
   std::int64_t num_pts = -1;  // LiDAR + radar points in a ground-truth box; 0 drops the box, -1 = unknown
 };
 

@@ -51,7 +51,7 @@ struct detection_class {
 struct detection_config {
   std::string name;  // "nuscenes" or "taxonomy", or the caller's
   std::vector<detection_class> classes;
-  std::vector<std::string> attribute_names;  // the attributes a box may carry ('' = none)
+  std::vector<std::string> attribute_names;          // the attributes a box may carry ('' = none)
   std::vector<double> dist_ths{0.5, 1.0, 2.0, 4.0};  // centre-distance thresholds of the APs
   double dist_th_tp = 2.0;                           // the threshold of the TP errors, one of dist_ths
   double min_recall = 0.1, min_precision = 0.1;
@@ -91,7 +91,8 @@ inline void validate(const detection_config& c) {
   if (c.classes.empty()) fail("no classes");
   for (std::size_t i = 0; i < c.classes.size(); ++i) {
     const auto& k = c.classes[i];
-    if (k.name.empty() || c.class_index(k.name) != static_cast<int>(i)) fail("class name '" + k.name + "' is empty or repeated");
+    if (k.name.empty() || c.class_index(k.name) != static_cast<int>(i))
+      fail("class name '" + k.name + "' is empty or repeated");
     if (!positive(k.range)) fail("class " + k.name + " needs a positive range");
     if (!positive(k.orientation_period)) fail("class " + k.name + " needs a positive orientation period");
   }
@@ -125,9 +126,10 @@ inline detection_config nuscenes_detection_config() {
                {"bicycle", 40},
                {"traffic_cone", 30, 2 * pi, false, false, false},
                {"barrier", 30, pi, true, false, false}};
-  c.attribute_names = {"pedestrian.moving", "pedestrian.sitting_lying_down", "pedestrian.standing",
-                       "cycle.with_rider", "cycle.without_rider",           "vehicle.moving",
-                       "vehicle.parked",   "vehicle.stopped"};
+  c.attribute_names = {"pedestrian.moving",   "pedestrian.sitting_lying_down",
+                       "pedestrian.standing", "cycle.with_rider",
+                       "cycle.without_rider", "vehicle.moving",
+                       "vehicle.parked",      "vehicle.stopped"};
   return c;
 }
 

@@ -35,8 +35,8 @@
 #pragma once
 
 #include <charconv>
-#include <cstdio>
 #include <cstdint>
+#include <cstdio>
 #include <fstream>
 #include <map>
 #include <optional>
@@ -64,7 +64,7 @@ inline constexpr std::uintmax_t max_detection_file_bytes = std::uintmax_t{4} << 
 struct detection_file {
   std::vector<std::string> tokens;
   std::vector<std::vector<detection_box>> boxes;
-  std::vector<std::optional<int>> scenes;             // ground truth only
+  std::vector<std::optional<int>> scenes;              // ground truth only
   std::vector<std::array<double, 3>> ego_translation;  // ground truth only
   std::unordered_map<std::string, std::size_t> index;  // token → position
 };
@@ -193,8 +193,8 @@ auto with_json_source(const std::string& source, F&& parse) {
 // Returns: the boxes of a results file (ground_truth false) or a ground-truth
 // file (with "samples"); source names the text in errors.
 // Throws std::runtime_error "<source>: <problem>" (the header's list).
-inline detection_file read_detection_file(std::string_view text, const std::string& source,
-                                          const detection_config& cfg, bool ground_truth) {
+inline detection_file read_detection_file(std::string_view text, const std::string& source, const detection_config& cfg,
+                                          bool ground_truth) {
   using namespace detail;
   return with_json_source(source, [&] {
     if (const auto bad = sphereocc::detail::find_invalid_utf8(text))
@@ -214,14 +214,16 @@ inline detection_file read_detection_file(std::string_view text, const std::stri
           try {
             r.read_array(2, [&] { boxes.push_back(read_detection_box(r, text, 3, cfg)); });
           } catch (const sphereocc::detail::json_error& e) {
-            const std::string problem = "sample " + token + ", box " + std::to_string(boxes.size()) + ": " + e.problem();
+            const std::string problem =
+                "sample " + token + ", box " + std::to_string(boxes.size()) + ": " + e.problem();
             if (e.offset()) throw sphereocc::detail::json_error(problem, *e.offset());
             throw sphereocc::detail::json_error(problem);
           }
         });
       } else if (key == "samples" && ground_truth) {
         r.read_object(1, [&](const std::string& token) {
-          if (!samples.emplace(token, read_sample_info(r, text, 2)).second) r.fail("sample " + token + " appears twice");
+          if (!samples.emplace(token, read_sample_info(r, text, 2)).second)
+            r.fail("sample " + token + " appears twice");
         });
       } else {
         r.skip_value(1);
@@ -332,7 +334,8 @@ inline json_value figures_to_json(const detection_figures& f, const detection_co
   json_object classes;
   for (std::size_t k = 0; k < f.classes.size(); ++k) {
     json_object ap;
-    for (std::size_t t = 0; t < c.dist_ths.size(); ++t) ap.emplace_back(threshold_name(c.dist_ths[t]), f.classes[k].ap[t]);
+    for (std::size_t t = 0; t < c.dist_ths.size(); ++t)
+      ap.emplace_back(threshold_name(c.dist_ths[t]), f.classes[k].ap[t]);
     classes.emplace_back(c.classes[k].name,
                          json_object{{"ap", std::move(ap)}, {"tp_errors", errors_to_json(f.classes[k].tp_errors)}});
   }
@@ -410,11 +413,11 @@ inline std::string to_json(const detection_accumulator& a) {
   const detection_config& c = a.config();
   json_array categories, scenes_json;
   for (std::size_t k = 0; k < rep.categories.size(); ++k)
-    categories.push_back(json_object{{"id", k + 1}, {"name", rep.categories[k].name},
-                                     {"figures", figures_to_json(rep.categories[k].figures, c)}});
+    categories.push_back(json_object{
+        {"id", k + 1}, {"name", rep.categories[k].name}, {"figures", figures_to_json(rep.categories[k].figures, c)}});
   for (std::size_t k = 0; k < rep.scenes.size(); ++k)
-    scenes_json.push_back(json_object{{"id", k + 1}, {"name", rep.scenes[k].name},
-                                      {"figures", figures_to_json(rep.scenes[k].figures, c)}});
+    scenes_json.push_back(json_object{
+        {"id", k + 1}, {"name", rep.scenes[k].name}, {"figures", figures_to_json(rep.scenes[k].figures, c)}});
   const json_object doc{{"format", std::string(detection_json_format)},
                         {"version", 1},
                         {"config", config_to_json(c)},
@@ -490,7 +493,8 @@ inline detection_accumulator detection_from_json(std::string_view text, const st
       }
     });
     r.expect_end();
-    if (format != detection_json_format) throw std::runtime_error("format is not " + std::string(detection_json_format));
+    if (format != detection_json_format)
+      throw std::runtime_error("format is not " + std::string(detection_json_format));
     if (version != 1) throw std::runtime_error("unsupported version");
     if (!config || !counts) throw std::runtime_error("a report needs config and state");
     return detection_accumulator(std::move(*config), std::move(*counts));
@@ -516,8 +520,7 @@ inline std::string report_text(const detection_accumulator& a, const std::string
     else std::snprintf(b, sizeof b, " %7.4f", x);
     out += b;
   };
-  out = title + ": detection protocol (" + c.name + " classes), " + std::to_string(a.frames()) +
-                    " frames\n\n";
+  out = title + ": detection protocol (" + c.name + " classes), " + std::to_string(a.frames()) + " frames\n\n";
   out += "class                   ";
   char line[128];
   for (const double t : c.dist_ths) {

@@ -166,15 +166,15 @@ class occupancy_accumulator {
     const auto n = static_cast<std::size_t>(grid_.size());
     auto check_size = [&](std::span<const std::uint8_t> v, const char* what) {
       if (v.size() != n)
-        throw std::invalid_argument(std::string("occupancy_accumulator: ") + what + " has " +
-                                    std::to_string(v.size()) + " voxels, the grid " + std::to_string(n));
+        throw std::invalid_argument(std::string("occupancy_accumulator: ") + what + " has " + std::to_string(v.size()) +
+                                    " voxels, the grid " + std::to_string(n));
     };
     check_size(frame.gt, "ground truth");
     check_size(frame.pred, "prediction");
     if (!frame.mask.empty()) check_size(frame.mask, "mask");
     if (frame.scene && (*frame.scene < 1 || *frame.scene > num_scenes))
-      throw std::invalid_argument("occupancy_accumulator: scene id " + std::to_string(*frame.scene) +
-                                  " is not 1.." + std::to_string(num_scenes));
+      throw std::invalid_argument("occupancy_accumulator: scene id " + std::to_string(*frame.scene) + " is not 1.." +
+                                  std::to_string(num_scenes));
 
     const detail::label_scan scan{frame.gt.data(),
                                   frame.pred.data(),
@@ -247,8 +247,9 @@ class occupancy_accumulator {
   // Throws std::invalid_argument when they differ; *this is unchanged then.
   void merge(const occupancy_accumulator& other) {
     if (!(other.protocol_ == protocol_) || !other.grid_.same_as(grid_) || !same_options(other.options_))
-      throw std::invalid_argument("occupancy_accumulator: merging accumulators of different protocols, grids or "
-                                  "partitions");
+      throw std::invalid_argument(
+          "occupancy_accumulator: merging accumulators of different protocols, grids or "
+          "partitions");
     occupancy_counts sum = counts_;
     sum.frames += other.counts_.frames;
     sum.overall += other.counts_.overall;
@@ -307,8 +308,8 @@ class occupancy_accumulator {
     const auto& c1 = options_.camera;
     const auto& c2 = o.camera;
     return o.origin == options_.origin && o.layer_groups == options_.layer_groups && fovs_equal &&
-           (a.empty() || (c1.width == c2.width && c1.height == c2.height && c1.phi_min == c2.phi_min &&
-                          c1.phi_max == c2.phi_max));
+           (a.empty() ||
+            (c1.width == c2.width && c1.height == c2.height && c1.phi_min == c2.phi_min && c1.phi_max == c2.phi_max));
   }
 
   // Runs both passes of a scan into `tables` (cells tables of side² counters,
@@ -377,7 +378,8 @@ class occupancy_accumulator {
   // Adds the visible voxels of a block spanning several sectors, column by column.
   void count_mixed_block(std::size_t b, std::uint64_t bits) {
     for (std::uint32_t i = segment_begin_[b]; i < segment_begin_[b + 1]; ++i)
-      visible_sector_[mixed_segments_[i].sector] += static_cast<std::uint64_t>(std::popcount(bits & mixed_segments_[i].bits));
+      visible_sector_[mixed_segments_[i].sector] +=
+          static_cast<std::uint64_t>(std::popcount(bits & mixed_segments_[i].bits));
   }
 
   // Adds the implicit (free, free) voxels of a frame matrix: visible − counted.
@@ -395,10 +397,10 @@ class occupancy_accumulator {
       for (const auto& [what, volume] : {std::pair{"ground truth", frame.gt}, std::pair{"prediction", frame.pred}}) {
         if (valid(volume[v])) continue;
         const auto at = grid_.from_flat_index(static_cast<std::int64_t>(v));
-        throw std::invalid_argument(std::string("occupancy_accumulator: ") + what + " voxel (" +
-                                    std::to_string(at.i) + ", " + std::to_string(at.j) + ", " +
-                                    std::to_string(at.k) + ") has label " + std::to_string(volume[v]) +
-                                    ", outside 0.." + std::to_string(protocol_.num_labels - 1) + " and 255 (" +
+        throw std::invalid_argument(std::string("occupancy_accumulator: ") + what + " voxel (" + std::to_string(at.i) +
+                                    ", " + std::to_string(at.j) + ", " + std::to_string(at.k) + ") has label " +
+                                    std::to_string(volume[v]) + ", outside 0.." +
+                                    std::to_string(protocol_.num_labels - 1) + " and 255 (" +
                                     std::string(name_of(protocol_.kind)) + " protocol)");
       }
     }
@@ -423,7 +425,7 @@ class occupancy_accumulator {
   };
   std::vector<segment> mixed_segments_;       // of the mixed blocks, in order
   std::vector<std::uint32_t> segment_begin_;  // per block, into mixed_segments_
-  std::vector<std::uint8_t> block_cell_;     // the scan's shortcut, or empty
+  std::vector<std::uint8_t> block_cell_;      // the scan's shortcut, or empty
   std::array<std::uint8_t, 64> lane_cell_{};
   std::vector<std::uint64_t> sector_voxels_, group_voxels_;
   std::vector<std::vector<std::uint8_t>> fov_regions_;

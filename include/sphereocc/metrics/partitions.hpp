@@ -85,9 +85,7 @@ inline int azimuth_sector(double x, double y) {
 }
 
 // Returns: the name of sector s, e.g. "45-90" (any s, no check).
-inline std::string azimuth_sector_name(int s) {
-  return std::to_string(45 * s) + "-" + std::to_string(45 * (s + 1));
-}
+inline std::string azimuth_sector_name(int s) { return std::to_string(45 * s) + "-" + std::to_string(45 * (s + 1)); }
 
 // Returns: the paper's four groups, top first, for a grid of Z layers: four
 // equal groups when 4 divides Z (12–15, 8–11, 4–7, 0–3 for Z = 16), else none.

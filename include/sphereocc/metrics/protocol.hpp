@@ -54,8 +54,8 @@ struct protocol_spec {
 // (its metric_util.py class_names).
 inline const std::vector<std::string>& occ3d_class_names() {
   static const std::vector<std::string> names = {
-      "others",     "barrier",    "bicycle",      "bus",     "car",   "construction_vehicle",
-      "motorcycle", "pedestrian", "traffic_cone", "trailer", "truck", "driveable_surface",
+      "others",     "barrier",    "bicycle",      "bus",     "car",       "construction_vehicle",
+      "motorcycle", "pedestrian", "traffic_cone", "trailer", "truck",     "driveable_surface",
       "other_flat", "sidewalk",   "terrain",      "manmade", "vegetation"};
   return names;
 }

@@ -47,18 +47,18 @@ namespace sphereocc {
 inline constexpr std::array<float, 3> rayiou_thresholds{1.0f, 2.0f, 4.0f};
 
 struct rayiou_frame {
-  std::span<const std::uint8_t> gt;    // [x][y][z], grid().size() voxels
-  std::span<const std::uint8_t> pred;  // likewise
+  std::span<const std::uint8_t> gt;                // [x][y][z], grid().size() voxels
+  std::span<const std::uint8_t> pred;              // likewise
   std::span<const std::array<double, 3>> origins;  // metres, the grid's frame
 };
 
 // The accumulated state: what serialises and merges.
 struct rayiou_counts {
   std::int64_t frames = 0;
-  std::int64_t origins = 0;          // rays cast: origins · lidar_ray_count
-  std::uint64_t evaluated_rays = 0;  // rays whose GT hit is not free
-  std::vector<std::uint64_t> gt;     // GT_c per label 0..num_labels − 1
-  std::vector<std::uint64_t> pred;   // P_c per label
+  std::int64_t origins = 0;                      // rays cast: origins · lidar_ray_count
+  std::uint64_t evaluated_rays = 0;              // rays whose GT hit is not free
+  std::vector<std::uint64_t> gt;                 // GT_c per label 0..num_labels − 1
+  std::vector<std::uint64_t> pred;               // P_c per label
   std::array<std::vector<std::uint64_t>, 3> tp;  // TP_c,τ per threshold and label
   friend bool operator==(const rayiou_counts&, const rayiou_counts&) = default;
 };

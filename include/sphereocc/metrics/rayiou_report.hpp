@@ -27,9 +27,8 @@ inline std::string report_text(const rayiou_accumulator& acc, const std::string&
   std::snprintf(line, sizeof line, "%-24s %9s %9s %9s\n", "class", "RayIoU@1", "RayIoU@2", "RayIoU@4");
   out += line;
   for (std::size_t c = 0; c < p.class_names.size(); ++c) {
-    std::snprintf(line, sizeof line, "%-24s %9s %9s %9s\n", p.class_names[c].c_str(),
-                  percent_text(f.iou[0][c]).c_str(), percent_text(f.iou[1][c]).c_str(),
-                  percent_text(f.iou[2][c]).c_str());
+    std::snprintf(line, sizeof line, "%-24s %9s %9s %9s\n", p.class_names[c].c_str(), percent_text(f.iou[0][c]).c_str(),
+                  percent_text(f.iou[1][c]).c_str(), percent_text(f.iou[2][c]).c_str());
     out += line;
   }
   std::snprintf(line, sizeof line, "%-24s %9s %9s %9s\n%-24s %9s\n", "mean", percent_text(f.rayiou_at[0]).c_str(),

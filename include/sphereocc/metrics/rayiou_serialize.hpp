@@ -128,9 +128,9 @@ inline rayiou_accumulator rayiou_from_json(std::string_view text, const std::str
     const auto& g = doc.at("grid");
     const auto& e = g.at("extents").array();
     if (e.size() != 3) throw json_error("grid extents must be 3 integers");
-    const voxel_grid<> grid({e[0].integer<std::int64_t>(1), e[1].integer<std::int64_t>(1),
-                             e[2].integer<std::int64_t>(1)},
-                            {doubles_from_json(g.at("min")), doubles_from_json(g.at("max"))});
+    const voxel_grid<> grid(
+        {e[0].integer<std::int64_t>(1), e[1].integer<std::int64_t>(1), e[2].integer<std::int64_t>(1)},
+        {doubles_from_json(g.at("min")), doubles_from_json(g.at("max"))});
     const auto& th = doc.at("thresholds").array();
     if (th.size() != rayiou_thresholds.size()) throw json_error("thresholds must be [1, 2, 4]");
     for (std::size_t t = 0; t < th.size(); ++t)

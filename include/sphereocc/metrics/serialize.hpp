@@ -30,8 +30,8 @@
 #include <string_view>
 #include <vector>
 
-#include "sphereocc/metrics/bev_accumulator.hpp"
 #include "sphereocc/detail/json.hpp"
+#include "sphereocc/metrics/bev_accumulator.hpp"
 #include "sphereocc/metrics/occupancy_accumulator.hpp"
 
 namespace sphereocc {
@@ -184,14 +184,13 @@ inline std::string to_json(const occupancy_accumulator& a) {
       {"grid", json_object{{"extents", json_array{grid.extent(0), grid.extent(1), grid.extent(2)}},
                            {"min", doubles_to_json(grid.range().min)},
                            {"max", doubles_to_json(grid.range().max)}}},
-      {"partitions",
-       json_object{{"azimuth_origin", o.origin == azimuth_origin::heading ? "heading" : "image_left"},
-                   {"layer_groups", std::move(groups)},
-                   {"fovs", std::move(fovs)},
-                   {"camera", json_object{{"width", o.camera.width},
-                                          {"height", o.camera.height},
-                                          {"phi_min", o.camera.phi_min},
-                                          {"phi_max", o.camera.phi_max}}}}},
+      {"partitions", json_object{{"azimuth_origin", o.origin == azimuth_origin::heading ? "heading" : "image_left"},
+                                 {"layer_groups", std::move(groups)},
+                                 {"fovs", std::move(fovs)},
+                                 {"camera", json_object{{"width", o.camera.width},
+                                                        {"height", o.camera.height},
+                                                        {"phi_min", o.camera.phi_min},
+                                                        {"phi_max", o.camera.phi_max}}}}},
       {"frames", a.frames()},
   };
   for (auto& kv : figures_to_json(a.counts().overall, p)) doc.push_back(std::move(kv));
@@ -229,9 +228,9 @@ inline occupancy_accumulator occupancy_from_json(std::string_view text, const st
     const auto& g = doc.at("grid");
     const auto& e = g.at("extents").array();
     if (e.size() != 3) throw json_error("grid extents must be 3 integers");
-    const voxel_grid<> grid({e[0].integer<std::int64_t>(1), e[1].integer<std::int64_t>(1),
-                             e[2].integer<std::int64_t>(1)},
-                            {doubles_from_json(g.at("min")), doubles_from_json(g.at("max"))});
+    const voxel_grid<> grid(
+        {e[0].integer<std::int64_t>(1), e[1].integer<std::int64_t>(1), e[2].integer<std::int64_t>(1)},
+        {doubles_from_json(g.at("min")), doubles_from_json(g.at("max"))});
 
     const auto& q = doc.at("partitions");
     partition_options o;
@@ -250,10 +249,10 @@ inline occupancy_accumulator occupancy_from_json(std::string_view text, const st
     o.camera = {cam.at("width").integer<std::int64_t>(1), cam.at("height").integer<std::int64_t>(1),
                 cam.at("phi_min").real(), cam.at("phi_max").real()};
 
-    occupancy_counts c{doc.at("frames").integer<std::int64_t>(0), matrix_from_json(doc.at("confusion"), num_labels),
-                       entries_from_json(doc.at("azimuth"), num_labels),
-                       entries_from_json(doc.at("vertical"), num_labels), entries_from_json(doc.at("fov"), num_labels),
-                       entries_from_json(doc.at("scenes"), num_labels)};
+    occupancy_counts c{
+        doc.at("frames").integer<std::int64_t>(0),        matrix_from_json(doc.at("confusion"), num_labels),
+        entries_from_json(doc.at("azimuth"), num_labels), entries_from_json(doc.at("vertical"), num_labels),
+        entries_from_json(doc.at("fov"), num_labels),     entries_from_json(doc.at("scenes"), num_labels)};
     check_consistent(c);
     return occupancy_accumulator(p, grid, std::move(o), std::move(c));
   });
@@ -295,8 +294,7 @@ inline bev_accumulator bev_from_json(std::string_view text, const std::string& s
       counts.push_back({k[0].integer<std::uint64_t>(), k[1].integer<std::uint64_t>(), k[2].integer<std::uint64_t>()});
     }
     return bev_accumulator(strings_from_json(doc.at("class_names")), e[0].integer<std::int64_t>(1),
-                           e[1].integer<std::int64_t>(1), doc.at("frames").integer<std::int64_t>(0),
-                           std::move(counts));
+                           e[1].integer<std::int64_t>(1), doc.at("frames").integer<std::int64_t>(0), std::move(counts));
   });
 }
 

@@ -98,7 +98,8 @@ struct config {
   std::vector<std::int64_t> stage_blocks() const {
     switch (depth) {
       case 18: return {2, 2, 2, 2};
-      case 34: case 50: return {3, 4, 6, 3};
+      case 34:
+      case 50: return {3, 4, 6, 3};
       case 101: return {3, 4, 23, 3};
     }
     throw config_error("config: depth " + std::to_string(depth) + " is not one of 18, 34, 50, 101");
@@ -220,12 +221,14 @@ inline void config::validate_internimage() const {
        "internimage_depths and internimage_groups need one entry per level");
   for (const auto n : d) need(n >= 1, "internimage_depths must be positive");
   for (std::size_t i = 0; i < g.size(); ++i)
-    need(g[i] >= 1 && (internimage_channels << i) % g[i] == 0,
-         "internimage_groups[" + std::to_string(i) + "] = " + std::to_string(g[i]) + " does not divide the level's channels");
+    need(g[i] >= 1 && (internimage_channels << i) % g[i] == 0, "internimage_groups[" + std::to_string(i) +
+                                                                   "] = " + std::to_string(g[i]) +
+                                                                   " does not divide the level's channels");
   need(std::isfinite(internimage_mlp_ratio) && internimage_mlp_ratio > 0 &&
            static_cast<std::int64_t>(static_cast<double>(internimage_channels) * internimage_mlp_ratio) > 0,
        "internimage_mlp_ratio must be positive");
-  need(!internimage_layer_scale || std::isfinite(*internimage_layer_scale), "internimage_layer_scale must be finite or null");
+  need(!internimage_layer_scale || std::isfinite(*internimage_layer_scale),
+       "internimage_layer_scale must be finite or null");
   need(std::isfinite(internimage_offset_scale), "internimage_offset_scale must be finite");
   const auto& o = internimage_out_indices;
   need(o.size() == 3 && o[0] >= 1 && o[1] == o[0] + 1 && o[2] == o[1] + 1 && o[2] < static_cast<std::int64_t>(d.size()),
@@ -236,7 +239,8 @@ inline void config::validate() const {
   auto need = [](bool ok, const std::string& what) {
     if (!ok) throw config_error("config: " + what);
   };
-  need(backbone == "resnet" || backbone == "internimage", "backbone '" + backbone + "' is not one of ['resnet', 'internimage']");
+  need(backbone == "resnet" || backbone == "internimage",
+       "backbone '" + backbone + "' is not one of ['resnet', 'internimage']");
   need(pixel_order == "bgr" || pixel_order == "rgb", "pixel_order '" + pixel_order + "' is not bgr or rgb");
   for (int i = 0; i < 3; ++i)
     need(std::isfinite(pixel_mean[i]) && std::isfinite(pixel_std[i]) && pixel_std[i] > 0,
@@ -257,7 +261,8 @@ inline void config::validate() const {
     need(padding == "zeros" || (w == image_width && h == image_height),
          "wrap_x needs the content to fill the image width (no padding)");
   }
-  for (int a = 0; a < 3; ++a) need(point_cloud_range[a] < point_cloud_range[a + 3], "point_cloud_range needs min < max");
+  for (int a = 0; a < 3; ++a)
+    need(point_cloud_range[a] < point_cloud_range[a + 3], "point_cloud_range needs min < max");
   const std::size_t n = levels();
   need(n == 3, "the decoder of docs/spec.md §4 takes exactly 3 grid levels");
   need(embed_dims.size() == n && ffn_dims.size() == n && num_layers.size() == n && num_points.size() == n &&
@@ -285,7 +290,8 @@ inline void config::validate() const {
   need(out_indices == std::vector<std::int64_t>{0, 2, 4, 6}, "out_indices must be (0, 2, 4, 6)");
   need(conv_input[0] == embed_dims[2], "conv_input[0] must equal embed_dims[2]");
   for (std::size_t i = 1; i < k; ++i)
-    need(conv_input[i] == conv_output[i - 1], "conv_input[" + std::to_string(i) + "] != conv_output[" + std::to_string(i - 1) + "]");
+    need(conv_input[i] == conv_output[i - 1],
+         "conv_input[" + std::to_string(i) + "] != conv_output[" + std::to_string(i - 1) + "]");
   need(conv_output[1] == embed_dims[1] && conv_output[3] == embed_dims[0],
        "the skips need conv_output[1] == embed_dims[1] and conv_output[3] == embed_dims[0]");
   int doubling = 0;
@@ -320,8 +326,8 @@ inline double config::estimated_bytes() const {
   for (std::size_t l = 0; l < levels(); ++l) {
     const double d = static_cast<double>(embed_dims[l]), f = static_cast<double>(ffn_dims[l]);
     const double samples = static_cast<double>(num_heads) * static_cast<double>(num_points[l]);
-    floats += voxels(grid_levels[l]) * (6 * d + f + 3 * samples + 3 * static_cast<double>(num_points[l]) +
-                                        static_cast<double>(num_classes));
+    floats += voxels(grid_levels[l]) *
+              (6 * d + f + 3 * samples + 3 * static_cast<double>(num_points[l]) + static_cast<double>(num_classes));
   }
   // Decoder: from the coarsest level, each stride-2 deblock doubling every axis.
   double at = voxels(grid_levels.back());
@@ -437,7 +443,9 @@ inline config config::from_json(std::string_view text) {
 inline config config::load(const std::string& name_or_path) {
   if (auto c = preset(name_or_path)) return *c;
   std::ifstream in(name_or_path, std::ios::binary);
-  if (!in) throw config_error("config: '" + name_or_path + "' is neither a preset (sphereocc, baseline, full, tiny, tiny_sphereocc) nor a readable file");
+  if (!in)
+    throw config_error("config: '" + name_or_path +
+                       "' is neither a preset (sphereocc, baseline, full, tiny, tiny_sphereocc) nor a readable file");
   constexpr std::size_t max_bytes = 1 << 20;
   std::string text(max_bytes + 1, '\0');
   in.read(text.data(), static_cast<std::streamsize>(text.size()));

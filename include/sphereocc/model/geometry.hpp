@@ -21,10 +21,10 @@ namespace sphereocc::model {
 
 struct level_geometry {
   std::int64_t voxels = 0;
-  std::vector<float> reference;              // [N][2] (s_x, s_y) normalised
-  std::vector<std::int64_t> visible;         // query indices with 0 < s_x < 1 and 0 < s_y < 1
-  std::vector<float> csrr;                   // [N][6] [x, y, sin θ, cos θ, z, ρ], scaled (docs/spec.md §2)
-  std::vector<float> ser;                    // [N][4] RTZ or [N][3] xyz, scaled
+  std::vector<float> reference;       // [N][2] (s_x, s_y) normalised
+  std::vector<std::int64_t> visible;  // query indices with 0 < s_x < 1 and 0 < s_y < 1
+  std::vector<float> csrr;            // [N][6] [x, y, sin θ, cos θ, z, ρ], scaled (docs/spec.md §2)
+  std::vector<float> ser;             // [N][4] RTZ or [N][3] xyz, scaled
 };
 
 inline voxel_grid<> grid_of(const config& c, std::size_t level) {

@@ -58,7 +58,8 @@ class internimage_builder {
       if (!c_.internimage_post_norm) x = layer_norm(x, p + ".norm.0");
       for (std::size_t k = 0; k < 3; ++k)
         if (c_.internimage_out_indices[k] == static_cast<std::int64_t>(i)) out[k] = x;
-      if (i + 1 < levels) x = layer_norm(conv(x, p + ".downsample.conv", 2 * channels, false), p + ".downsample.norm.1");
+      if (i + 1 < levels)
+        x = layer_norm(conv(x, p + ".downsample.conv", 2 * channels, false), p + ".downsample.norm.1");
     }
     return out;
   }

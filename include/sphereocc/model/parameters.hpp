@@ -13,10 +13,15 @@
 namespace sphereocc::model {
 
 // The blocks of the report; per-level blocks are also split by level.
-inline constexpr const char* parameter_blocks[] = {
-    "img_backbone", "img_neck", "pts_bbox_head.transfer_conv", "pts_bbox_head.volume_embedding",
-    "pts_bbox_head.transformer", "pts_bbox_head.csrr", "pts_bbox_head.ser", "pts_bbox_head.deblocks",
-    "pts_bbox_head.occ"};
+inline constexpr const char* parameter_blocks[] = {"img_backbone",
+                                                   "img_neck",
+                                                   "pts_bbox_head.transfer_conv",
+                                                   "pts_bbox_head.volume_embedding",
+                                                   "pts_bbox_head.transformer",
+                                                   "pts_bbox_head.csrr",
+                                                   "pts_bbox_head.ser",
+                                                   "pts_bbox_head.deblocks",
+                                                   "pts_bbox_head.occ"};
 inline constexpr const char* per_level_blocks[] = {"pts_bbox_head.transfer_conv", "pts_bbox_head.volume_embedding",
                                                    "pts_bbox_head.transformer", "pts_bbox_head.csrr",
                                                    "pts_bbox_head.ser"};
@@ -73,7 +78,8 @@ inline parameter_report count_parameters(const io::safetensors_file& file) {
     r.blocks[block] += n;
     for (const char* b : per_level_blocks) {
       const std::string prefix = std::string(b) + ".";
-      if (t.name.rfind(prefix, 0) == 0) r.blocks[prefix + t.name.substr(prefix.size(), t.name.find('.', prefix.size()) - prefix.size())] += n;
+      if (t.name.rfind(prefix, 0) == 0)
+        r.blocks[prefix + t.name.substr(prefix.size(), t.name.find('.', prefix.size()) - prefix.size())] += n;
     }
   }
   return r;

@@ -178,8 +178,8 @@ class network {
     if (width != config_.image_width || height != config_.image_height || channels != 3 ||
         static_cast<std::int64_t>(rgb.size()) != width * height * 3)
       throw model_error("image is " + std::to_string(width) + "x" + std::to_string(height) + "x" +
-                        std::to_string(channels) + ", the network needs " + std::to_string(config_.image_width) +
-                        "x" + std::to_string(config_.image_height) + " RGB");
+                        std::to_string(channels) + ", the network needs " + std::to_string(config_.image_width) + "x" +
+                        std::to_string(config_.image_height) + " RGB");
     rt::tensor t = rt::tensor::empty(rt::dtype::f32, {1, height, width, 3}, "image");
     float* out = t.data<float>();
     const bool bgr = config_.pixel_order == "bgr";
@@ -220,8 +220,8 @@ class network {
     std::vector<float> bias;
     auto get = [&](const char* n) { return w_->get(bn + "." + n, {c}); };
     const rt::tensor gamma = get("weight"), beta = get("bias"), mean = get("running_mean"), var = get("running_var");
-    rt::fold_batch_norm(w, bias, gamma.values<float>(), beta.values<float>(), mean.values<float>(),
-                        var.values<float>(), 1e-5f);
+    rt::fold_batch_norm(w, bias, gamma.values<float>(), beta.values<float>(), mean.values<float>(), var.values<float>(),
+                        1e-5f);
     return bias;
   }
 
@@ -231,17 +231,18 @@ class network {
     const std::int64_t c_in = graph_.at(x).shape.back();
     rt::tensor w = rt::conv_weight_from_torch(w_->get(conv + ".weight", {c_out, c_in, k, k}));
     const auto bias = fold_bn(w, bn);
-    const node_id y = graph_.conv(x, constant(std::move(w), conv + ".weight"),
-                                  values_constant(bias, {c_out}, conv + ".bias"),
-                                  {{stride, stride}, {k / 2, k / 2}, {1, 1}, 1}, conv);
+    const node_id y =
+        graph_.conv(x, constant(std::move(w), conv + ".weight"), values_constant(bias, {c_out}, conv + ".bias"),
+                    {{stride, stride}, {k / 2, k / 2}, {1, 1}, 1}, conv);
     return relu ? graph_.relu(y, conv + ".relu") : y;
   }
 
   // A Conv2d with bias (FPN, transfer convs, DCN offsets).
   node_id conv2d(node_id x, const std::string& name, std::int64_t c_out, std::int64_t k) {
     const std::int64_t c_in = graph_.at(x).shape.back();
-    return graph_.conv(x, constant(rt::conv_weight_from_torch(w_->get(name + ".weight", {c_out, c_in, k, k})), name + ".weight"),
-                       vector_param(name + ".bias", c_out), {{1, 1}, {k / 2, k / 2}, {1, 1}, 1}, name);
+    return graph_.conv(
+        x, constant(rt::conv_weight_from_torch(w_->get(name + ".weight", {c_out, c_in, k, k})), name + ".weight"),
+        vector_param(name + ".bias", c_out), {{1, 1}, {k / 2, k / 2}, {1, 1}, 1}, name);
   }
 
   // PyTorch Conv3d weight [C_out][C_in][kX][kY][kZ] → runtime [kZ][kY][kX][C_in][C_out].
@@ -310,14 +311,16 @@ class network {
     out = dcn_block ? graph_.relu(dcn(out, p + ".conv2", planes, p + ".bn2"), p + ".conv2.relu")
                     : conv_bn(out, p + ".conv2", p + ".bn2", planes, 3, 1, true);
     out = conv_bn(out, p + ".conv3", p + ".bn3", planes * 4, 1, 1, false);
-    const node_id identity = downsample ? conv_bn(x, p + ".downsample.0", p + ".downsample.1", planes * 4, 1, stride, false) : x;
+    const node_id identity =
+        downsample ? conv_bn(x, p + ".downsample.0", p + ".downsample.1", planes * 4, 1, stride, false) : x;
     return graph_.relu(graph_.add(out, identity, p + ".add"), p + ".relu");
   }
 
   node_id basic_block(node_id x, const std::string& p, std::int64_t planes, std::int64_t stride, bool downsample) {
     node_id out = conv_bn(x, p + ".conv1", p + ".bn1", planes, 3, stride, true);
     out = conv_bn(out, p + ".conv2", p + ".bn2", planes, 3, 1, false);
-    const node_id identity = downsample ? conv_bn(x, p + ".downsample.0", p + ".downsample.1", planes, 1, stride, false) : x;
+    const node_id identity =
+        downsample ? conv_bn(x, p + ".downsample.0", p + ".downsample.1", planes, 1, stride, false) : x;
     return graph_.relu(graph_.add(out, identity, p + ".add"), p + ".relu");
   }
 
@@ -341,7 +344,8 @@ class network {
         const std::string p = "img_backbone.layer" + std::to_string(i + 1) + "." + std::to_string(b);
         const bool down = b == 0 && (stride != 1 || inplanes != planes * expansion);
         const std::int64_t s = b == 0 ? stride : 1;
-        x = c.bottleneck() ? bottleneck(x, p, planes, s, c.stage_with_dcn[i], down) : basic_block(x, p, planes, s, down);
+        x = c.bottleneck() ? bottleneck(x, p, planes, s, c.stage_with_dcn[i], down)
+                           : basic_block(x, p, planes, s, down);
         inplanes = planes * expansion;
       }
       if (i >= 1) {
@@ -377,14 +381,14 @@ class network {
     const std::int64_t m = graph_.at(q).shape[0], heads = config_.num_heads, points = config_.num_points[level];
     node_id offsets = graph_.reshape(linear(q, p + ".sampling_offsets", heads * points * 2), {m, heads, 1, points, 2},
                                      p + ".sampling_offsets.view");
-    const node_id inv_wh = values_constant({1.0f / static_cast<float>(width), 1.0f / static_cast<float>(height)}, {2},
-                                           p + ".inv_wh");
+    const node_id inv_wh =
+        values_constant({1.0f / static_cast<float>(width), 1.0f / static_cast<float>(height)}, {2}, p + ".inv_wh");
     offsets = graph_.mul(offsets, inv_wh, p + ".normalise");
     const node_id locations =
         graph_.add(graph_.reshape(reference, {m, 1, 1, 1, 2}, p + ".reference.view"), offsets, p + ".locations");
-    node_id weights = graph_.softmax(
-        graph_.reshape(linear(q, p + ".attention_weights", heads * points), {m, heads, points}, p + ".attention_weights.view"),
-        p + ".softmax");
+    node_id weights = graph_.softmax(graph_.reshape(linear(q, p + ".attention_weights", heads * points),
+                                                    {m, heads, points}, p + ".attention_weights.view"),
+                                     p + ".softmax");
     weights = graph_.reshape(weights, {m, heads, 1, points}, p + ".weights.view");
     const auto pad = config_.padding == "wrap_x" ? sampling_padding::wrap_x() : sampling_padding::zeros();
     return rt::deformable_attention(graph_, value, locations, weights, {{height, width, 0}}, heads, pad, p + ".msda");
@@ -401,7 +405,8 @@ class network {
     const rt::tensor cams = w_->get(p + ".cams_embeds", {c.num_cams, d});
     const rt::tensor lvls = w_->get(p + ".level_embeds", {c.num_feature_levels, d});
     std::vector<float> embed(static_cast<std::size_t>(d));
-    for (std::int64_t i = 0; i < d; ++i) embed[static_cast<std::size_t>(i)] = cams.data<float>()[i] + lvls.data<float>()[i];
+    for (std::int64_t i = 0; i < d; ++i)
+      embed[static_cast<std::size_t>(i)] = cams.data<float>()[i] + lvls.data<float>()[i];
     const node_id value = graph_.add(graph_.reshape(v, {height * width, d}, p + ".value.view"),
                                      values_constant(embed, {d}, p + ".embeds"), p + ".value");
     node_id query = param("pts_bbox_head.volume_embedding." + std::to_string(l) + ".weight", {n, d});
@@ -451,7 +456,8 @@ class network {
     const node_id volume = graph_.reshape(f, {1, nz, ny, nx, d}, p + ".volume");
     const node_id descriptor = values_constant(geo.csrr, {1, nz, ny, nx, 6}, p + ".descriptor");
     // E = ReLU(Conv1×1×1(C)); S = ψ([F; E]).
-    const node_id embed = graph_.relu(conv3d(descriptor, p + ".coord_embed", c.csrr_dims, 1, true), p + ".coord_embed.relu");
+    const node_id embed =
+        graph_.relu(conv3d(descriptor, p + ".coord_embed", c.csrr_dims, 1, true), p + ".coord_embed.relu");
     const node_id score = conv3d(graph_.concat(volume, embed, p + ".concat"), p + ".saliency", 1, c.csrr_kernel, true);
     // G = N · up(softmax(AvgPool_r(S))); F̄ = F + G ⊙ b.
     const auto& r = c.csrr_regions[l];
@@ -459,8 +465,9 @@ class network {
     const node_id pooled = graph_.avg_pool(score, {region, {}}, p + ".regions");
     const auto& ps = graph_.at(pooled).shape;
     const std::int64_t regions = ps.numel();
-    const node_id attention = graph_.reshape(
-        graph_.softmax(graph_.reshape(pooled, {1, regions}, p + ".regions.flat"), p + ".softmax"), ps, p + ".attention");
+    const node_id attention =
+        graph_.reshape(graph_.softmax(graph_.reshape(pooled, {1, regions}, p + ".regions.flat"), p + ".softmax"), ps,
+                       p + ".attention");
     const node_id gain = graph_.mul(graph_.upsample_nearest(attention, {region}, p + ".upsample"),
                                     values_constant({static_cast<float>(regions)}, {1}, p + ".count"), p + ".gain");
     if (options_.keep_gates)
@@ -479,7 +486,8 @@ class network {
     const auto inputs = static_cast<std::int64_t>(geo.ser.size()) / n;
     // q̃ = q + MLP(t), MLP = Linear → SiLU → Linear.
     const node_id t = values_constant(geo.ser, {n, inputs}, p + ".descriptor");
-    const node_id mlp = linear(graph_.silu(linear(t, p + ".pos_embed.0", d), p + ".pos_embed.1"), p + ".pos_embed.2", d);
+    const node_id mlp =
+        linear(graph_.silu(linear(t, p + ".pos_embed.0", d), p + ".pos_embed.1"), p + ".pos_embed.2", d);
     const node_id conditioned = graph_.add(q, mlp, p + ".conditioned");
     // Every voxel re-queries W^v V_l (no embeddings) around its reference point.
     const node_id value = linear(graph_.reshape(v, {height * width, d}, p + ".value.view"), p + ".value_proj", d);
@@ -503,7 +511,8 @@ class network {
       const std::int64_t d = c.embed_dims[l];
       // Transfer conv: V_l = ReLU(Conv1×1(P_l)).
       const std::string tp = "pts_bbox_head.transfer_conv." + std::to_string(l) + ".0";
-      const node_id v = graph_.relu(conv2d(pyramid[l], tp, d, 1), "pts_bbox_head.transfer_conv." + std::to_string(l) + ".1");
+      const node_id v =
+          graph_.relu(conv2d(pyramid[l], tp, d, 1), "pts_bbox_head.transfer_conv." + std::to_string(l) + ".1");
       dump(v, "transfer.v" + std::to_string(l));
       // Initial lifting, then CSRR and SER.
       node_id f = lifting(l, v, geo);
@@ -529,7 +538,8 @@ class network {
       if (c.upsample_strides[i] == 2) {
         const std::int64_t c_in = graph_.at(x).shape.back();
         // [C_in][C_out][aX][aY][aZ] → [C_in][aZ][aY][aX][C_out]
-        rt::tensor w = rt::detail::permuted(w_->get(p + ".0.weight", {c_in, c_out, 2, 2, 2}), {0, 4, 3, 2, 1}, "deconv");
+        rt::tensor w =
+            rt::detail::permuted(w_->get(p + ".0.weight", {c_in, c_out, 2, 2, 2}), {0, 4, 3, 2, 1}, "deconv");
         x = graph_.conv_transpose3d(x, constant(std::move(w), p + ".0.weight"), none, p + ".0");
       } else {
         x = conv3d(x, p + ".0", c_out, 3, false);

@@ -19,11 +19,11 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdint>
-#include <cstring>
-#include <span>
 #include <cstdio>
+#include <cstring>
 #include <limits>
 #include <map>
+#include <span>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -58,8 +58,10 @@ class executor {
   explicit executor(const graph& g, thread_pool& pool = default_pool(),
                     std::uint64_t max_bytes = std::numeric_limits<std::uint64_t>::max())
       : graph_(g), pool_(pool), plan_(make_plan(g)), output_storage_(g.nodes().size()), profile_(g.nodes().size()) {
-    const double scratch_bytes = static_cast<double>(pool.size()) * static_cast<double>(plan_.scratch_floats_per_thread) * 4;
-    const double planned = static_cast<double>(plan_.arena_bytes) + static_cast<double>(plan_.output_bytes) + scratch_bytes;
+    const double scratch_bytes =
+        static_cast<double>(pool.size()) * static_cast<double>(plan_.scratch_floats_per_thread) * 4;
+    const double planned =
+        static_cast<double>(plan_.arena_bytes) + static_cast<double>(plan_.output_bytes) + scratch_bytes;
     if (!(planned <= static_cast<double>(max_bytes)))
       throw std::length_error("executor: the plan needs " + std::to_string(planned) + " bytes (arena " +
                               std::to_string(plan_.arena_bytes) + ", outputs " + std::to_string(plan_.output_bytes) +
@@ -79,8 +81,9 @@ class executor {
   const rt::plan& plan() const { return plan_; }
 
   memory_report memory() const {
-    memory_report m{plan_.arena_bytes, plan_.output_bytes, static_cast<std::int64_t>(scratch_.size_bytes()),
-                    packed_bytes_, 0, plan_.unplanned_bytes};
+    memory_report m{
+        plan_.arena_bytes,    plan_.output_bytes, static_cast<std::int64_t>(scratch_.size_bytes()), packed_bytes_, 0,
+        plan_.unplanned_bytes};
     for (const auto& n : graph_.nodes())
       if (n.kind == op_kind::constant) m.constants += static_cast<std::int64_t>(n.value.bytes());
     return m;
@@ -192,16 +195,11 @@ class executor {
     const auto& in = [&](std::size_t k) -> const rt::shape& { return graph_.at(n.inputs[k]).shape; };
     switch (n.kind) {
       case op_kind::conv2d:
-      case op_kind::conv3d:
-        return 2 * (n.shape.numel() / n.shape.back()) * in(1).numel();
-      case op_kind::conv_transpose3d:
-        return 2 * in(0).numel() / in(0).back() * in(1).numel();
-      case op_kind::linear:
-        return 2 * (n.shape.numel() / n.shape.back()) * in(1).numel();
-      case op_kind::custom:
-        return std::get<custom_op>(n.attrs).flops;
-      default:
-        return n.shape.numel();
+      case op_kind::conv3d: return 2 * (n.shape.numel() / n.shape.back()) * in(1).numel();
+      case op_kind::conv_transpose3d: return 2 * in(0).numel() / in(0).back() * in(1).numel();
+      case op_kind::linear: return 2 * (n.shape.numel() / n.shape.back()) * in(1).numel();
+      case op_kind::custom: return std::get<custom_op>(n.attrs).flops;
+      default: return n.shape.numel();
     }
   }
 
@@ -222,8 +220,8 @@ class executor {
         break;
       }
       case op_kind::conv3d:
-        kernels::conv<3>(conv_problem_of<3>(graph_, n), x.data<float>(), packed_[index(n)],
-                         optional(v, n.inputs[2]), out.data<float>(), pool_);
+        kernels::conv<3>(conv_problem_of<3>(graph_, n), x.data<float>(), packed_[index(n)], optional(v, n.inputs[2]),
+                         out.data<float>(), pool_);
         break;
       case op_kind::conv_transpose3d: {
         const auto& s = x.shape();
@@ -255,8 +253,8 @@ class executor {
         break;
       case op_kind::binary: {
         const auto& b = v[n.inputs[1]];
-        kernels::binary(std::get<kernels::binary_op>(n.attrs), x.shape(), x.data<float>(), b.shape(),
-                        b.data<float>(), out.data<float>(), pool_);
+        kernels::binary(std::get<kernels::binary_op>(n.attrs), x.shape(), x.data<float>(), b.shape(), b.data<float>(),
+                        out.data<float>(), pool_);
         break;
       }
       case op_kind::softmax: {
@@ -275,13 +273,15 @@ class executor {
         const auto& s = x.shape();
         const auto& a = std::get<avg_pool_attrs>(n.attrs);
         if (a.kernel.size() == 1)
-          kernels::avg_pool<1>(s[0], {s[1]}, {a.kernel[0]}, {a.stride[0]}, s.back(), x.data<float>(), out.data<float>(), pool_);
+          kernels::avg_pool<1>(s[0], {s[1]}, {a.kernel[0]}, {a.stride[0]}, s.back(), x.data<float>(), out.data<float>(),
+                               pool_);
         else if (a.kernel.size() == 2)
           kernels::avg_pool<2>(s[0], {s[1], s[2]}, {a.kernel[0], a.kernel[1]}, {a.stride[0], a.stride[1]}, s.back(),
                                x.data<float>(), out.data<float>(), pool_);
         else
           kernels::avg_pool<3>(s[0], {s[1], s[2], s[3]}, {a.kernel[0], a.kernel[1], a.kernel[2]},
-                               {a.stride[0], a.stride[1], a.stride[2]}, s.back(), x.data<float>(), out.data<float>(), pool_);
+                               {a.stride[0], a.stride[1], a.stride[2]}, s.back(), x.data<float>(), out.data<float>(),
+                               pool_);
         break;
       }
       case op_kind::upsample_nearest: {
@@ -323,8 +323,7 @@ class executor {
       }
       case op_kind::input:
       case op_kind::constant:
-      case op_kind::reshape:
-        break;
+      case op_kind::reshape: break;
     }
   }
 
@@ -337,8 +336,7 @@ class executor {
         const auto p = conv_problem_of<2>(graph_, n);
         return kernels::is_depthwise(p) ? kernels::packed_weights{} : kernels::conv_weight_layout(p);
       }
-      case op_kind::conv3d:
-        return kernels::conv_weight_layout(conv_problem_of<3>(graph_, n));
+      case op_kind::conv3d: return kernels::conv_weight_layout(conv_problem_of<3>(graph_, n));
       case op_kind::conv_transpose3d: {
         const auto& w = graph_.at(n.inputs[1]).shape;  // [C_in][2][2][2][C_out]
         return kernels::conv_transpose_weight_layout(w[0], w.back());
@@ -347,26 +345,17 @@ class executor {
         const auto& w = graph_.at(n.inputs[1]).shape;  // [K][N]
         return {nullptr, 1, w[0], w[1]};
       }
-      default:
-        return {};
+      default: return {};
     }
   }
 
   void repack(const node& n, const float* w, kernels::packed_weights& into) const {
     float* dst = const_cast<float*>(into.data);
     switch (n.kind) {
-      case op_kind::conv2d:
-        into = kernels::pack_conv_weights(conv_problem_of<2>(graph_, n), w, dst);
-        break;
-      case op_kind::conv3d:
-        into = kernels::pack_conv_weights(conv_problem_of<3>(graph_, n), w, dst);
-        break;
-      case op_kind::conv_transpose3d:
-        into = kernels::pack_conv_transpose_weights(into.depth, into.cols, w, dst);
-        break;
-      default:
-        into = kernels::pack_weights(w, 1, 0, into.cols, into.depth, into.cols, dst);
-        break;
+      case op_kind::conv2d: into = kernels::pack_conv_weights(conv_problem_of<2>(graph_, n), w, dst); break;
+      case op_kind::conv3d: into = kernels::pack_conv_weights(conv_problem_of<3>(graph_, n), w, dst); break;
+      case op_kind::conv_transpose3d: into = kernels::pack_conv_transpose_weights(into.depth, into.cols, w, dst); break;
+      default: into = kernels::pack_weights(w, 1, 0, into.cols, into.depth, into.cols, dst); break;
     }
   }
 

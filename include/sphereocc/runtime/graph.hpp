@@ -15,8 +15,8 @@
 #include <cstdint>
 #include <functional>
 #include <limits>
-#include <span>
 #include <optional>
+#include <span>
 #include <stdexcept>
 #include <string>
 #include <variant>
@@ -37,8 +37,26 @@ using node_id = std::uint32_t;
 inline constexpr node_id no_node = std::numeric_limits<node_id>::max();
 
 enum class op_kind : std::uint8_t {
-  input, constant, conv2d, conv3d, conv_transpose3d, linear, layer_norm, group_norm, unary, binary, softmax,
-  max_pool2d, avg_pool, upsample_nearest, concat, reshape, permute, gather_rows, scatter_rows, custom
+  input,
+  constant,
+  conv2d,
+  conv3d,
+  conv_transpose3d,
+  linear,
+  layer_norm,
+  group_norm,
+  unary,
+  binary,
+  softmax,
+  max_pool2d,
+  avg_pool,
+  upsample_nearest,
+  concat,
+  reshape,
+  permute,
+  gather_rows,
+  scatter_rows,
+  custom
 };
 
 const char* op_name(op_kind k);
@@ -77,8 +95,8 @@ struct custom_op {
   std::int64_t scratch_floats_per_thread = 0;
 };
 
-using op_attrs = std::variant<std::monostate, conv_attrs, norm_attrs, pool_attrs, avg_pool_attrs, resample_attrs, permute_attrs,
-                              scatter_attrs, kernels::unary_op, kernels::binary_op, custom_op>;
+using op_attrs = std::variant<std::monostate, conv_attrs, norm_attrs, pool_attrs, avg_pool_attrs, resample_attrs,
+                              permute_attrs, scatter_attrs, kernels::unary_op, kernels::binary_op, custom_op>;
 
 struct node {
   op_kind kind;
@@ -124,15 +142,17 @@ class graph {
     const auto& sw = f32(w, name, "conv", "weight");
     const std::size_t r = sx.rank() - 2;
     if ((r != 2 && r != 3) || sw.rank() != r + 2)
-      fail(name, "conv", "needs a [N][S..][C] input of 2 or 3 spatial axes and a weight of rank " +
-                             std::to_string(r + 2) + ", got " + sx.str() + " and " + sw.str());
+      fail(name, "conv",
+           "needs a [N][S..][C] input of 2 or 3 spatial axes and a weight of rank " + std::to_string(r + 2) + ", got " +
+               sx.str() + " and " + sw.str());
     for (auto* v : {&a.stride, &a.padding, &a.dilation})
       if (v->empty()) v->assign(r, v == &a.padding ? 0 : 1);
     if (a.stride.size() != r || a.padding.size() != r || a.dilation.size() != r)
       fail(name, "conv", "stride, padding and dilation need one value per spatial axis");
     if (a.groups < 1 || sx.back() % a.groups || sw.back() % a.groups || sw.back(1) * a.groups != sx.back())
-      fail(name, "conv", "input channels " + std::to_string(sx.back()) + " do not match weight " + sw.str() +
-                             " with groups " + std::to_string(a.groups));
+      fail(name, "conv",
+           "input channels " + std::to_string(sx.back()) + " do not match weight " + sw.str() + " with groups " +
+               std::to_string(a.groups));
     std::vector<std::int64_t> out{sx[0]};
     for (std::size_t d = 0; d < r; ++d) {
       if (a.stride[d] < 1 || a.dilation[d] < 1 || a.padding[d] < 0)
@@ -143,8 +163,13 @@ class graph {
     }
     out.push_back(sw.back());
     check_bias(bias, sw.back(), name, "conv");
-    return append({r == 2 ? op_kind::conv2d : op_kind::conv3d, std::move(name), {x, w, bias}, dtype::f32,
-                rt::shape(out), std::move(a), {}});
+    return append({r == 2 ? op_kind::conv2d : op_kind::conv3d,
+                   std::move(name),
+                   {x, w, bias},
+                   dtype::f32,
+                   rt::shape(out),
+                   std::move(a),
+                   {}});
   }
 
   // ConvTranspose3d kernel 2 stride 2: x [N][D0][D1][D2][C_in], w [C_in][2][2][2][C_out].
@@ -152,11 +177,16 @@ class graph {
     const auto& sx = f32(x, name, "conv_transpose3d", "input");
     const auto& sw = f32(w, name, "conv_transpose3d", "weight");
     if (sx.rank() != 5 || sw.rank() != 5 || sw[0] != sx.back() || sw[1] != 2 || sw[2] != 2 || sw[3] != 2)
-      fail(name, "conv_transpose3d", "needs x [N][D0][D1][D2][C] and w [C][2][2][2][C_out], got " + sx.str() +
-                                         " and " + sw.str());
+      fail(name, "conv_transpose3d",
+           "needs x [N][D0][D1][D2][C] and w [C][2][2][2][C_out], got " + sx.str() + " and " + sw.str());
     check_bias(bias, sw.back(), name, "conv_transpose3d");
-    return append({op_kind::conv_transpose3d, std::move(name), {x, w, bias}, dtype::f32,
-                rt::shape{sx[0], 2 * sx[1], 2 * sx[2], 2 * sx[3], sw.back()}, {}, {}});
+    return append({op_kind::conv_transpose3d,
+                   std::move(name),
+                   {x, w, bias},
+                   dtype::f32,
+                   rt::shape{sx[0], 2 * sx[1], 2 * sx[2], 2 * sx[3], sw.back()},
+                   {},
+                   {}});
   }
 
   // x [.., K], w [K][N], bias [N] → [.., N].
@@ -186,7 +216,8 @@ class graph {
       fail(name, "group_norm", std::to_string(groups) + " groups do not divide the channels of " + sx.str());
     check_bias(gamma, sx.back(), name, "group_norm");
     check_bias(beta, sx.back(), name, "group_norm");
-    return append({op_kind::group_norm, std::move(name), {x, gamma, beta}, dtype::f32, sx, norm_attrs{groups, eps}, {}});
+    return append(
+        {op_kind::group_norm, std::move(name), {x, gamma, beta}, dtype::f32, sx, norm_attrs{groups, eps}, {}});
   }
 
   node_id unary(kernels::unary_op op, node_id x, std::string name) {
@@ -293,7 +324,8 @@ class graph {
       out.push_back(sx[p]);
     }
     if (perm.size() != sx.rank()) fail(name, "permute", "not a permutation of the axes of " + sx.str());
-    return append({op_kind::permute, std::move(name), {x}, nodes_[x].type, rt::shape(out), permute_attrs{std::move(perm)}, {}});
+    return append(
+        {op_kind::permute, std::move(name), {x}, nodes_[x].type, rt::shape(out), permute_attrs{std::move(perm)}, {}});
   }
 
   // Rows of x [R][C] picked by index [M] (i64) → [M][C].
@@ -310,8 +342,13 @@ class graph {
     const auto& si = typed(index, dtype::i64, name, "scatter_rows", "index");
     if (sx.rank() != 2 || si.rank() != 1 || si[0] != sx[0] || rows < sx[0])
       fail(name, "scatter_rows", "needs x [M][C], index [M] and rows >= M");
-    return append({op_kind::scatter_rows, std::move(name), {x, index}, dtype::f32, rt::shape{rows, sx[1]},
-                scatter_attrs{rows}, {}});
+    return append({op_kind::scatter_rows,
+                   std::move(name),
+                   {x, index},
+                   dtype::f32,
+                   rt::shape{rows, sx[1]},
+                   scatter_attrs{rows},
+                   {}});
   }
 
   // A user-defined f32 op with a given output shape.
@@ -340,8 +377,9 @@ class graph {
   const rt::shape& typed(node_id id, dtype t, const std::string& name, const char* op, const char* role) const {
     check_id(id, name, op);
     if (nodes_[id].type != t)
-      fail(name, op, std::string(role) + " '" + nodes_[id].name + "' is " + dtype_name(nodes_[id].type) +
-                         ", needs " + dtype_name(t));
+      fail(name, op,
+           std::string(role) + " '" + nodes_[id].name + "' is " + dtype_name(nodes_[id].type) + ", needs " +
+               dtype_name(t));
     return nodes_[id].shape;
   }
   const rt::shape& f32(node_id id, const std::string& name, const char* op, const char* role) const {
@@ -351,8 +389,8 @@ class graph {
     if (id == no_node) return;
     const auto& s = f32(id, name, op, "per-channel parameter");
     if (s.rank() != 1 || s[0] != c)
-      fail(name, op, "per-channel parameter '" + nodes_[id].name + "' is " + s.str() + ", needs [" +
-                         std::to_string(c) + "]");
+      fail(name, op,
+           "per-channel parameter '" + nodes_[id].name + "' is " + s.str() + ", needs [" + std::to_string(c) + "]");
   }
 
   std::vector<node> nodes_;

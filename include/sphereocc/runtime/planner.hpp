@@ -23,14 +23,14 @@ namespace sphereocc::rt {
 enum class storage : std::uint8_t { input, constant, arena, output };
 
 struct plan {
-  std::vector<storage> where;           // per node, of its root
-  std::vector<node_id> root;            // the node that owns the buffer (itself unless a reshape)
-  std::vector<std::int64_t> offset;     // arena byte offset of roots in the arena
-  std::vector<std::size_t> last_use;    // index of the last node reading each root (node count: outputs)
-  std::vector<bool> in_place;           // node writes over its first input's buffer
-  std::int64_t arena_bytes = 0;         // the arena's size
-  std::int64_t output_bytes = 0;        // buffers of the graph outputs
-  std::int64_t unplanned_bytes = 0;     // what the intermediates would take without reuse
+  std::vector<storage> where;         // per node, of its root
+  std::vector<node_id> root;          // the node that owns the buffer (itself unless a reshape)
+  std::vector<std::int64_t> offset;   // arena byte offset of roots in the arena
+  std::vector<std::size_t> last_use;  // index of the last node reading each root (node count: outputs)
+  std::vector<bool> in_place;         // node writes over its first input's buffer
+  std::int64_t arena_bytes = 0;       // the arena's size
+  std::int64_t output_bytes = 0;      // buffers of the graph outputs
+  std::int64_t unplanned_bytes = 0;   // what the intermediates would take without reuse
   std::int64_t scratch_floats_per_thread = 0;
 };
 
@@ -73,12 +73,9 @@ inline bool may_run_in_place(const graph& g, const node& n) {
     case op_kind::unary:
     case op_kind::layer_norm:
     case op_kind::group_norm:
-    case op_kind::softmax:
-      return true;
-    case op_kind::binary:
-      return g.at(n.inputs[0]).shape == n.shape;
-    default:
-      return false;
+    case op_kind::softmax: return true;
+    case op_kind::binary: return g.at(n.inputs[0]).shape == n.shape;
+    default: return false;
   }
 }
 

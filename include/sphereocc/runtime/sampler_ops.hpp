@@ -20,8 +20,8 @@
 
 #include "sphereocc/runtime/graph.hpp"
 #include "sphereocc/sampling/dcnv3.hpp"
-#include "sphereocc/sampling/deformable_conv.hpp"
 #include "sphereocc/sampling/deformable_attention.hpp"
+#include "sphereocc/sampling/deformable_conv.hpp"
 #include "sphereocc/sampling/grid_sample.hpp"
 
 namespace sphereocc::rt {
@@ -30,13 +30,16 @@ namespace sphereocc::rt {
 // Throws graph_error naming the node for inconsistent shapes or an
 // unsupported padding.
 inline node_id grid_sample(graph& g, node_id x, node_id grid, grid_sample_options options, std::string name) {
-  const auto fail = [&](const std::string& what) { throw graph_error("graph: node '" + name + "' (grid_sample): " + what); };
+  const auto fail = [&](const std::string& what) {
+    throw graph_error("graph: node '" + name + "' (grid_sample): " + what);
+  };
   for (auto id : {x, grid})
     if (id >= g.nodes().size()) fail("an input is missing or dangling");
   const auto& sx = g.at(x).shape;
   const auto& sg = g.at(grid).shape;
   if (sx.rank() != 4) fail("x " + sx.str() + " is not [N][H][W][C]");
-  if (sg.rank() != 4 || sg[0] != sx[0] || sg[3] != 2) fail("grid " + sg.str() + " is not [" + std::to_string(sx[0]) + "][H_o][W_o][2]");
+  if (sg.rank() != 4 || sg[0] != sx[0] || sg[3] != 2)
+    fail("grid " + sg.str() + " is not [" + std::to_string(sx[0]) + "][H_o][W_o][2]");
   try {
     options.padding.validate();
   } catch (const std::invalid_argument& e) {
@@ -50,7 +53,7 @@ inline node_id grid_sample(graph& g, node_id x, node_id grid, grid_sample_option
   // Per point and channel: 4 taps (multiply, add).
   op.flops = sx[0] * out_h * out_w * sx[3] * (options.mode == interpolation::bilinear ? 8 : 0);
   op.run = [map, out_h, out_w, options](std::span<const tensor* const> in, tensor& out, thread_pool& pool,
-                                         std::span<float>) {
+                                        std::span<float>) {
     sphereocc::grid_sample<float>(in[0]->values<float>(), map, in[1]->values<float>(), out_h, out_w,
                                   out.values<float>(), options, pool);
   };
@@ -60,8 +63,8 @@ inline node_id grid_sample(graph& g, node_id x, node_id grid, grid_sample_option
 // Multi-scale deformable attention over `levels` of `value`, `heads` heads.
 // Throws graph_error naming the node for inconsistent shapes.
 inline node_id deformable_attention(graph& g, node_id value, node_id locations, node_id weights,
-                                    std::vector<attention_level> levels, std::int64_t heads,
-                                    sampling_padding padding, std::string name) {
+                                    std::vector<attention_level> levels, std::int64_t heads, sampling_padding padding,
+                                    std::string name) {
   const auto fail = [&](const std::string& what) {
     throw graph_error("graph: node '" + name + "' (deformable_attention): " + what);
   };
@@ -172,7 +175,8 @@ inline node_id dcnv3(graph& g, node_id x, node_id offset, node_id mask, const dc
   }
   const std::int64_t gp = p.groups * geo.points;
   const shape want_offset{sx[0], geo.out_h, geo.out_w, 2 * gp}, want_mask{sx[0], geo.out_h, geo.out_w, gp};
-  if (!(g.at(offset).shape == want_offset)) fail("offset is " + g.at(offset).shape.str() + ", needs " + want_offset.str());
+  if (!(g.at(offset).shape == want_offset))
+    fail("offset is " + g.at(offset).shape.str() + ", needs " + want_offset.str());
   if (!(g.at(mask).shape == want_mask)) fail("mask is " + g.at(mask).shape.str() + ", needs " + want_mask.str());
   custom_op op;
   op.kind = "dcnv3";

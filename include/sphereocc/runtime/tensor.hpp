@@ -31,26 +31,19 @@ enum class dtype : std::uint8_t { f32, i32, i64, u8 };
 constexpr std::size_t dtype_size(dtype t) {
   switch (t) {
     case dtype::f32:
-    case dtype::i32:
-      return 4;
-    case dtype::i64:
-      return 8;
-    case dtype::u8:
-      return 1;
+    case dtype::i32: return 4;
+    case dtype::i64: return 8;
+    case dtype::u8: return 1;
   }
   return 0;
 }
 
 constexpr const char* dtype_name(dtype t) {
   switch (t) {
-    case dtype::f32:
-      return "f32";
-    case dtype::i32:
-      return "i32";
-    case dtype::i64:
-      return "i64";
-    case dtype::u8:
-      return "u8";
+    case dtype::f32: return "f32";
+    case dtype::i32: return "i32";
+    case dtype::i64: return "i64";
+    case dtype::u8: return "u8";
   }
   return "?";
 }
@@ -58,13 +51,21 @@ constexpr const char* dtype_name(dtype t) {
 template <class T>
 constexpr dtype dtype_of();
 template <>
-constexpr dtype dtype_of<float>() { return dtype::f32; }
+constexpr dtype dtype_of<float>() {
+  return dtype::f32;
+}
 template <>
-constexpr dtype dtype_of<std::int32_t>() { return dtype::i32; }
+constexpr dtype dtype_of<std::int32_t>() {
+  return dtype::i32;
+}
 template <>
-constexpr dtype dtype_of<std::int64_t>() { return dtype::i64; }
+constexpr dtype dtype_of<std::int64_t>() {
+  return dtype::i64;
+}
 template <>
-constexpr dtype dtype_of<std::uint8_t>() { return dtype::u8; }
+constexpr dtype dtype_of<std::uint8_t>() {
+  return dtype::u8;
+}
 
 inline constexpr std::size_t max_rank = 6;
 
@@ -97,7 +98,8 @@ class shape {
   }
   std::span<const std::int64_t> dims() const { return {dims_.data(), rank_}; }
   bool operator==(const shape& o) const {
-    return rank_ == o.rank_ && std::equal(dims_.begin(), dims_.begin() + static_cast<std::ptrdiff_t>(rank_), o.dims_.begin());
+    return rank_ == o.rank_ &&
+           std::equal(dims_.begin(), dims_.begin() + static_cast<std::ptrdiff_t>(rank_), o.dims_.begin());
   }
   std::string str() const {
     std::string s = "[";
@@ -116,8 +118,7 @@ struct allocation_counter {
   static inline std::atomic<std::int64_t> peak{0};
   static void add(std::int64_t bytes) {
     const auto now = current += bytes;
-    for (auto p = peak.load(); now > p && !peak.compare_exchange_weak(p, now);) {
-    }
+    for (auto p = peak.load(); now > p && !peak.compare_exchange_weak(p, now);) {}
   }
   static void reset_peak() { peak = current.load(); }
 };
@@ -128,8 +129,8 @@ inline constexpr std::size_t storage_alignment = 64;
 // Throws std::bad_alloc.
 inline std::shared_ptr<std::byte> allocate_storage(std::size_t bytes) {
   const std::size_t rounded = (bytes + storage_alignment - 1) / storage_alignment * storage_alignment;
-  auto* p = static_cast<std::byte*>(::operator new(rounded == 0 ? storage_alignment : rounded,
-                                                   std::align_val_t{storage_alignment}));
+  auto* p = static_cast<std::byte*>(
+      ::operator new(rounded == 0 ? storage_alignment : rounded, std::align_val_t{storage_alignment}));
   allocation_counter::add(static_cast<std::int64_t>(rounded));
   return {p, [rounded](std::byte* q) {
             allocation_counter::add(-static_cast<std::int64_t>(rounded));

@@ -54,7 +54,8 @@ inline tensor channels_first(const tensor& t) {
 // [C_out][C_in/g][K..] → [K..][C_in/g][C_out].
 inline tensor conv_weight_from_torch(const tensor& w) {
   const std::size_t r = w.shape().rank();
-  if (r < 3) throw std::invalid_argument("conv_weight_from_torch: tensor '" + w.name() + "' has shape " + w.shape().str());
+  if (r < 3)
+    throw std::invalid_argument("conv_weight_from_torch: tensor '" + w.name() + "' has shape " + w.shape().str());
   std::vector<std::size_t> perm;
   for (std::size_t d = 2; d < r; ++d) perm.push_back(d);
   perm.push_back(1);
@@ -68,7 +69,9 @@ inline tensor conv_transpose_weight_from_torch(const tensor& w) {
 }
 
 // [N][K] → [K][N].
-inline tensor linear_weight_from_torch(const tensor& w) { return detail::permuted(w, {1, 0}, "linear_weight_from_torch"); }
+inline tensor linear_weight_from_torch(const tensor& w) {
+  return detail::permuted(w, {1, 0}, "linear_weight_from_torch");
+}
 
 // Folds y = γ·(conv(x) + b − μ)/sqrt(σ² + eps) + β into the convolution:
 // w ← w·s, b ← (b − μ)·s + β with s = γ / sqrt(σ² + eps), per output channel.
@@ -78,13 +81,15 @@ inline void fold_batch_norm(tensor& w, std::vector<float>& bias, std::span<const
                             std::span<const float> beta, std::span<const float> mean, std::span<const float> var,
                             float eps) {
   const auto c = static_cast<std::size_t>(w.shape().back());
-  if (gamma.size() != c || beta.size() != c || mean.size() != c || var.size() != c || (!bias.empty() && bias.size() != c))
+  if (gamma.size() != c || beta.size() != c || mean.size() != c || var.size() != c ||
+      (!bias.empty() && bias.size() != c))
     throw std::invalid_argument("fold_batch_norm: '" + w.name() + "' has " + std::to_string(c) +
                                 " output channels; the batch-norm parameters do not");
   if (bias.empty()) bias.assign(c, 0.0f);
   std::vector<double> s(c);
   for (std::size_t o = 0; o < c; ++o) {
-    if (!(var[o] >= 0)) throw std::invalid_argument("fold_batch_norm: '" + w.name() + "' has a negative or NaN variance");
+    if (!(var[o] >= 0))
+      throw std::invalid_argument("fold_batch_norm: '" + w.name() + "' has a negative or NaN variance");
     s[o] = gamma[o] / std::sqrt(static_cast<double>(var[o]) + eps);
     bias[o] = static_cast<float>((bias[o] - mean[o]) * s[o] + beta[o]);
   }

@@ -100,8 +100,8 @@ inline dcnv3_geometry dcnv3_output_shape(const feature_map_shape& input, const d
   constexpr const char* fn = "dcnv3_core";
   input.elements(fn);
   const std::pair<std::int64_t, const char*> positive[] = {
-      {p.groups, "groups"},         {p.kernel_h, "kernel_h"},          {p.kernel_w, "kernel_w"},
-      {p.stride_h, "stride_h"},     {p.stride_w, "stride_w"},          {p.dilation_h, "dilation_h"},
+      {p.groups, "groups"},         {p.kernel_h, "kernel_h"},           {p.kernel_w, "kernel_w"},
+      {p.stride_h, "stride_h"},     {p.stride_w, "stride_w"},           {p.dilation_h, "dilation_h"},
       {p.dilation_w, "dilation_w"}, {input.channels, "input channels"}, {input.height, "input height"},
       {input.width, "input width"}};
   for (const auto& [v, what] : positive) detail::require_positive(v, fn, what);
@@ -188,25 +188,26 @@ void dcnv3_kernel(const T* input, const feature_map_shape& in, const T* offset, 
                   const dcnv3_params& p, const dcnv3_geometry& g, const dcnv3_points<T>& pts, thread_pool& pool) {
   const std::int64_t C = in.channels, Cg = C / p.groups, GP = p.groups * g.points;
   const std::int64_t per_image = g.out_h * g.out_w, pixels = in.batch * per_image;
-  for_each_unit(pool, (pixels + dcnv3_task - 1) / dcnv3_task, [&](std::int64_t) { return std::vector<T>(2 * GP); },
-                [&](std::vector<T>& xy, std::int64_t u) {
-                  for (std::int64_t q = u * dcnv3_task; q < std::min(pixels, (u + 1) * dcnv3_task); ++q) {
-                    const std::int64_t n = q / per_image, y = (q % per_image) / g.out_w, x = q % g.out_w;
-                    const T* image = input + n * in.height * in.width * C;
-                    pts.pixel(y, x, offset + q * GP * 2, GP, xy.data(), xy.data() + GP);
-                    T* out = output + q * C;
-                    std::fill_n(out, C, T(0));
-                    for (std::int64_t s = 0; s < GP; ++s) {
-                      const auto taps = bilinear_corners<RX, edge_rule::zeros>(xy[s], xy[GP + s], in.width, in.height,
-                                                                                C, in.width * C, false);
-                      if (!taps.any()) continue;
-                      const std::int64_t c0 = (s / g.points) * Cg;
-                      const T m = mask[q * GP + s];
-                      for (int t = 0; t < 4; ++t)
-                        if (taps.valid[t]) accumulate_row(out + c0, image + taps.offset[t] + c0, m * taps.weight[t], Cg);
-                    }
-                  }
-                });
+  for_each_unit(
+      pool, (pixels + dcnv3_task - 1) / dcnv3_task, [&](std::int64_t) { return std::vector<T>(2 * GP); },
+      [&](std::vector<T>& xy, std::int64_t u) {
+        for (std::int64_t q = u * dcnv3_task; q < std::min(pixels, (u + 1) * dcnv3_task); ++q) {
+          const std::int64_t n = q / per_image, y = (q % per_image) / g.out_w, x = q % g.out_w;
+          const T* image = input + n * in.height * in.width * C;
+          pts.pixel(y, x, offset + q * GP * 2, GP, xy.data(), xy.data() + GP);
+          T* out = output + q * C;
+          std::fill_n(out, C, T(0));
+          for (std::int64_t s = 0; s < GP; ++s) {
+            const auto taps =
+                bilinear_corners<RX, edge_rule::zeros>(xy[s], xy[GP + s], in.width, in.height, C, in.width * C, false);
+            if (!taps.any()) continue;
+            const std::int64_t c0 = (s / g.points) * Cg;
+            const T m = mask[q * GP + s];
+            for (int t = 0; t < 4; ++t)
+              if (taps.valid[t]) accumulate_row(out + c0, image + taps.offset[t] + c0, m * taps.weight[t], Cg);
+          }
+        }
+      });
 }
 
 #if SPHEREOCC_HAS_SIMD
@@ -261,39 +262,41 @@ void dcnv3_fast(const T* input, const feature_map_shape& in, const T* offset, co
   // pixels, which stay in L2 while the tile is summed, where a run along one
   // output row would sweep ten whole input rows through it.
   const std::int64_t tile_w = pixels_per_block * std::max<std::int64_t>(1, dcnv3_tile_columns / pixels_per_block);
-  const std::int64_t tiles_y = (g.out_h + dcnv3_tile_rows - 1) / dcnv3_tile_rows, tiles_x = (g.out_w + tile_w - 1) / tile_w;
-  for_each_unit(pool, in.batch * tiles_y * tiles_x, [](std::int64_t) { return std::make_unique<scratch>(); },
-                [&](std::unique_ptr<scratch>& w, std::int64_t u) {
-                  const std::int64_t n_img = u / (tiles_y * tiles_x), ty = u / tiles_x % tiles_y, tx = u % tiles_x;
-                  const T* image = input + n_img * in.height * in.width * C;
-                  const std::int64_t x_end = std::min(g.out_w, (tx + 1) * tile_w);
-                  for (std::int64_t y = ty * dcnv3_tile_rows; y < std::min(g.out_h, (ty + 1) * dcnv3_tile_rows); ++y)
-                  for (std::int64_t x0 = tx * tile_w; x0 < x_end; x0 += pixels_per_block) {
-                    const std::int64_t q0 = (n_img * g.out_h + y) * g.out_w + x0;
-                    const std::int64_t count = std::min(pixels_per_block, x_end - x0), n = count * GP;
-                    const std::int64_t rounded = (n + width - 1) / width * width;
-                    for (std::int64_t r = 0; r < count; ++r)
-                      pts.pixel(y, x0 + r, offset + (q0 + r) * GP * 2, GP, w->x + r * GP, w->y + r * GP);
-                    std::copy_n(mask + q0 * GP, n, w->a);
-                    for (std::int64_t j = n; j < rounded; ++j) w->x[j] = w->y[j] = w->a[j] = T(0);  // pad lanes
-                    attention_taps<RX>(w->x, w->y, w->a, static_cast<std::size_t>(rounded), table, 0, w->offset,
-                                       w->weight, stride, C);
-                    // The taps' rows, fetched for the whole block before any
-                    // is summed, so that the misses overlap instead of each
-                    // sum waiting on the next.
-                    for (std::int64_t t = 0; t < 4; ++t)
-                      for (std::int64_t j = 0; j < n; ++j) {
-                        const offset_t o = w->offset[t * stride + j];
-                        w->row[t * stride + j] = o >= 0 ? image + o : zero_row;
-                        __builtin_prefetch(w->row[t * stride + j]);
-                      }
-                    for (std::int64_t r = 0; r < count; ++r)
-                      for (std::int64_t grp = 0; grp < p.groups; ++grp)
-                        sum_slot_taps<Dim>(w->row, w->weight, stride, static_cast<std::size_t>(r * GP + grp * P),
-                                           static_cast<std::size_t>(r * GP + (grp + 1) * P),
-                                           output + (q0 + r) * C + grp * static_cast<std::int64_t>(Dim));
-                  }
-                });
+  const std::int64_t tiles_y = (g.out_h + dcnv3_tile_rows - 1) / dcnv3_tile_rows,
+                     tiles_x = (g.out_w + tile_w - 1) / tile_w;
+  for_each_unit(
+      pool, in.batch * tiles_y * tiles_x, [](std::int64_t) { return std::make_unique<scratch>(); },
+      [&](std::unique_ptr<scratch>& w, std::int64_t u) {
+        const std::int64_t n_img = u / (tiles_y * tiles_x), ty = u / tiles_x % tiles_y, tx = u % tiles_x;
+        const T* image = input + n_img * in.height * in.width * C;
+        const std::int64_t x_end = std::min(g.out_w, (tx + 1) * tile_w);
+        for (std::int64_t y = ty * dcnv3_tile_rows; y < std::min(g.out_h, (ty + 1) * dcnv3_tile_rows); ++y)
+          for (std::int64_t x0 = tx * tile_w; x0 < x_end; x0 += pixels_per_block) {
+            const std::int64_t q0 = (n_img * g.out_h + y) * g.out_w + x0;
+            const std::int64_t count = std::min(pixels_per_block, x_end - x0), n = count * GP;
+            const std::int64_t rounded = (n + width - 1) / width * width;
+            for (std::int64_t r = 0; r < count; ++r)
+              pts.pixel(y, x0 + r, offset + (q0 + r) * GP * 2, GP, w->x + r * GP, w->y + r * GP);
+            std::copy_n(mask + q0 * GP, n, w->a);
+            for (std::int64_t j = n; j < rounded; ++j) w->x[j] = w->y[j] = w->a[j] = T(0);  // pad lanes
+            attention_taps<RX>(w->x, w->y, w->a, static_cast<std::size_t>(rounded), table, 0, w->offset, w->weight,
+                               stride, C);
+            // The taps' rows, fetched for the whole block before any
+            // is summed, so that the misses overlap instead of each
+            // sum waiting on the next.
+            for (std::int64_t t = 0; t < 4; ++t)
+              for (std::int64_t j = 0; j < n; ++j) {
+                const offset_t o = w->offset[t * stride + j];
+                w->row[t * stride + j] = o >= 0 ? image + o : zero_row;
+                __builtin_prefetch(w->row[t * stride + j]);
+              }
+            for (std::int64_t r = 0; r < count; ++r)
+              for (std::int64_t grp = 0; grp < p.groups; ++grp)
+                sum_slot_taps<Dim>(w->row, w->weight, stride, static_cast<std::size_t>(r * GP + grp * P),
+                                   static_cast<std::size_t>(r * GP + (grp + 1) * P),
+                                   output + (q0 + r) * C + grp * static_cast<std::int64_t>(Dim));
+          }
+      });
 }
 #endif
 
@@ -339,10 +342,8 @@ void dcnv3_core(std::span<const T> input, const feature_map_shape& in, std::span
       default: run.template operator()<0>(); break;
     }
   };
-  if (params.padding.x == edge_rule::wrap)
-    with_rule.template operator()<edge_rule::wrap>();
-  else
-    with_rule.template operator()<edge_rule::zeros>();
+  if (params.padding.x == edge_rule::wrap) with_rule.template operator()<edge_rule::wrap>();
+  else with_rule.template operator()<edge_rule::zeros>();
 }
 
 }  // namespace sphereocc

@@ -73,8 +73,8 @@ inline void attend_head(Acc& acc, const T* value_b, std::span<const attention_le
     const T half_w = static_cast<T>(level.width) / 2, half_h = static_cast<T>(level.height) / 2;
     for (std::int64_t p = 0; p < points; ++p, loc += 2, ++weight) {
       const T x = attention_pixel(loc[0], half_w), y = attention_pixel(loc[1], half_h);
-      const auto taps = bilinear_corners<RX, RY>(x, y, level.width, level.height, row_stride,
-                                                 level.width * row_stride, false);
+      const auto taps =
+          bilinear_corners<RX, RY>(x, y, level.width, level.height, row_stride, level.width * row_stride, false);
       if (!taps.any()) continue;
       const T a = *weight;
       for (int t = 0; t < 4; ++t)
@@ -93,29 +93,32 @@ struct row_accumulator {
 
 template <edge_rule RX, edge_rule RY, std::size_t Dim, std::floating_point T>
 void deformable_attention_kernel(const T* value, std::span<const attention_level> levels, const T* locations,
-                                 const T* weights, T* output, const deformable_attention_shape& s,
-                                 thread_pool& pool) {
+                                 const T* weights, T* output, const deformable_attention_shape& s, thread_pool& pool) {
   const std::int64_t L = static_cast<std::int64_t>(levels.size());
   const std::int64_t M = s.heads, D = s.head_dim, P = s.points, row_stride = M * D;
   const std::int64_t total = s.batch * s.queries;
-  for_each_unit(pool, (total + attention_task - 1) / attention_task, [](std::int64_t) { return 0; }, [&](int, std::int64_t u) {
-    for (std::int64_t bq = u * attention_task; bq < std::min(total, (u + 1) * attention_task); ++bq) {
-      const T* value_b = value + (bq / s.queries) * s.value_rows * row_stride;
-      for (std::int64_t m = 0; m < M; ++m) {
-        const std::int64_t sample = (bq * M + m) * L * P;
-        T* out = output + bq * row_stride + m * D;
-        if constexpr (Dim > 0) {
-          lane_tile<T, Dim> acc;
-          attend_head<RX, RY>(acc, value_b + m * D, levels, row_stride, locations + 2 * sample, weights + sample, P);
-          acc.store(out);
-        } else {
-          std::fill_n(out, D, T(0));
-          row_accumulator<T> acc{out, D};
-          attend_head<RX, RY>(acc, value_b + m * D, levels, row_stride, locations + 2 * sample, weights + sample, P);
+  for_each_unit(
+      pool, (total + attention_task - 1) / attention_task, [](std::int64_t) { return 0; },
+      [&](int, std::int64_t u) {
+        for (std::int64_t bq = u * attention_task; bq < std::min(total, (u + 1) * attention_task); ++bq) {
+          const T* value_b = value + (bq / s.queries) * s.value_rows * row_stride;
+          for (std::int64_t m = 0; m < M; ++m) {
+            const std::int64_t sample = (bq * M + m) * L * P;
+            T* out = output + bq * row_stride + m * D;
+            if constexpr (Dim > 0) {
+              lane_tile<T, Dim> acc;
+              attend_head<RX, RY>(acc, value_b + m * D, levels, row_stride, locations + 2 * sample, weights + sample,
+                                  P);
+              acc.store(out);
+            } else {
+              std::fill_n(out, D, T(0));
+              row_accumulator<T> acc{out, D};
+              attend_head<RX, RY>(acc, value_b + m * D, levels, row_stride, locations + 2 * sample, weights + sample,
+                                  P);
+            }
+          }
         }
-      }
-    }
-  });
+      });
 }
 
 #if SPHEREOCC_HAS_SIMD
@@ -149,8 +152,7 @@ bool attention_fast_path_applies(std::span<const attention_level> levels, const 
 // on how the heads are split between threads.
 template <edge_rule RX, std::size_t Dim, std::floating_point T>
 void deformable_attention_fast(const T* value, std::span<const attention_level> levels, const T* locations,
-                               const T* weights, T* output, const deformable_attention_shape& s,
-                               thread_pool& pool) {
+                               const T* weights, T* output, const deformable_attention_shape& s, thread_pool& pool) {
   using offset_t = tap_offset_t<T>;
   constexpr std::int64_t width = xsimd::batch<T>::size, block = attention_slot_block;
   alignas(64) static constexpr T zero_row[Dim] = {};
@@ -181,58 +183,60 @@ void deformable_attention_fast(const T* value, std::span<const attention_level> 
     alignas(64) const T* row[4 * stride];
   };
   const std::int64_t heads_per_map = s.queries * M, heads_total = s.batch * heads_per_map, task = attention_task * M;
-  for_each_unit(pool, (heads_total + task - 1) / task, [](std::int64_t) { return scratch{}; }, [&](scratch& w, std::int64_t u) {
-    T *x = w.x, *y = w.y, *a = w.a, *weight = w.weight;
-    offset_t* offset = w.offset;
-    const std::int64_t end = std::min(heads_total, (u + 1) * task);
-    for (std::int64_t h0 = u * task; h0 < end; h0 += heads_per_block) {
-      const std::int64_t heads = std::min(heads_per_block, end - h0), n = heads * per_head, first = h0 * per_head;
-      const std::int64_t rounded = (n + width - 1) / width * width;
-      const T* loc = locations + 2 * first;
-      // The unit's next block of locations and weights is fetched while this
-      // one is summed: they stream from memory, and with the hardware
-      // prefetcher alone the loop reading them took a quarter of the time in
-      // a profile of level 0.
-      if (const std::int64_t after = std::min(heads_per_block, end - h0 - heads) * per_head; after > 0) {
-        constexpr std::int64_t line = 64 / sizeof(T);
-        for (std::int64_t k = 0; k < 2 * after; k += line) __builtin_prefetch(loc + 2 * n + k);
-        for (std::int64_t k = 0; k < after; k += line) __builtin_prefetch(weights + first + n + k);
-      }
-      const T* half_w = table.half_width.data() + first % slots;
-      const T* half_h = table.half_height.data() + first % slots;
-      for (std::int64_t j = 0; j < n; ++j) {  // deinterleave to pixel coordinates (vectorised by the compiler)
-        x[j] = attention_pixel(loc[2 * j], half_w[j]);
-        y[j] = attention_pixel(loc[2 * j + 1], half_h[j]);
-        a[j] = weights[first + j];
-      }
-      for (std::int64_t j = n; j < rounded; ++j) x[j] = y[j] = a[j] = T(0);  // pad lanes sample (0, 0)
-      attention_taps<RX>(x, y, a, static_cast<std::size_t>(rounded), table, static_cast<std::size_t>(first % slots),
-                         offset, weight, stride, rs);
-      // The taps' rows, per run of slots in one batch element (heads_per_map
-      // heads each): its value map plus the offset, or the row of zeros.
-      for (std::int64_t j0 = 0; j0 < n;) {
-        const std::int64_t map = (h0 + j0 / per_head) / heads_per_map;
-        const std::int64_t j1 = std::min(n, ((map + 1) * heads_per_map - h0) * per_head);
-        const T* value_b = value + map * s.value_rows * rs;
-        for (std::int64_t t = 0; t < 4; ++t)
-          for (std::int64_t j = j0; j < j1; ++j) {
-            const offset_t o = offset[t * stride + j];
-            w.row[t * stride + j] = o >= 0 ? value_b + o : zero_row;
+  for_each_unit(
+      pool, (heads_total + task - 1) / task, [](std::int64_t) { return scratch{}; },
+      [&](scratch& w, std::int64_t u) {
+        T *x = w.x, *y = w.y, *a = w.a, *weight = w.weight;
+        offset_t* offset = w.offset;
+        const std::int64_t end = std::min(heads_total, (u + 1) * task);
+        for (std::int64_t h0 = u * task; h0 < end; h0 += heads_per_block) {
+          const std::int64_t heads = std::min(heads_per_block, end - h0), n = heads * per_head, first = h0 * per_head;
+          const std::int64_t rounded = (n + width - 1) / width * width;
+          const T* loc = locations + 2 * first;
+          // The unit's next block of locations and weights is fetched while this
+          // one is summed: they stream from memory, and with the hardware
+          // prefetcher alone the loop reading them took a quarter of the time in
+          // a profile of level 0.
+          if (const std::int64_t after = std::min(heads_per_block, end - h0 - heads) * per_head; after > 0) {
+            constexpr std::int64_t line = 64 / sizeof(T);
+            for (std::int64_t k = 0; k < 2 * after; k += line) __builtin_prefetch(loc + 2 * n + k);
+            for (std::int64_t k = 0; k < after; k += line) __builtin_prefetch(weights + first + n + k);
           }
-        j0 = j1;
-      }
-      // Head h0 + h is head m of query bq.
-      std::int64_t bq = h0 / M, m = h0 % M;
-      for (std::int64_t h = 0; h < heads; ++h) {
-        sum_slot_taps<Dim>(w.row, weight, stride, static_cast<std::size_t>(h * per_head),
-                           static_cast<std::size_t>((h + 1) * per_head), output + bq * rs + m * D);
-        if (++m == M) {
-          m = 0;
-          ++bq;
+          const T* half_w = table.half_width.data() + first % slots;
+          const T* half_h = table.half_height.data() + first % slots;
+          for (std::int64_t j = 0; j < n; ++j) {  // deinterleave to pixel coordinates (vectorised by the compiler)
+            x[j] = attention_pixel(loc[2 * j], half_w[j]);
+            y[j] = attention_pixel(loc[2 * j + 1], half_h[j]);
+            a[j] = weights[first + j];
+          }
+          for (std::int64_t j = n; j < rounded; ++j) x[j] = y[j] = a[j] = T(0);  // pad lanes sample (0, 0)
+          attention_taps<RX>(x, y, a, static_cast<std::size_t>(rounded), table, static_cast<std::size_t>(first % slots),
+                             offset, weight, stride, rs);
+          // The taps' rows, per run of slots in one batch element (heads_per_map
+          // heads each): its value map plus the offset, or the row of zeros.
+          for (std::int64_t j0 = 0; j0 < n;) {
+            const std::int64_t map = (h0 + j0 / per_head) / heads_per_map;
+            const std::int64_t j1 = std::min(n, ((map + 1) * heads_per_map - h0) * per_head);
+            const T* value_b = value + map * s.value_rows * rs;
+            for (std::int64_t t = 0; t < 4; ++t)
+              for (std::int64_t j = j0; j < j1; ++j) {
+                const offset_t o = offset[t * stride + j];
+                w.row[t * stride + j] = o >= 0 ? value_b + o : zero_row;
+              }
+            j0 = j1;
+          }
+          // Head h0 + h is head m of query bq.
+          std::int64_t bq = h0 / M, m = h0 % M;
+          for (std::int64_t h = 0; h < heads; ++h) {
+            sum_slot_taps<Dim>(w.row, weight, stride, static_cast<std::size_t>(h * per_head),
+                               static_cast<std::size_t>((h + 1) * per_head), output + bq * rs + m * D);
+            if (++m == M) {
+              m = 0;
+              ++bq;
+            }
+          }
         }
-      }
-    }
-  });
+      });
 }
 #endif
 
@@ -270,9 +274,9 @@ void multi_scale_deformable_attention(std::span<const T> value, std::span<const 
     std::int64_t stop = 0;
     if (level.start < 0 || __builtin_add_overflow(level.start, rows, &stop) || stop > s.value_rows)
       throw std::invalid_argument(std::string(fn) + ": level " + std::to_string(l) + " (" +
-                                  std::to_string(level.height) + " x " + std::to_string(level.width) +
-                                  " from row " + std::to_string(level.start) + ") is outside the " +
-                                  std::to_string(s.value_rows) + " value rows");
+                                  std::to_string(level.height) + " x " + std::to_string(level.width) + " from row " +
+                                  std::to_string(level.start) + ") is outside the " + std::to_string(s.value_rows) +
+                                  " value rows");
   }
   padding.validate();
   if (output.empty()) return;

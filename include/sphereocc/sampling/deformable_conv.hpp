@@ -42,9 +42,9 @@
 #include <utility>
 
 #include "sphereocc/core/thread_pool.hpp"
+#include "sphereocc/detail/panel_gemm.hpp"
 #include "sphereocc/sampling/detail/checks.hpp"
 #include "sphereocc/sampling/detail/lanes.hpp"
-#include "sphereocc/detail/panel_gemm.hpp"
 #include "sphereocc/sampling/detail/schedule.hpp"
 #include "sphereocc/sampling/detail/taps.hpp"
 #include "sphereocc/sampling/feature_map.hpp"
@@ -78,12 +78,18 @@ struct conv_geometry {
 // padded input, or overflowing sizes.
 inline conv_geometry conv_shape(const feature_map_shape& in, const deformable_conv_params& p, const char* fn) {
   in.elements(fn);
-  const std::pair<std::int64_t, const char*> positive[] = {
-      {p.kernel_h, "kernel_h"},         {p.kernel_w, "kernel_w"},     {p.stride_h, "stride_h"},
-      {p.stride_w, "stride_w"},         {p.dilation_h, "dilation_h"}, {p.dilation_w, "dilation_w"},
-      {p.groups, "groups"},             {p.deform_groups, "deform_groups"},
-      {p.out_channels, "out_channels"}, {in.channels, "input channels"},
-      {in.height, "input height"},      {in.width, "input width"}};
+  const std::pair<std::int64_t, const char*> positive[] = {{p.kernel_h, "kernel_h"},
+                                                           {p.kernel_w, "kernel_w"},
+                                                           {p.stride_h, "stride_h"},
+                                                           {p.stride_w, "stride_w"},
+                                                           {p.dilation_h, "dilation_h"},
+                                                           {p.dilation_w, "dilation_w"},
+                                                           {p.groups, "groups"},
+                                                           {p.deform_groups, "deform_groups"},
+                                                           {p.out_channels, "out_channels"},
+                                                           {in.channels, "input channels"},
+                                                           {in.height, "input height"},
+                                                           {in.width, "input width"}};
   for (const auto& [v, what] : positive) require_positive(v, fn, what);
   if (p.pad_h < 0 || p.pad_w < 0) throw std::invalid_argument(std::string(fn) + ": negative padding");
   if (in.channels % p.groups || p.out_channels % p.groups || in.channels % p.deform_groups)
@@ -95,10 +101,11 @@ inline conv_geometry conv_shape(const feature_map_shape& in, const deformable_co
   const std::int64_t span_w = checked_product({p.dilation_w, p.kernel_w - 1}, fn, "kernel") + 1;
   const std::int64_t reach_h = in.height + 2 * p.pad_h - span_h, reach_w = in.width + 2 * p.pad_w - span_w;
   if (reach_h < 0 || reach_w < 0)
-    throw std::invalid_argument(std::string(fn) + ": the kernel does not fit the padded " +
-                                std::to_string(in.height) + " x " + std::to_string(in.width) + " input");
+    throw std::invalid_argument(std::string(fn) + ": the kernel does not fit the padded " + std::to_string(in.height) +
+                                " x " + std::to_string(in.width) + " input");
   const std::int64_t taps = checked_product({p.kernel_h, p.kernel_w}, fn, "kernel");
-  return {reach_h / p.stride_h + 1, reach_w / p.stride_w + 1, taps, checked_product({taps, in.channels}, fn, "columns")};
+  return {reach_h / p.stride_h + 1, reach_w / p.stride_w + 1, taps,
+          checked_product({taps, in.channels}, fn, "columns")};
 }
 
 }  // namespace detail
@@ -122,9 +129,8 @@ std::int64_t deformable_conv_workspace_size(const feature_map_shape& input, cons
                                             std::size_t threads) {
   constexpr const char* fn = "deformable_conv_workspace_size";
   const auto g = detail::conv_shape(input, params, fn);
-  const std::int64_t per_thread =
-      detail::checked_product({deformable_conv_block, g.columns}, fn, "workspace") +
-      detail::gemm_scratch_size<T>(deformable_conv_block);
+  const std::int64_t per_thread = detail::checked_product({deformable_conv_block, g.columns}, fn, "workspace") +
+                                  detail::gemm_scratch_size<T>(deformable_conv_block);
   const std::int64_t columns = detail::checked_product(
       {static_cast<std::int64_t>(std::max<std::size_t>(threads, 1)), per_thread}, fn, "workspace");
   std::int64_t total = 0;
@@ -161,9 +167,8 @@ void weights_oihw_to_ohwi(std::span<const T> oihw, std::int64_t out_channels, st
 // then untouched.
 template <std::floating_point T>
 void deformable_conv2d(std::span<const T> input, const feature_map_shape& in, std::span<const T> offset,
-                       std::span<const T> mask, std::span<const T> weight, std::span<const T> bias,
-                       std::span<T> output, const deformable_conv_params& p, std::span<T> workspace,
-                       thread_pool& pool = default_pool()) {
+                       std::span<const T> mask, std::span<const T> weight, std::span<const T> bias, std::span<T> output,
+                       const deformable_conv_params& p, std::span<T> workspace, thread_pool& pool = default_pool()) {
   constexpr const char* fn = "deformable_conv2d";
   const auto g = detail::conv_shape(in, p, fn);
   const std::int64_t pixels = detail::checked_product({in.batch, g.out_h, g.out_w}, fn, "output");
@@ -185,13 +190,17 @@ void deformable_conv2d(std::span<const T> input, const feature_map_shape& in, st
   const std::int64_t depth = K * Cg, per_group = detail::packed_size<T>(Cog, depth);
   const std::int64_t panels = per_group / (detail::panel_width<T> * depth);
   T* packed = workspace.data();
-  detail::for_each_unit(pool, p.groups * panels, [](std::int64_t) { return 0; }, [&](int, std::int64_t u) {
-    const std::int64_t grp = u / panels, panel = u % panels;
-    detail::pack_panels(weight.data() + grp * Cog * depth, depth, Cog, depth, panel, panel + 1,
-                        packed + grp * per_group);
-  });
-  const std::int64_t per_image = g.out_h * g.out_w, blocks = (pixels + deformable_conv_block - 1) / deformable_conv_block;
-  const std::int64_t lane_size = deformable_conv_block * g.columns + detail::gemm_scratch_size<T>(deformable_conv_block);
+  detail::for_each_unit(
+      pool, p.groups * panels, [](std::int64_t) { return 0; },
+      [&](int, std::int64_t u) {
+        const std::int64_t grp = u / panels, panel = u % panels;
+        detail::pack_panels(weight.data() + grp * Cog * depth, depth, Cog, depth, panel, panel + 1,
+                            packed + grp * per_group);
+      });
+  const std::int64_t per_image = g.out_h * g.out_w,
+                     blocks = (pixels + deformable_conv_block - 1) / deformable_conv_block;
+  const std::int64_t lane_size =
+      deformable_conv_block * g.columns + detail::gemm_scratch_size<T>(deformable_conv_block);
   const auto lane_columns = [&](std::int64_t lane) { return packed + p.groups * per_group + lane * lane_size; };
   detail::for_each_unit(pool, blocks, lane_columns, [&](T* columns, std::int64_t b) {
     const std::int64_t p0 = b * deformable_conv_block, rows = std::min(deformable_conv_block, pixels - p0);
@@ -214,8 +223,8 @@ void deformable_conv2d(std::span<const T> input, const feature_map_shape& in, st
             const std::int64_t group = c / Cg, end = std::min((d + 1) * Cd, (group + 1) * Cg);
             const T* rows4[4] = {image + taps.offset[0] + c, image + taps.offset[1] + c, image + taps.offset[2] + c,
                                  image + taps.offset[3] + c};
-            detail::blend_taps(col + (group * K + k) * Cg + (c - group * Cg), rows4, taps.weight, taps.valid,
-                               end - c, msk[d * K + k]);
+            detail::blend_taps(col + (group * K + k) * Cg + (c - group * Cg), rows4, taps.weight, taps.valid, end - c,
+                               msk[d * K + k]);
             c = end;
           }
         }

@@ -74,36 +74,36 @@ void grid_sample_channels_first(const T* input, const feature_map_shape& s, cons
     alignas(64) Offset offset[4][grid_block];  // −1: the tap reads nothing
     alignas(64) T weight[4][grid_block];
   };
-  for_each_unit(pool, s.batch * blocks_per_map, [](std::int64_t) { return scratch{}; }, [&](scratch& w, std::int64_t b) {
-    auto& offset = w.offset;
-    auto& weight = w.weight;
-    const std::int64_t n = b / blocks_per_map, p0 = (b % blocks_per_map) * grid_block;
-    const std::int64_t m = std::min(grid_block, points - p0);
-    const T* g = grid + (n * points + p0) * 2;
-    for (std::int64_t j = 0; j < m; ++j) {
-      const T x = ax.pixel(g[2 * j]), y = ay.pixel(g[2 * j + 1]);
-      if (nearest) {
-        const auto tap = nearest_corner<RX, RY>(x, y, s.width, s.height, 1, s.width, o.align_corners);
-        offset[0][j] = tap.valid ? static_cast<Offset>(tap.offset) : Offset(-1);
-      } else {
-        const auto taps = bilinear_corners<RX, RY>(x, y, s.width, s.height, 1, s.width, o.align_corners);
-        for (int t = 0; t < 4; ++t) {
-          offset[t][j] = taps.valid[t] ? static_cast<Offset>(taps.offset[t]) : Offset(-1);
-          weight[t][j] = taps.weight[t];
+  for_each_unit(
+      pool, s.batch * blocks_per_map, [](std::int64_t) { return scratch{}; },
+      [&](scratch& w, std::int64_t b) {
+        auto& offset = w.offset;
+        auto& weight = w.weight;
+        const std::int64_t n = b / blocks_per_map, p0 = (b % blocks_per_map) * grid_block;
+        const std::int64_t m = std::min(grid_block, points - p0);
+        const T* g = grid + (n * points + p0) * 2;
+        for (std::int64_t j = 0; j < m; ++j) {
+          const T x = ax.pixel(g[2 * j]), y = ay.pixel(g[2 * j + 1]);
+          if (nearest) {
+            const auto tap = nearest_corner<RX, RY>(x, y, s.width, s.height, 1, s.width, o.align_corners);
+            offset[0][j] = tap.valid ? static_cast<Offset>(tap.offset) : Offset(-1);
+          } else {
+            const auto taps = bilinear_corners<RX, RY>(x, y, s.width, s.height, 1, s.width, o.align_corners);
+            for (int t = 0; t < 4; ++t) {
+              offset[t][j] = taps.valid[t] ? static_cast<Offset>(taps.offset[t]) : Offset(-1);
+              weight[t][j] = taps.weight[t];
+            }
+          }
         }
-      }
-    }
-    const Offset* const offsets[4] = {offset[0], offset[1], offset[2], offset[3]};
-    const T* const weights[4] = {weight[0], weight[1], weight[2], weight[3]};
-    for (std::int64_t c = 0; c < s.channels; ++c) {
-      const T* in = input + (n * s.channels + c) * plane;
-      T* out = output + (n * s.channels + c) * points + p0;
-      if (nearest)
-        gather_nearest(out, in, offsets[0], m);
-      else
-        gather_bilinear(out, in, offsets, weights, m);
-    }
-  });
+        const Offset* const offsets[4] = {offset[0], offset[1], offset[2], offset[3]};
+        const T* const weights[4] = {weight[0], weight[1], weight[2], weight[3]};
+        for (std::int64_t c = 0; c < s.channels; ++c) {
+          const T* in = input + (n * s.channels + c) * plane;
+          T* out = output + (n * s.channels + c) * points + p0;
+          if (nearest) gather_nearest(out, in, offsets[0], m);
+          else gather_bilinear(out, in, offsets, weights, m);
+        }
+      });
 }
 
 // Points per unit of work of the channels-last kernel.
@@ -115,24 +115,24 @@ void grid_sample_channels_last(const T* input, const feature_map_shape& s, const
   const grid_axis<T> ax(s.width, o.align_corners), ay(s.height, o.align_corners);
   const std::int64_t C = s.channels, map = s.height * s.width * C, total = s.batch * points;
   const bool nearest = o.mode == interpolation::nearest;
-  for_each_unit(pool, (total + grid_task - 1) / grid_task, [](std::int64_t) { return 0; }, [&](int, std::int64_t u) {
-    for (std::int64_t q = u * grid_task; q < std::min(total, (u + 1) * grid_task); ++q) {
-      const T* in = input + (q / points) * map;
-      const T x = ax.pixel(grid[2 * q]), y = ay.pixel(grid[2 * q + 1]);
-      T* out = output + q * C;
-      if (nearest) {
-        const auto tap = nearest_corner<RX, RY>(x, y, s.width, s.height, C, s.width * C, o.align_corners);
-        if (tap.valid)
-          std::copy_n(in + tap.offset, C, out);
-        else
-          std::fill_n(out, C, T(0));
-        continue;
-      }
-      const auto taps = bilinear_corners<RX, RY>(x, y, s.width, s.height, C, s.width * C, o.align_corners);
-      const T* rows[4] = {in + taps.offset[0], in + taps.offset[1], in + taps.offset[2], in + taps.offset[3]};
-      blend_taps(out, rows, taps.weight, taps.valid, C, T(1));
-    }
-  });
+  for_each_unit(
+      pool, (total + grid_task - 1) / grid_task, [](std::int64_t) { return 0; },
+      [&](int, std::int64_t u) {
+        for (std::int64_t q = u * grid_task; q < std::min(total, (u + 1) * grid_task); ++q) {
+          const T* in = input + (q / points) * map;
+          const T x = ax.pixel(grid[2 * q]), y = ay.pixel(grid[2 * q + 1]);
+          T* out = output + q * C;
+          if (nearest) {
+            const auto tap = nearest_corner<RX, RY>(x, y, s.width, s.height, C, s.width * C, o.align_corners);
+            if (tap.valid) std::copy_n(in + tap.offset, C, out);
+            else std::fill_n(out, C, T(0));
+            continue;
+          }
+          const auto taps = bilinear_corners<RX, RY>(x, y, s.width, s.height, C, s.width * C, o.align_corners);
+          const T* rows[4] = {in + taps.offset[0], in + taps.offset[1], in + taps.offset[2], in + taps.offset[3]};
+          blend_taps(out, rows, taps.weight, taps.valid, C, T(1));
+        }
+      });
 }
 
 }  // namespace detail
@@ -175,8 +175,7 @@ void grid_sample(std::span<const T> input, const feature_map_shape& shape, std::
         detail::grid_sample_channels_first<RX, RY, std::int64_t>(input.data(), shape, grid.data(), points,
                                                                  output.data(), options, pool);
     } else
-      detail::grid_sample_channels_last<RX, RY>(input.data(), shape, grid.data(), points, output.data(), options,
-                                                pool);
+      detail::grid_sample_channels_last<RX, RY>(input.data(), shape, grid.data(), points, output.data(), options, pool);
   });
 }
 

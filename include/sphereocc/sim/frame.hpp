@@ -30,20 +30,20 @@
 #include <cstdint>
 #include <filesystem>
 #include <optional>
-#include <stdexcept>
 #include <span>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
-#include "sphereocc/detail/json.hpp"
 #include "sphereocc/core/thread_pool.hpp"
+#include "sphereocc/detail/json.hpp"
 #include "sphereocc/geometry/erp.hpp"
 #include "sphereocc/geometry/fov.hpp"
 #include "sphereocc/grid/sparse.hpp"
 #include "sphereocc/grid/voxel_grid.hpp"
 #include "sphereocc/grid/voxelize.hpp"
-#include "sphereocc/io/file.hpp"
 #include "sphereocc/io/error.hpp"
+#include "sphereocc/io/file.hpp"
 #include "sphereocc/io/image.hpp"
 #include "sphereocc/io/npy.hpp"
 #include "sphereocc/io/png.hpp"
@@ -77,11 +77,11 @@ struct frame {
   synthetic_scene scene;
   rendering view;
   lidar_sweep sweep;
-  voxelization ground_truth;          // dense [x][y][z] labels and the point counts
-  std::vector<std::int64_t> gt_rows;  // SurroundOcc sparse rows [i, j, k, label], 4 per voxel
-  std::vector<std::uint8_t> complete;             // dense [x][y][z] labels of the scene's geometry
-  std::vector<std::int64_t> complete_rows;        // the same as sparse rows
-  std::vector<std::uint8_t> camera_mask;          // dense [x][y][z], 1 = seen by the camera
+  voxelization ground_truth;                // dense [x][y][z] labels and the point counts
+  std::vector<std::int64_t> gt_rows;        // SurroundOcc sparse rows [i, j, k, label], 4 per voxel
+  std::vector<std::uint8_t> complete;       // dense [x][y][z] labels of the scene's geometry
+  std::vector<std::int64_t> complete_rows;  // the same as sparse rows
+  std::vector<std::uint8_t> camera_mask;    // dense [x][y][z], 1 = seen by the camera
 };
 
 // Returns: an estimate of the bytes simulate_frame(options) holds at its
@@ -104,7 +104,8 @@ inline frame simulate_frame(const frame_options& options, thread_pool& pool = de
   const double need = estimated_frame_bytes(options);
   if (!(need <= static_cast<double>(options.max_bytes)))
     throw std::length_error("simulate_frame: the frame needs about " + std::to_string(need / double(1 << 30)) +
-                            " GiB, more than the limit of " + std::to_string(double(options.max_bytes) / double(1 << 30)) +
+                            " GiB, more than the limit of " +
+                            std::to_string(double(options.max_bytes) / double(1 << 30)) +
                             " GiB (frame_options::max_bytes)");
   frame f;
   f.scene = generate_scene(options.seed, options.kind, options.scene);
@@ -112,8 +113,8 @@ inline frame simulate_frame(const frame_options& options, thread_pool& pool = de
   f.view = render_erp(rc, options.camera, options.render, pool);
   f.sweep = simulate_lidar(rc, options.lidar, pool);
   const occupancy_grid grid;
-  f.ground_truth = voxelize(grid, std::span<const float>(f.sweep.points), 4, std::span<const std::uint8_t>(f.sweep.labels),
-                            {}, pool);
+  f.ground_truth = voxelize(grid, std::span<const float>(f.sweep.points), 4,
+                            std::span<const std::uint8_t>(f.sweep.labels), {}, pool);
   f.gt_rows = dense_to_sparse(grid, f.ground_truth.labels);
   f.complete = voxelize_scene(f.scene, grid, options.complete, pool);
   f.complete_rows = dense_to_sparse(grid, f.complete);
@@ -148,8 +149,7 @@ inline sphereocc::detail::json_value frame_json(const frame& f, const frame_opti
   if (o.render.fov)
     camera.emplace_back("fov", json_object{{"horizontal_deg", o.render.fov->horizontal_deg},
                                            {"vertical_deg", o.render.fov->vertical_deg}});
-  else
-    camera.emplace_back("fov", json_value());
+  else camera.emplace_back("fov", json_value());
   const auto& p = o.lidar.pattern;
   json_object lidar{{"scene_from_sensor", json_pose(o.lidar.scene_from_sensor)},
                     {"beams", p.beams},
@@ -210,8 +210,7 @@ inline void write_frame(const std::filesystem::path& dir, const frame& f, const 
   if (ec || !std::filesystem::is_directory(dir))
     throw io::io_error(dir.string(), "cannot create the output directory" + (ec ? ": " + ec.message() : std::string()));
   io::write_png(dir / "image.png", f.view.image);
-  io::write_png(dir / "classes.png",
-                io::image{f.view.image.width, f.view.image.height, 1, f.view.classes});
+  io::write_png(dir / "classes.png", io::image{f.view.image.width, f.view.image.height, 1, f.view.classes});
   io::write_point_cloud_bin(dir / "points.bin", io::point_cloud{f.sweep.points, io::kitti_floats_per_point});
   io::write_point_labels(dir / "points.label", f.sweep.labels);
   const std::array<std::int64_t, 2> shape{static_cast<std::int64_t>(f.gt_rows.size() / 4), 4};

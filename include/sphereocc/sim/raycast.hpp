@@ -38,9 +38,9 @@ namespace sphereocc::sim {
 
 struct ray_hit {
   double distance = std::numeric_limits<double>::infinity();  // metres along d̂; +Inf on a miss
-  xyz<double> normal{0, 0, 0};                                 // unit, n · d̂ ≤ 0; zero on a miss
-  std::uint8_t label = 0;                                      // unified class 1..9; 0 on a miss
-  std::int32_t primitive = -1;                                 // index in scene::primitives; -1 ground or miss
+  xyz<double> normal{0, 0, 0};                                // unit, n · d̂ ≤ 0; zero on a miss
+  std::uint8_t label = 0;                                     // unified class 1..9; 0 on a miss
+  std::int32_t primitive = -1;                                // index in scene::primitives; -1 ground or miss
 
   bool hit() const { return label != 0; }
 };
@@ -155,7 +155,8 @@ class raycaster {
   // cell_size: the side of the binning grid's cells, metres.
   // Throws std::invalid_argument as synthetic_scene::validate, or when cell_size is not
   // finite and positive.
-  explicit raycaster(const synthetic_scene& s, double cell_size = 2.0) : ground_z_(s.ground_z), ground_label_(s.ground_label) {
+  explicit raycaster(const synthetic_scene& s, double cell_size = 2.0)
+      : ground_z_(s.ground_z), ground_label_(s.ground_label) {
     s.validate();
     if (!(std::isfinite(cell_size) && cell_size > 0))
       throw std::invalid_argument("raycaster: cell size " + std::to_string(cell_size) + " is not positive");
@@ -164,14 +165,14 @@ class raycaster {
     std::vector<std::array<double, 4>> footprints;  // x0, y0, x1, y1
     for (const auto& p : s.primitives) {
       const double c = std::cos(p.yaw), sn = std::sin(p.yaw);
-      prims_.push_back({p.centre.x, p.centre.y, p.centre.z, c, sn, 1 / p.half.x, 1 / p.half.y, 1 / p.half.z, p.kind,
-                        p.label});
+      prims_.push_back(
+          {p.centre.x, p.centre.y, p.centre.z, c, sn, 1 / p.half.x, 1 / p.half.y, 1 / p.half.z, p.kind, p.label});
       // A little slack so rounding in the binning never loses a primitive.
       const double ex = std::abs(c) * p.half.x + std::abs(sn) * p.half.y,
                    ey = std::abs(sn) * p.half.x + std::abs(c) * p.half.y;
       const double slack = 1e-9 * (1 + std::max({std::abs(p.centre.x), std::abs(p.centre.y), ex, ey}));
-      footprints.push_back({p.centre.x - ex - slack, p.centre.y - ey - slack, p.centre.x + ex + slack,
-                            p.centre.y + ey + slack});
+      footprints.push_back(
+          {p.centre.x - ex - slack, p.centre.y - ey - slack, p.centre.x + ex + slack, p.centre.y + ey + slack});
       lo_[0] = std::min(lo_[0], footprints.back()[0]);
       lo_[1] = std::min(lo_[1], footprints.back()[1]);
       hi_[0] = std::max(hi_[0], footprints.back()[2]);

@@ -33,9 +33,9 @@
 namespace sphereocc::sim {
 
 struct render_options {
-  std::optional<reduced_fov> fov;     // none: the whole image
-  xyz<double> sun{-0.4, 0.3, 0.87};   // towards the sun; normalised before use; not zero
-  double ambient = 0.35;              // in [0, 1]
+  std::optional<reduced_fov> fov;                                 // none: the whole image
+  xyz<double> sun{-0.4, 0.3, 0.87};                               // towards the sun; normalised before use; not zero
+  double ambient = 0.35;                                          // in [0, 1]
   double max_distance = std::numeric_limits<double>::infinity();  // metres; farther surfaces are sky
   rgb8 sky_horizon{198, 216, 232};
   rgb8 sky_zenith{86, 140, 204};
@@ -48,9 +48,7 @@ struct rendering {
 };
 
 namespace detail {
-inline std::uint8_t to_byte(double v) {
-  return static_cast<std::uint8_t>(std::lround(std::clamp(v, 0.0, 255.0)));
-}
+inline std::uint8_t to_byte(double v) { return static_cast<std::uint8_t>(std::lround(std::clamp(v, 0.0, 255.0))); }
 }  // namespace detail
 
 // Returns: the colour and class images of the scene seen by `camera`.
@@ -60,8 +58,8 @@ inline std::uint8_t to_byte(double v) {
 inline rendering render_erp(const raycaster& rc, const erp_camera& camera, const render_options& options = {},
                             thread_pool& pool = default_pool()) {
   camera.validate();
-  const double sun_norm = std::sqrt(options.sun.x * options.sun.x + options.sun.y * options.sun.y +
-                                    options.sun.z * options.sun.z);
+  const double sun_norm =
+      std::sqrt(options.sun.x * options.sun.x + options.sun.y * options.sun.y + options.sun.z * options.sun.z);
   if (!(sun_norm > 0 && std::isfinite(sun_norm)))
     throw std::invalid_argument("render_erp: the sun direction is zero or not finite");
   if (!(options.ambient >= 0 && options.ambient <= 1))
@@ -107,7 +105,8 @@ inline rendering render_erp(const raycaster& rc, const erp_camera& camera, const
       const double lit = std::max(0.0, hit.normal.x * sun.x + hit.normal.y * sun.y + hit.normal.z * sun.z);
       const double k = options.ambient + (1 - options.ambient) * lit;
       const rgb8 albedo = unified_class_by_id(hit.label).colour;
-      rgb[0] = detail::to_byte(albedo.r * k), rgb[1] = detail::to_byte(albedo.g * k), rgb[2] = detail::to_byte(albedo.b * k);
+      rgb[0] = detail::to_byte(albedo.r * k), rgb[1] = detail::to_byte(albedo.g * k),
+      rgb[2] = detail::to_byte(albedo.b * k);
       out.classes[p] = hit.label;
     }
   });

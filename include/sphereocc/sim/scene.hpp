@@ -77,7 +77,8 @@ inline void build_urban(scene_builder& b) {
       const double w = r.uniform(8, 18), d = r.uniform(8, 16);
       const double cx = x + w / 2;
       if (off_cross(cx, w / 2 + 2))
-        b.building(cx, side * (12.5 + d / 2 + r.uniform(0, 2)), w / 2, d / 2, r.uniform(8, 28), 1, r.uniform(-0.04, 0.04));
+        b.building(cx, side * (12.5 + d / 2 + r.uniform(0, 2)), w / 2, d / 2, r.uniform(8, 28), 1,
+                   r.uniform(-0.04, 0.04));
       x += w + r.uniform(1, 5);
     }
     for (double x = -55 + r.uniform(0, 6); x < 55; x += r.uniform(8, 12))
@@ -94,13 +95,15 @@ inline void build_urban(scene_builder& b) {
       const double side = r.sign();
       return b.vehicle(cross + side * 3, either_side(r, 9, 50), 0, -side, scene_builder::vehicle_type::car);
     });
-  for (int n = r.between(6, 12), i = 0; i < n; ++i) b.attempt([&] { return b.pedestrian(r.uniform(-50, 50), either_side(r, 7.6, 11.5)); });
+  for (int n = r.between(6, 12), i = 0; i < n; ++i)
+    b.attempt([&] { return b.pedestrian(r.uniform(-50, 50), either_side(r, 7.6, 11.5)); });
   for (int n = r.between(2, 4), i = 0; i < n; ++i)
     b.attempt([&] {
       const double y = either_side(r, 6.0, 6.6);
       return b.cyclist(r.uniform(-45, 45), y, y > 0 ? 1.0 : -1.0, 0);
     });
-  for (int n = r.between(4, 8), i = 0; i < n; ++i) b.attempt([&] { return b.other(r.uniform(-50, 50), either_side(r, 8.0, 11.5)); });
+  for (int n = r.between(4, 8), i = 0; i < n; ++i)
+    b.attempt([&] { return b.other(r.uniform(-50, 50), either_side(r, 8.0, 11.5)); });
 }
 
 // An expressway corridor: four lanes each way split by a concrete median,
@@ -123,8 +126,10 @@ inline void build_expressway(scene_builder& b) {
   const double lanes[] = {3.75, 7.5, 0.0, -6.25, -9.75, -13.25};
   add_traffic(b, {lanes, 10, 18, 60, 0.25, -1, scene_builder::vehicle_type::truck, 0.3, 0.15});
   for (int n = r.between(2, 5), i = 0; i < n; ++i)
-    b.attempt([&] { return b.building(r.uniform(-45, 45), r.sign() * r.uniform(33, 46), r.uniform(4, 10), r.uniform(4, 8), r.uniform(6, 15), 1,
-               r.uniform(-0.3, 0.3)); });
+    b.attempt([&] {
+      return b.building(r.uniform(-45, 45), r.sign() * r.uniform(33, 46), r.uniform(4, 10), r.uniform(4, 8),
+                        r.uniform(6, 15), 1, r.uniform(-0.3, 0.3));
+    });
   const auto verge_y = [&] { return r.chance(0.5) ? r.uniform(13, 45) : -r.uniform(18.5, 45); };
   for (int n = r.between(20, 40), i = 0; i < n; ++i) b.attempt([&] { return b.tree(r.uniform(-50, 50), verge_y()); });
   for (int n = r.between(10, 20), i = 0; i < n; ++i) b.attempt([&] { return b.bush(r.uniform(-50, 50), verge_y()); });
@@ -133,8 +138,10 @@ inline void build_expressway(scene_builder& b) {
   b.cylinder(classes::pole_barrier, gantry, 11.2, 0, 7.2, 0.25);
   b.cylinder(classes::pole_barrier, gantry, -16.7, 0, 7.2, 0.25);
   b.box(classes::other, gantry, -2.75, 5.6, 7.2, 0.2, 6.0);
-  for (int n = r.between(0, 1), i = 0; i < n; ++i) b.attempt([&] { return b.pedestrian(r.uniform(-40, 40), r.uniform(11.2, 12.5)); });
-  for (int n = r.between(1, 3), i = 0; i < n; ++i) b.attempt([&] { return b.other(r.uniform(-50, 50), -r.uniform(17, 20)); });
+  for (int n = r.between(0, 1), i = 0; i < n; ++i)
+    b.attempt([&] { return b.pedestrian(r.uniform(-40, 40), r.uniform(11.2, 12.5)); });
+  for (int n = r.between(1, 3), i = 0; i < n; ++i)
+    b.attempt([&] { return b.other(r.uniform(-50, 50), -r.uniform(17, 20)); });
 }
 
 // A functional area: a construction zone on one side of a 12 m road (site
@@ -150,17 +157,19 @@ inline void build_functional(scene_builder& b) {
   const double gate = r.uniform(-20, 20);
   b.barrier(classes::pole_barrier, -40, site * 8.5, gate - 4, site * 8.5, 0.06, 0, 2.0);
   b.barrier(classes::pole_barrier, gate + 4, site * 8.5, 40, site * 8.5, 0.06, 0, 2.0);
-  for (double x = r.uniform(-40, -10), end = x + r.uniform(25, 45); x < end; x += 3)
-    b.post(x, site * 5.4, 0.18, 0.75);
+  for (double x = r.uniform(-40, -10), end = x + r.uniform(25, 45); x < end; x += 3) b.post(x, site * 5.4, 0.18, 0.75);
   for (int n = r.between(2, 4), i = 0; i < n; ++i)
-    b.attempt([&] { return b.building(r.uniform(-35, 35), site * r.uniform(12, 35), 3.0, 1.25, 2.6, 1, r.uniform(-0.2, 0.2)); });
+    b.attempt([&] {
+      return b.building(r.uniform(-35, 35), site * r.uniform(12, 35), 3.0, 1.25, 2.6, 1, r.uniform(-0.2, 0.2));
+    });
   for (int n = r.between(1, 3), i = 0; i < n; ++i)
     b.attempt([&] {
       const double c = r.sign();
       return b.vehicle(r.uniform(-30, 30), site * r.uniform(12, 30), c, 0,
                        r.chance(0.6) ? scene_builder::vehicle_type::excavator : scene_builder::vehicle_type::truck);
     });
-  for (int n = r.between(4, 8), i = 0; i < n; ++i) b.attempt([&] { return b.pedestrian(r.uniform(-35, 35), site * r.uniform(9.5, 30)); });
+  for (int n = r.between(4, 8), i = 0; i < n; ++i)
+    b.attempt([&] { return b.pedestrian(r.uniform(-35, 35), site * r.uniform(9.5, 30)); });
   for (int n = r.between(3, 6), i = 0; i < n; ++i)
     b.attempt([&] {
       const double x = r.uniform(-35, 35), y = site * r.uniform(12, 35), rx = r.uniform(2, 4);
@@ -168,18 +177,24 @@ inline void build_functional(scene_builder& b) {
       b.ellipsoid(classes::other, x, y, -0.3, rx, rx * r.uniform(0.7, 1.0), r.uniform(1, 2.5));
       return true;
     });
-  for (int n = r.between(2, 4), i = 0; i < n; ++i) b.attempt([&] { return b.other(r.uniform(-35, 35), site * r.uniform(10, 30)); });
+  for (int n = r.between(2, 4), i = 0; i < n; ++i)
+    b.attempt([&] { return b.other(r.uniform(-35, 35), site * r.uniform(10, 30)); });
   for (int n = r.between(3, 6), i = 0; i < n; ++i)
     b.attempt([&] {
       const double y = -site * 2.8 + r.uniform(-0.3, 0.3);
       return b.vehicle(r.uniform(-55, 55), y, site > 0 ? 1.0 : -1.0, 0, scene_builder::vehicle_type::car);
     });
-  for (int n = r.between(0, 2), i = 0; i < n; ++i) b.attempt([&] { return b.cyclist(r.uniform(-40, 40), site * 4.6, -site, 0); });
+  for (int n = r.between(0, 2), i = 0; i < n; ++i)
+    b.attempt([&] { return b.cyclist(r.uniform(-40, 40), site * 4.6, -site, 0); });
   for (double x = -50 + r.uniform(0, 10); x < 50; x += r.uniform(9, 14)) b.tree(x, -site * 8.0, 0.9);
   for (double x = -45 + r.uniform(0, 10); x < 45; x += 30) b.street_light(x, -site * 6.6, 0, site, 7);
-  for (int n = r.between(2, 4), i = 0; i < n; ++i) b.attempt([&] { return b.pedestrian(r.uniform(-40, 40), -site * r.uniform(6.6, 9.2)); });
+  for (int n = r.between(2, 4), i = 0; i < n; ++i)
+    b.attempt([&] { return b.pedestrian(r.uniform(-40, 40), -site * r.uniform(6.6, 9.2)); });
   for (int n = r.between(1, 3), i = 0; i < n; ++i)
-    b.attempt([&] { return b.building(r.uniform(-45, 45), site * r.uniform(40, 48), r.uniform(5, 10), r.uniform(3, 6), r.uniform(8, 20), 1, 0); });
+    b.attempt([&] {
+      return b.building(r.uniform(-45, 45), site * r.uniform(40, 48), r.uniform(5, 10), r.uniform(3, 6),
+                        r.uniform(8, 20), 1, 0);
+    });
 }
 
 // A structurally constrained area: an overpass deck crossing above the road
@@ -213,7 +228,8 @@ inline void build_structural(scene_builder& b) {
   for (const double y : {-8.3, 8.3}) b.barrier(classes::pole_barrier, -65, y, 65, y, 0.25, 0, 0.8);
   const double lanes[] = {-5.25, -1.75, 1.75, 5.25};
   add_traffic(b, {lanes, 8, 12, 55, 0.2, 0, scene_builder::vehicle_type::truck, 0.15, 0});
-  for (int n = r.between(1, 3), i = 0; i < n; ++i) b.attempt([&] { return b.pedestrian(r.uniform(-45, 45), either_side(r, 8.9, 10.8)); });
+  for (int n = r.between(1, 3), i = 0; i < n; ++i)
+    b.attempt([&] { return b.pedestrian(r.uniform(-45, 45), either_side(r, 8.9, 10.8)); });
   for (int n = r.between(0, 1), i = 0; i < n; ++i) b.attempt([&] { return b.cyclist(r.uniform(-40, 40), 7.2, 1, 0); });
   for (double x = -50 + r.uniform(0, 10); x < 50; x += 25) b.street_light(x, -side * 9.2, 0, side, 7);
   for (int n = r.between(3, 8), i = 0; i < n; ++i)
@@ -221,9 +237,13 @@ inline void build_structural(scene_builder& b) {
       return r.chance(0.5) ? b.tree(r.uniform(-50, 50), -side * r.uniform(14, 40))
                            : b.bush(r.uniform(-50, 50), -side * r.uniform(13, 40));
     });
-  for (int n = r.between(1, 3), i = 0; i < n; ++i) b.attempt([&] { return b.other(r.uniform(-45, 45), either_side(r, 9.0, 10.8)); });
   for (int n = r.between(1, 3), i = 0; i < n; ++i)
-    b.attempt([&] { return b.building(r.uniform(-45, 45), -side * r.uniform(25, 45), r.uniform(5, 12), r.uniform(5, 9), r.uniform(10, 30), 1, 0); });
+    b.attempt([&] { return b.other(r.uniform(-45, 45), either_side(r, 9.0, 10.8)); });
+  for (int n = r.between(1, 3), i = 0; i < n; ++i)
+    b.attempt([&] {
+      return b.building(r.uniform(-45, 45), -side * r.uniform(25, 45), r.uniform(5, 12), r.uniform(5, 9),
+                        r.uniform(10, 30), 1, 0);
+    });
 }
 
 // A rural passage: a narrow road at a small angle, fields with terraces,
@@ -302,10 +322,12 @@ inline void build_rural(scene_builder& b) {
     const auto centre = at(r.uniform(-40, 40), r.sign() * r.uniform(14, 35));
     const double spread = r.uniform(8, 12);
     for (int m = r.between(8, 15), i = 0; i < m; ++i)
-      b.attempt([&] {
-        return b.tree(centre[0] + r.uniform(-spread, spread), centre[1] + r.uniform(-spread, spread),
-                      r.uniform(0.9, 1.4));
-      }, 3);
+      b.attempt(
+          [&] {
+            return b.tree(centre[0] + r.uniform(-spread, spread), centre[1] + r.uniform(-spread, spread),
+                          r.uniform(0.9, 1.4));
+          },
+          3);
   }
   for (const double side : {-1.0, 1.0})
     if (r.chance(0.5))

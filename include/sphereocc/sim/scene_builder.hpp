@@ -33,8 +33,10 @@ constexpr bool overlap(const footprint& a, const footprint& b, double gap) {
   const double axes[4][2] = {{a.c, a.s}, {-a.s, a.c}, {b.c, b.s}, {-b.s, b.c}};
   const auto abs = [](double v) { return v < 0 ? -v : v; };
   for (const auto& u : axes) {
-    const double ra = (a.hx + gap / 2) * abs(a.c * u[0] + a.s * u[1]) + (a.hy + gap / 2) * abs(-a.s * u[0] + a.c * u[1]);
-    const double rb = (b.hx + gap / 2) * abs(b.c * u[0] + b.s * u[1]) + (b.hy + gap / 2) * abs(-b.s * u[0] + b.c * u[1]);
+    const double ra =
+        (a.hx + gap / 2) * abs(a.c * u[0] + a.s * u[1]) + (a.hy + gap / 2) * abs(-a.s * u[0] + a.c * u[1]);
+    const double rb =
+        (b.hx + gap / 2) * abs(b.c * u[0] + b.s * u[1]) + (b.hy + gap / 2) * abs(-b.s * u[0] + b.c * u[1]);
     if (abs(dx * u[0] + dy * u[1]) > ra + rb) return false;
   }
   return true;
@@ -105,12 +107,13 @@ class scene_builder {
     struct dims {
       double half_length, half_width, body_bottom, body_top, cabin_half_length, cabin_top;
     };
-    const dims d = type == vehicle_type::car     ? dims{rng_.uniform(2.1, 2.45), rng_.uniform(0.85, 0.95), 0.25, 0.95,
-                                                        rng_.uniform(1.0, 1.3), rng_.uniform(1.4, 1.55)}
-                   : type == vehicle_type::van   ? dims{2.6, 1.0, 0.3, 1.9, 2.3, 2.2}
-                   : type == vehicle_type::truck ? dims{rng_.uniform(4.5, 6.5), 1.25, 0.6, rng_.uniform(3.2, 3.8), 1.1, 2.9}
-                   : type == vehicle_type::bus   ? dims{rng_.uniform(5.5, 6.0), 1.25, 0.35, 3.1, 5.3, 3.2}
-                                                 : dims{2.0, 1.3, 0.5, 1.6, 0.9, 3.0};
+    const dims d = type == vehicle_type::car   ? dims{rng_.uniform(2.1, 2.45), rng_.uniform(0.85, 0.95), 0.25, 0.95,
+                                                    rng_.uniform(1.0, 1.3),  rng_.uniform(1.4, 1.55)}
+                   : type == vehicle_type::van ? dims{2.6, 1.0, 0.3, 1.9, 2.3, 2.2}
+                   : type == vehicle_type::truck
+                       ? dims{rng_.uniform(4.5, 6.5), 1.25, 0.6, rng_.uniform(3.2, 3.8), 1.1, 2.9}
+                   : type == vehicle_type::bus ? dims{rng_.uniform(5.5, 6.0), 1.25, 0.35, 3.1, 5.3, 3.2}
+                                               : dims{2.0, 1.3, 0.5, 1.6, 0.9, 3.0};
     // The whole vehicle: a truck's cab is ahead of its box, an excavator's
     // boom reaches forward.
     const double ahead = type == vehicle_type::truck ? d.cabin_half_length : type == vehicle_type::excavator ? 1.0 : 0;
@@ -169,7 +172,8 @@ class scene_builder {
     const double r = rng_.uniform(0.6, 1.6);
     if (!take(x, y, r, 0.2)) return false;
     const double rz = rng_.uniform(0.5, 1.0);
-    ellipsoid(classes::vegetation, x, y, rz * 0.6, r, r * rng_.uniform(0.7, 1.0), rz, rng_.uniform(0, std::numbers::pi));
+    ellipsoid(classes::vegetation, x, y, rz * 0.6, r, r * rng_.uniform(0.7, 1.0), rz,
+              rng_.uniform(0, std::numbers::pi));
     return true;
   }
 

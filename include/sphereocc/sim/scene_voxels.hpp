@@ -69,7 +69,16 @@ inline solid solid_of(const primitive& p) {
   // conservatively, the ellipse's bounding rectangle for ellipsoids).
   const double ex = std::abs(c) * p.half.x + std::abs(s) * p.half.y;
   const double ey = std::abs(s) * p.half.x + std::abs(c) * p.half.y;
-  return {p.kind, p.label, p.centre.x, p.centre.y, p.centre.z, p.half.x, p.half.y, p.half.z, c, s,
+  return {p.kind,
+          p.label,
+          p.centre.x,
+          p.centre.y,
+          p.centre.z,
+          p.half.x,
+          p.half.y,
+          p.half.z,
+          c,
+          s,
           {p.centre.x - ex, p.centre.x + ex, p.centre.y - ey, p.centre.y + ey, p.centre.z - p.half.z,
            p.centre.z + p.half.z}};
 }
@@ -142,8 +151,7 @@ inline bool overlaps(const solid& p, const std::array<double, 3>& lo, const std:
 // or samples_per_axis outside [1, 16].
 template <std::int64_t X, std::int64_t Y, std::int64_t Z>
 std::vector<std::uint8_t> voxelize_scene(const synthetic_scene& scene, const voxel_grid<X, Y, Z>& grid,
-                                         const scene_voxel_options& options = {},
-                                         thread_pool& pool = default_pool()) {
+                                         const scene_voxel_options& options = {}, thread_pool& pool = default_pool()) {
   scene.validate();
   const int s = options.samples_per_axis;
   if (s < 1 || s > 16)
@@ -160,8 +168,8 @@ std::vector<std::uint8_t> voxelize_scene(const synthetic_scene& scene, const vox
   };
   for (std::size_t p = 0; p < solids.size(); ++p) {
     const auto& b = solids[p].bounds;
-    if (b[1] <= lo[0] || b[0] >= grid.range().max[0] || b[3] <= lo[1] || b[2] >= grid.range().max[1] ||
-        b[5] <= lo[2] || b[4] >= grid.range().max[2])
+    if (b[1] <= lo[0] || b[0] >= grid.range().max[0] || b[3] <= lo[1] || b[2] >= grid.range().max[1] || b[5] <= lo[2] ||
+        b[4] >= grid.range().max[2])
       continue;
     for (std::int64_t i = cell(b[0], lo[0], size[0], nx); i <= cell(b[1], lo[0], size[0], nx); ++i)
       for (std::int64_t j = cell(b[2], lo[1], size[1], ny); j <= cell(b[3], lo[1], size[1], ny); ++j)

@@ -18,8 +18,8 @@
 #include <string>
 #include <vector>
 
-#include "sphereocc/geometry/point_set.hpp"
 #include "sphereocc/core/thread_pool.hpp"
+#include "sphereocc/geometry/point_set.hpp"
 #include "sphereocc/sim/lidar.hpp"
 #include "sphereocc/sim/raycast.hpp"
 #include "sphereocc/taxonomy/semantic_hierarchy.hpp"
@@ -28,17 +28,17 @@ namespace sphereocc::sim {
 
 struct lidar_options {
   lidar_pattern pattern{};
-  double min_range = 0.0;    // metres, ≥ 0
-  double max_range = 120.0;  // metres, > min_range; +Inf allowed
+  double min_range = 0.0;                                       // metres, ≥ 0
+  double max_range = 120.0;                                     // metres, > min_range; +Inf allowed
   pose3<double> scene_from_sensor = pose3<double>::Identity();  // finite
 };
 
 struct lidar_sweep {
-  std::vector<float> points;          // 4 floats per point: x, y, z, intensity
-  std::vector<std::uint8_t> labels;   // unified class 1..9 per point
-  std::vector<std::uint32_t> rays;    // the ray index of each point
+  std::vector<float> points;         // 4 floats per point: x, y, z, intensity
+  std::vector<std::uint8_t> labels;  // unified class 1..9 per point
+  std::vector<std::uint32_t> rays;   // the ray index of each point
   std::size_t total_rays = 0;
-  std::size_t misses = 0;             // total_rays − points
+  std::size_t misses = 0;  // total_rays − points
 
   std::size_t size() const { return labels.size(); }
 };
@@ -97,7 +97,8 @@ inline lidar_sweep simulate_lidar(const raycaster& rc, const lidar_options& opti
   });
   lidar_sweep out;
   out.total_rays = n;
-  const auto hits = static_cast<std::size_t>(std::count_if(label.begin(), label.end(), [](std::uint8_t l) { return l != 0; }));
+  const auto hits =
+      static_cast<std::size_t>(std::count_if(label.begin(), label.end(), [](std::uint8_t l) { return l != 0; }));
   out.points.resize(4 * hits);
   out.labels.resize(hits);
   out.rays.resize(hits);

@@ -40,7 +40,9 @@ namespace sphereocc::sim {
 // The unified class ids (docs/spec.md §6), looked up by name in the taxonomy's table.
 namespace classes {
 namespace detail {
-constexpr std::uint8_t id(std::string_view name) { return static_cast<std::uint8_t>(unified_class_by_name(name).value()); }
+constexpr std::uint8_t id(std::string_view name) {
+  return static_cast<std::uint8_t>(unified_class_by_name(name).value());
+}
 }  // namespace detail
 inline constexpr std::uint8_t pedestrian = detail::id("Pedestrian");
 inline constexpr std::uint8_t vehicle = detail::id("Vehicle");
@@ -56,9 +58,8 @@ inline constexpr std::uint8_t other = detail::id("Other");
 // The five major categories; scene_kind_category gives the taxonomy's id.
 enum class scene_kind { urban, expressway, functional, structural, rural };
 
-inline constexpr std::array<scene_kind, 5> scene_kinds{scene_kind::urban, scene_kind::expressway,
-                                                       scene_kind::functional, scene_kind::structural,
-                                                       scene_kind::rural};
+inline constexpr std::array<scene_kind, 5> scene_kinds{
+    scene_kind::urban, scene_kind::expressway, scene_kind::functional, scene_kind::structural, scene_kind::rural};
 
 // Our names, lower case, the command line's spelling.
 constexpr auto enum_names(scene_kind) {

@@ -173,7 +173,9 @@ struct cube_source {
     const float a = (static_cast<float>(c) + 0.5f) * scale - 1, b = (static_cast<float>(r) + 0.5f) * scale - 1;
     const auto p = cube_lookup::at<float>(cube_lookup{static_cast<float>(n)})(
         to_world[static_cast<std::size_t>(face)](xyz<float>{1, a, -b}));
-    auto nearest = [&](float q) { return std::clamp<std::int64_t>(static_cast<std::int64_t>(std::floor(q + 0.5f)), 0, n - 1); };
+    auto nearest = [&](float q) {
+      return std::clamp<std::int64_t>(static_cast<std::int64_t>(std::floor(q + 0.5f)), 0, n - 1);
+    };
     return direct(static_cast<int>(p.face), nearest(p.y), nearest(p.x));
   }
 };

@@ -26,8 +26,9 @@ namespace sphereocc {
 
 // A sample type the 360° operations read and write.
 template <class T>
-concept pixel_sample = std::same_as<std::remove_const_t<T>, std::uint8_t> ||
-                       std::same_as<std::remove_const_t<T>, std::uint16_t> || std::floating_point<std::remove_const_t<T>>;
+concept pixel_sample =
+    std::same_as<std::remove_const_t<T>, std::uint8_t> || std::same_as<std::remove_const_t<T>, std::uint16_t> ||
+    std::floating_point<std::remove_const_t<T>>;
 
 // A non-owning view of width × height pixels of `channels` samples each.
 template <pixel_sample T>
@@ -95,8 +96,8 @@ void check_view(const image_view<T>& v, const char* what) {
 template <class A, class B>
 void check_channels(const image_view<A>& a, const image_view<B>& b, const char* what) {
   if (a.channels != b.channels)
-    throw std::invalid_argument(std::string(what) + ": input has " + std::to_string(a.channels) +
-                                " channels, output " + std::to_string(b.channels));
+    throw std::invalid_argument(std::string(what) + ": input has " + std::to_string(a.channels) + " channels, output " +
+                                std::to_string(b.channels));
 }
 }  // namespace detail
 

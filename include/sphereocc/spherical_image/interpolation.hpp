@@ -46,8 +46,7 @@ inline std::string to_string(image_interpolation i) {
 inline image_interpolation interpolation_from_string(std::string_view name) {
   for (auto i : {image_interpolation::nearest, image_interpolation::bilinear, image_interpolation::bicubic})
     if (name == to_string(i)) return i;
-  throw std::invalid_argument("interpolation: unknown name '" + std::string(name) +
-                              "' (nearest, bilinear or bicubic)");
+  throw std::invalid_argument("interpolation: unknown name '" + std::string(name) + "' (nearest, bilinear or bicubic)");
 }
 
 // Keys' cubic convolution parameter of the bicubic kernel.
@@ -57,7 +56,9 @@ namespace detail {
 
 // Taps per axis of an interpolation.
 template <image_interpolation I>
-inline constexpr int taps_per_axis = I == image_interpolation::nearest ? 1 : I == image_interpolation::bilinear ? 2 : 4;
+inline constexpr int taps_per_axis = I == image_interpolation::nearest    ? 1
+                                     : I == image_interpolation::bilinear ? 2
+                                                                          : 4;
 
 // Writes the weights of the taps of coordinate p on one axis into w.
 // Returns: the index of the first tap.

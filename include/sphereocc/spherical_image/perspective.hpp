@@ -43,8 +43,8 @@ struct perspective_camera {
   // Throws std::invalid_argument when the invariant does not hold.
   void validate() const {
     if (width == 0 || height == 0)
-      throw std::invalid_argument("perspective_camera: size " + std::to_string(width) + "x" +
-                                  std::to_string(height) + " is not positive");
+      throw std::invalid_argument("perspective_camera: size " + std::to_string(width) + "x" + std::to_string(height) +
+                                  " is not positive");
     for (double fov : {h_fov, v_fov})
       if (!(fov > 0 && fov < std::numbers::pi))
         throw std::invalid_argument("perspective_camera: field of view " + std::to_string(fov) +
@@ -119,16 +119,16 @@ struct perspective_lookup {
 // the view's size and out's differ, or the view or range is invalid.
 template <pixel_sample T>
 void erp_to_perspective(image_view<const T> in, image_view<T> out, const perspective_camera& view,
-                        image_interpolation mode = image_interpolation::bilinear, erp_range range = erp_range::full_sphere(),
-                        thread_pool& pool = default_pool()) {
+                        image_interpolation mode = image_interpolation::bilinear,
+                        erp_range range = erp_range::full_sphere(), thread_pool& pool = default_pool()) {
   detail::check_view(in, "erp_to_perspective");
   detail::check_view(out, "erp_to_perspective");
   detail::check_channels(in, out, "erp_to_perspective");
   view.validate();
   if (out.width != view.width || out.height != view.height)
     throw std::invalid_argument("erp_to_perspective: the view is " + std::to_string(view.width) + "x" +
-                                std::to_string(view.height) + ", the output image " + std::to_string(out.width) +
-                                "x" + std::to_string(out.height));
+                                std::to_string(view.height) + ", the output image " + std::to_string(out.width) + "x" +
+                                std::to_string(out.height));
   const auto camera = range.camera(in.width, in.height);
   camera.validate();
   detail::remap(detail::perspective_rays(view, view.rotation()), detail::erp_lookup{camera},
@@ -151,15 +151,15 @@ void perspective_to_erp(image_view<const T> in, const perspective_camera& view, 
   view.validate();
   if (in.width != view.width || in.height != view.height)
     throw std::invalid_argument("perspective_to_erp: the view is " + std::to_string(view.width) + "x" +
-                                std::to_string(view.height) + ", the input image " + std::to_string(in.width) +
-                                "x" + std::to_string(in.height));
+                                std::to_string(view.height) + ", the input image " + std::to_string(in.width) + "x" +
+                                std::to_string(in.height));
   if (!covered.empty() && covered.size() != out.width * out.height)
-    throw std::invalid_argument("perspective_to_erp: the mask has " + std::to_string(covered.size()) +
-                                " bytes for " + std::to_string(out.width * out.height) + " pixels");
+    throw std::invalid_argument("perspective_to_erp: the mask has " + std::to_string(covered.size()) + " bytes for " +
+                                std::to_string(out.width * out.height) + " pixels");
   const auto camera = range.camera(out.width, out.height);
   camera.validate();
-  detail::remap(detail::erp_rays{camera, {}}, detail::perspective_lookup(view), detail::planar_source<T>{in}, out,
-                mode, covered.empty() ? nullptr : covered.data(), pool);
+  detail::remap(detail::erp_rays{camera, {}}, detail::perspective_lookup(view), detail::planar_source<T>{in}, out, mode,
+                covered.empty() ? nullptr : covered.data(), pool);
 }
 
 }  // namespace sphereocc

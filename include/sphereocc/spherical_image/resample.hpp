@@ -55,8 +55,10 @@ inline axis_filter make_axis_filter(double centre0, double step, std::size_t n, 
   f.first.resize(n);
   f.count.resize(n);
   const bool area = step > 1 && mode != image_interpolation::nearest;
-  f.stride = area ? static_cast<int>(std::ceil(step)) + 1 : mode == image_interpolation::nearest ? 1
-                                                          : mode == image_interpolation::bilinear ? 2 : 4;
+  f.stride = area                                    ? static_cast<int>(std::ceil(step)) + 1
+             : mode == image_interpolation::nearest  ? 1
+             : mode == image_interpolation::bilinear ? 2
+                                                     : 4;
   f.weight.assign(n * static_cast<std::size_t>(f.stride), 0.0f);
   for (std::size_t o = 0; o < n; ++o) {
     const double centre = centre0 + static_cast<double>(o) * step;

@@ -33,8 +33,8 @@ namespace sphereocc {
 // Throws std::invalid_argument when an angle is NaN or ±Inf.
 inline Eigen::Matrix3d orientation(double yaw, double pitch, double roll) {
   if (!std::isfinite(yaw) || !std::isfinite(pitch) || !std::isfinite(roll))
-    throw std::invalid_argument("orientation: yaw, pitch and roll must be finite, got " + std::to_string(yaw) +
-                                ", " + std::to_string(pitch) + ", " + std::to_string(roll));
+    throw std::invalid_argument("orientation: yaw, pitch and roll must be finite, got " + std::to_string(yaw) + ", " +
+                                std::to_string(pitch) + ", " + std::to_string(roll));
   using Eigen::AngleAxisd;
   using Eigen::Vector3d;
   return (AngleAxisd(yaw, Vector3d::UnitZ()) * AngleAxisd(-pitch, Vector3d::UnitY()) *

@@ -33,7 +33,7 @@ struct scene_category {
 struct scene {
   int id;
   std::string_view name;
-  int category;                // id of its major category
+  int category;                  // id of its major category
   std::array<int, 3> sequences;  // per split: train, eval, test
 
   constexpr int sequences_in(split s) const { return sequences[static_cast<std::size_t>(s)]; }

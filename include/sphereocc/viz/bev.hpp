@@ -135,10 +135,10 @@ inline canvas bev(std::span<const std::uint8_t> labels, const voxel_grid<>& grid
 
 // The agreement of two top views, per column (GT first):
 namespace agreement_colours {
-inline constexpr rgb8 same{220, 220, 220};       // the same class on top
-inline constexpr rgb8 other{229, 57, 53};        // both occupied, different classes on top
-inline constexpr rgb8 missed{251, 192, 45};      // GT occupied, prediction empty
-inline constexpr rgb8 spurious{30, 136, 229};    // GT empty, prediction occupied
+inline constexpr rgb8 same{220, 220, 220};     // the same class on top
+inline constexpr rgb8 other{229, 57, 53};      // both occupied, different classes on top
+inline constexpr rgb8 missed{251, 192, 45};    // GT occupied, prediction empty
+inline constexpr rgb8 spurious{30, 136, 229};  // GT empty, prediction occupied
 // Both empty: colours::empty; GT ignore (not judged): colours::ignore.
 inline constexpr std::array<legend_entry, 4> legend_entries{
     {{same, "same class"}, {other, "other class"}, {missed, "missed"}, {spurious, "spurious"}}};
@@ -197,9 +197,10 @@ inline canvas bev_figure(std::span<const bev_panel> panels, const voxel_grid<>& 
   if (options.agreement) keys.push_back(legend(agreement_colours::legend_entries, ts));
   if (!keys.empty()) row.push_back(vstack(keys, 12 * ts, alignment::start));
   const auto& d = grid.voxel_size();
-  const std::string voxel = d[0] == d[1] ? format_value(d[0]) + " m" : format_value(d[0]) + " x " + format_value(d[1]) + " m";
-  const std::string caption = "up: +x (forward), left: +y; cross: ego; 1 voxel = " + voxel + " = " +
-                              std::to_string(options.view.scale) + " px";
+  const std::string voxel =
+      d[0] == d[1] ? format_value(d[0]) + " m" : format_value(d[0]) + " x " + format_value(d[1]) + " m";
+  const std::string caption =
+      "up: +x (forward), left: +y; cross: ego; 1 voxel = " + voxel + " = " + std::to_string(options.view.scale) + " px";
   const canvas parts[] = {hstack(row, 12, alignment::start), text_canvas(caption, colours::text, ts)};
   return pad(vstack(parts, 8, alignment::start), 8);
 }

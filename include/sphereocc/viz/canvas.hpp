@@ -116,7 +116,7 @@ class canvas {
     const std::int64_t x1 = std::min(x + std::max<std::int64_t>(w, 0), width());
     const std::int64_t y1 = std::min(y + std::max<std::int64_t>(h, 0), height());
     for (std::int64_t yy = y0; yy < y1; ++yy)
-      for (auto* p = &image_.pixels[offset(x0, yy)], *end = p + 3 * (x1 - x0); p != end; p += 3)
+      for (auto *p = &image_.pixels[offset(x0, yy)], *end = p + 3 * (x1 - x0); p != end; p += 3)
         p[0] = c.r, p[1] = c.g, p[2] = c.b;
   }
 

@@ -74,7 +74,8 @@ inline erp_overlay overlay_points(const canvas& erp, const erp_camera& camera, s
                                 std::to_string(camera.height) + " but the image " + std::to_string(erp.width()) +
                                 " x " + std::to_string(erp.height()));
   if (floats_per_point < 3)
-    throw std::invalid_argument(what + "floats_per_point " + std::to_string(floats_per_point) + " is below 3 (x, y, z)");
+    throw std::invalid_argument(what + "floats_per_point " + std::to_string(floats_per_point) +
+                                " is below 3 (x, y, z)");
   if (points.size() % floats_per_point != 0)
     throw std::invalid_argument(what + std::to_string(points.size()) + " floats are not records of " +
                                 std::to_string(floats_per_point));
@@ -129,7 +130,8 @@ inline erp_overlay overlay_points(const canvas& erp, const erp_camera& camera, s
       ++out.outside;
       continue;
     }
-    dots.push_back({std::sqrt(x * x + y * y + z * z), static_cast<std::int64_t>(e.u), static_cast<std::int64_t>(e.v), p});
+    dots.push_back(
+        {std::sqrt(x * x + y * y + z * z), static_cast<std::int64_t>(e.u), static_cast<std::int64_t>(e.v), p});
   }
   std::stable_sort(dots.begin(), dots.end(), [](const dot& a, const dot& b) { return a.range > b.range; });
 

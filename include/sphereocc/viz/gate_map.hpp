@@ -46,7 +46,8 @@ namespace sphereocc::viz {
 namespace detail {
 // The bins of the header comment; the heat map's polar layout uses the same ones.
 inline std::int64_t azimuth_bin(double theta, std::int64_t bins) {
-  const auto a = static_cast<std::int64_t>(std::floor((theta + std::numbers::pi) / (2 * std::numbers::pi) * static_cast<double>(bins)));
+  const auto a = static_cast<std::int64_t>(
+      std::floor((theta + std::numbers::pi) / (2 * std::numbers::pi) * static_cast<double>(bins)));
   return a >= bins ? 0 : a;  // θ = π is θ = −π
 }
 inline std::int64_t range_bin(double rho, double max_range, std::int64_t bins) {
@@ -66,10 +67,10 @@ struct gate_binning {
 struct gate_bins {
   std::int64_t azimuth_bins = 0, range_bins = 0;
   double max_range = 0;
-  std::vector<double> mean = {};      // [range_bins][azimuth_bins]; NaN where columns is 0
+  std::vector<double> mean = {};           // [range_bins][azimuth_bins]; NaN where columns is 0
   std::vector<std::int64_t> columns = {};  // columns averaged into each bin
-  std::int64_t non_finite = 0;        // voxels skipped as NaN or ±Inf
-  std::int64_t beyond = 0;            // columns with a value and ρ ≥ max_range
+  std::int64_t non_finite = 0;             // voxels skipped as NaN or ±Inf
+  std::int64_t beyond = 0;                 // columns with a value and ρ ≥ max_range
 };
 
 // Returns: the binned, height-averaged gate (see the header comment).
@@ -82,13 +83,14 @@ inline gate_bins bin_gate(std::span<const float> gate, const voxel_grid<>& grid,
                                 std::to_string(grid.extent(0)) + " x " + std::to_string(grid.extent(1)) + " x " +
                                 std::to_string(grid.extent(2)) + " = " + std::to_string(grid.size()) + " voxels");
   for (const std::int64_t n : {binning.azimuth_bins, binning.range_bins})
-    if (n < 1 || n > 4096) throw std::invalid_argument(what + "bin count " + std::to_string(n) + " is not in [1, 4096]");
+    if (n < 1 || n > 4096)
+      throw std::invalid_argument(what + "bin count " + std::to_string(n) + " is not in [1, 4096]");
   if (!(std::isfinite(binning.max_range) && binning.max_range >= 0))
     throw std::invalid_argument(what + "max_range " + std::to_string(binning.max_range) + " is not finite and >= 0");
 
   const auto& r = grid.range();
-  const double corner = std::hypot(std::max(std::abs(r.min[0]), std::abs(r.max[0])),
-                                   std::max(std::abs(r.min[1]), std::abs(r.max[1])));
+  const double corner =
+      std::hypot(std::max(std::abs(r.min[0]), std::abs(r.max[0])), std::max(std::abs(r.min[1]), std::abs(r.max[1])));
   gate_bins out{binning.azimuth_bins, binning.range_bins, binning.max_range > 0 ? binning.max_range : corner};
   const auto bins = static_cast<std::size_t>(out.azimuth_bins * out.range_bins);
   std::vector<double> sum(bins, 0.0);
@@ -101,7 +103,7 @@ inline gate_bins bin_gate(std::span<const float> gate, const voxel_grid<>& grid,
       for (std::int64_t k = 0; k < z; ++k) {
         const voxel_index v{i, j, k};
         const float g = gate[static_cast<std::size_t>(binning.order == voxel_order::dense ? grid.flat_index(v)
-                                                                                           : grid.query_index(v))];
+                                                                                          : grid.query_index(v))];
         if (std::isfinite(g)) {
           column_sum += g;
           ++finite;
@@ -123,8 +125,8 @@ inline gate_bins bin_gate(std::span<const float> gate, const voxel_grid<>& grid,
     }
   out.mean.resize(bins);
   for (std::size_t b = 0; b < bins; ++b)
-    out.mean[b] = out.columns[b] > 0 ? sum[b] / static_cast<double>(out.columns[b])
-                                     : std::numeric_limits<double>::quiet_NaN();
+    out.mean[b] =
+        out.columns[b] > 0 ? sum[b] / static_cast<double>(out.columns[b]) : std::numeric_limits<double>::quiet_NaN();
   return out;
 }
 
@@ -216,7 +218,8 @@ inline canvas gate_map(const gate_bins& bins, const gate_map_options& options = 
     const canvas bar = colour_bar(std::max(h, 2 * line), lo, hi, ts);
     const std::string axis = "azimuth (deg): 0 ahead (+x), 90 left (+y)";
     const std::int64_t axis_width = measure_text(axis, ts).width;
-    body = canvas(std::max(left + w + 8 + bar.width(), axis_width), top + std::max(h, 2 * line) + tick + 2 * line + 6 * ts);
+    body = canvas(std::max(left + w + 8 + bar.width(), axis_width),
+                  top + std::max(h, 2 * line) + tick + 2 * line + 6 * ts);
     body.draw(map, left, top);
     body.draw(bar, left + w + 8, top);
     draw_text(body, 0, 0, "range (m)", colours::text, ts);
@@ -224,24 +227,24 @@ inline canvas gate_map(const gate_bins& bins, const gate_map_options& options = 
       const std::int64_t y = top + (t == 2 ? h - 1 : t * h / 2);
       body.fill_rect(left - tick, y, tick, ts, colours::text);
       const auto size = measure_text(r_labels[t], ts);
-      draw_text(body, left - tick - 2 * ts - size.width, std::clamp<std::int64_t>(y - cap_height * ts / 2, 0, top + h - line),
-                r_labels[t], colours::text, ts);
+      draw_text(body, left - tick - 2 * ts - size.width,
+                std::clamp<std::int64_t>(y - cap_height * ts / 2, 0, top + h - line), r_labels[t], colours::text, ts);
     }
     for (int t = 0; t < 5; ++t) {
       const std::int64_t x = left + std::min<std::int64_t>(t * w / 4, w - 1);
       body.fill_rect(x, top + h, ts, tick, colours::text);
       const std::string label = std::to_string(-180 + 90 * t);
       const auto size = measure_text(label, ts);
-      draw_text(body, std::clamp<std::int64_t>(x - size.width / 2, 0, body.width() - size.width), top + h + tick + 2 * ts,
-                label, colours::text, ts);
+      draw_text(body, std::clamp<std::int64_t>(x - size.width / 2, 0, body.width() - size.width),
+                top + h + tick + 2 * ts, label, colours::text, ts);
     }
     draw_text(body, std::clamp<std::int64_t>(left + (w - axis_width) / 2, 0, body.width() - axis_width),
               top + h + tick + line + 4 * ts, axis, colours::text, ts);
   } else {
     const canvas parts[] = {map, colour_bar(std::max(map.height(), 2 * line), lo, hi, ts)};
     const canvas with_bar = hstack(parts, 8, alignment::start);
-    const canvas rows[] = {with_bar, text_canvas("up: +x (ahead), left: +y; radius 0 .. " + format_value(bins.max_range) +
-                                                     " m; azimuth 0 = up, 90 = left",
+    const canvas rows[] = {with_bar, text_canvas("up: +x (ahead), left: +y; radius 0 .. " +
+                                                     format_value(bins.max_range) + " m; azimuth 0 = up, 90 = left",
                                                  colours::text, ts)};
     body = vstack(rows, 8);
   }

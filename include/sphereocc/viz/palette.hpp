@@ -121,7 +121,9 @@ inline rgb8 colour_map(double t) {
   const double p = std::clamp(t, 0.0, 1.0) * (anchors.size() - 1);
   const auto i = std::min(static_cast<std::size_t>(p), anchors.size() - 2);
   const double f = p - static_cast<double>(i);
-  const auto mix = [f](std::uint8_t a, std::uint8_t b) { return static_cast<std::uint8_t>(std::lround(a + f * (b - a))); };
+  const auto mix = [f](std::uint8_t a, std::uint8_t b) {
+    return static_cast<std::uint8_t>(std::lround(a + f * (b - a)));
+  };
   const rgb8 a = anchors[i], b = anchors[i + 1];
   return {mix(a.r, b.r), mix(a.g, b.g), mix(a.b, b.b)};
 }
@@ -152,7 +154,8 @@ inline canvas colour_bar(std::int64_t height, double min, double max, std::int64
   const std::int64_t text = std::max(measure_text(top, scale).width, measure_text(bottom, scale).width);
   canvas out(colour_bar_width + 4 + text, height);
   for (std::int64_t r = 0; r < height; ++r)
-    out.fill_rect(0, r, colour_bar_width, 1, colour_map(1 - (static_cast<double>(r) + 0.5) / static_cast<double>(height)));
+    out.fill_rect(0, r, colour_bar_width, 1,
+                  colour_map(1 - (static_cast<double>(r) + 0.5) / static_cast<double>(height)));
   draw_text(out, colour_bar_width + 4, 0, top, colours::text, scale);
   draw_text(out, colour_bar_width + 4, height - glyph_height * scale, bottom, colours::text, scale);
   return out;

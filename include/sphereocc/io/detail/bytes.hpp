@@ -18,8 +18,7 @@
 
 namespace sphereocc::io::detail {
 
-static_assert(std::endian::native == std::endian::little,
-              "sphereocc::io assumes a little-endian host");
+static_assert(std::endian::native == std::endian::little, "sphereocc::io assumes a little-endian host");
 
 // Returns: the T stored little-endian at p (any alignment).
 template <class T>

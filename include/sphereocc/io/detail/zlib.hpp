@@ -62,11 +62,12 @@ inline std::string inflate_exact(std::span<const std::span<const std::byte>> pie
     if (z.total_out > out.size()) return too_long;
     if (status == Z_STREAM_END) break;
     if (status == Z_BUF_ERROR && z.avail_in == 0 && z.total_in == total) {
-      return "deflate stream ends early, after " + std::to_string(z.total_out) + " of " +
-             std::to_string(out.size()) + " bytes";
+      return "deflate stream ends early, after " + std::to_string(z.total_out) + " of " + std::to_string(out.size()) +
+             " bytes";
     }
     if (status != Z_OK && status != Z_BUF_ERROR) {
-      return std::string("malformed deflate stream (zlib: ") + (z.msg ? z.msg : "error " + std::to_string(status)) + ")";
+      return std::string("malformed deflate stream (zlib: ") + (z.msg ? z.msg : "error " + std::to_string(status)) +
+             ")";
     }
   }
   if (z.total_out != out.size()) {

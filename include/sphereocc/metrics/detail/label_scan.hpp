@@ -188,10 +188,9 @@ inline packed_keys pack_bytes_avx512(const label_scan& s, const packed_bytes& ou
     _mm512_storeu_si512(out.pred + r.count, _mm512_maskz_compress_epi8(bits, p));
     __m512i cell = zero;
     if (s.block_cell && s.block_cell[v / 64] != mixed_block)
-      cell = _mm512_add_epi8(_mm512_set1_epi8(static_cast<char>(s.block_cell[v / 64])),
-                             _mm512_loadu_si512(s.lane_cell));
-    else if (s.cell)
-      cell = _mm512_loadu_si512(s.cell + v);
+      cell =
+          _mm512_add_epi8(_mm512_set1_epi8(static_cast<char>(s.block_cell[v / 64])), _mm512_loadu_si512(s.lane_cell));
+    else if (s.cell) cell = _mm512_loadu_si512(s.cell + v);
     _mm512_storeu_si512(out.cell + r.count, _mm512_maskz_compress_epi8(bits, cell));
     r.count += static_cast<std::size_t>(std::popcount(bits));
   }

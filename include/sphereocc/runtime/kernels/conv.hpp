@@ -29,8 +29,8 @@
 #include <stdexcept>
 #include <string>
 
-#include "sphereocc/detail/panel_gemm.hpp"
 #include "sphereocc/core/thread_pool.hpp"
+#include "sphereocc/detail/panel_gemm.hpp"
 
 namespace sphereocc::rt::kernels {
 
@@ -208,8 +208,8 @@ void tiled_gemm(std::int64_t rows, const chunking& ch, const packed_weights& w, 
               const std::int64_t m = std::min(mr, n - t * mr);
               float* out[mr];
               for (std::int64_t r = 0; r < m; ++r) out[r] = base[static_cast<std::size_t>(t * mr + r)] + p * nr;
-              sphereocc::detail::gemm_tile_rows(m, table.data() + t * tile_table, c.count, c.depth,
-                                                w.panel(b, p, k0), out, cols, init);
+              sphereocc::detail::gemm_tile_rows(m, table.data() + t * tile_table, c.count, c.depth, w.panel(b, p, k0),
+                                                out, cols, init);
             }
           }
         }

@@ -25,39 +25,28 @@ enum class binary_op : std::uint8_t { add, sub, mul };
 
 inline const char* op_name(unary_op op) {
   switch (op) {
-    case unary_op::relu:
-      return "relu";
-    case unary_op::silu:
-      return "silu";
-    case unary_op::sigmoid:
-      return "sigmoid";
-    case unary_op::gelu:
-      return "gelu";
+    case unary_op::relu: return "relu";
+    case unary_op::silu: return "silu";
+    case unary_op::sigmoid: return "sigmoid";
+    case unary_op::gelu: return "gelu";
   }
   return "?";
 }
 inline const char* op_name(binary_op op) {
   switch (op) {
-    case binary_op::add:
-      return "add";
-    case binary_op::sub:
-      return "sub";
-    case binary_op::mul:
-      return "mul";
+    case binary_op::add: return "add";
+    case binary_op::sub: return "sub";
+    case binary_op::mul: return "mul";
   }
   return "?";
 }
 
 inline float apply(unary_op op, float x) {
   switch (op) {
-    case unary_op::relu:
-      return x < 0.0f ? 0.0f : x;  // NaN stays NaN, as in PyTorch
-    case unary_op::silu:
-      return x / (1.0f + std::exp(-x));
-    case unary_op::sigmoid:
-      return 1.0f / (1.0f + std::exp(-x));
-    case unary_op::gelu:
-      return x * 0.5f * (1.0f + std::erf(x * 0.70710678118654752f));
+    case unary_op::relu: return x < 0.0f ? 0.0f : x;  // NaN stays NaN, as in PyTorch
+    case unary_op::silu: return x / (1.0f + std::exp(-x));
+    case unary_op::sigmoid: return 1.0f / (1.0f + std::exp(-x));
+    case unary_op::gelu: return x * 0.5f * (1.0f + std::erf(x * 0.70710678118654752f));
   }
   return x;
 }

@@ -72,7 +72,9 @@ inline void permute(const shape& in, std::span<const std::size_t> perm, std::siz
 inline void gather_rows(std::int64_t rows_x, std::int64_t c, const float* x, std::span<const std::int64_t> index,
                         float* y, thread_pool& pool) {
   for (auto i : index)
-    if (i < 0 || i >= rows_x) throw std::out_of_range("gather_rows: index " + std::to_string(i) + " outside [0, " + std::to_string(rows_x) + ")");
+    if (i < 0 || i >= rows_x)
+      throw std::out_of_range("gather_rows: index " + std::to_string(i) + " outside [0, " + std::to_string(rows_x) +
+                              ")");
   pool.parallel_for(index.size(), [&](std::size_t r0, std::size_t r1) {
     for (std::size_t r = r0; r < r1; ++r) std::copy_n(x + index[r] * c, c, y + static_cast<std::int64_t>(r) * c);
   });
@@ -83,7 +85,9 @@ inline void gather_rows(std::int64_t rows_x, std::int64_t c, const float* x, std
 inline void scatter_rows(std::int64_t rows_y, std::int64_t c, const float* x, std::span<const std::int64_t> index,
                          float* y, thread_pool& pool) {
   for (auto i : index)
-    if (i < 0 || i >= rows_y) throw std::out_of_range("scatter_rows: index " + std::to_string(i) + " outside [0, " + std::to_string(rows_y) + ")");
+    if (i < 0 || i >= rows_y)
+      throw std::out_of_range("scatter_rows: index " + std::to_string(i) + " outside [0, " + std::to_string(rows_y) +
+                              ")");
   std::memset(y, 0, sizeof(float) * static_cast<std::size_t>(rows_y * c));
   pool.parallel_for(index.size(), [&](std::size_t r0, std::size_t r1) {
     for (std::size_t r = r0; r < r1; ++r) std::copy_n(x + static_cast<std::int64_t>(r) * c, c, y + index[r] * c);

@@ -53,7 +53,8 @@ inline void group_norm(std::int64_t n, std::int64_t s, std::int64_t c, std::int6
   std::vector<double> sums(static_cast<std::size_t>(n * blocks * c)), squares(sums.size());
   auto for_blocks = [&](auto fn) {
     pool.parallel_for(static_cast<std::size_t>(n * blocks), [&](std::size_t b0, std::size_t b1) {
-      for (auto b = static_cast<std::int64_t>(b0); b < static_cast<std::int64_t>(b1); ++b) fn(b / blocks, b % blocks, b);
+      for (auto b = static_cast<std::int64_t>(b0); b < static_cast<std::int64_t>(b1); ++b)
+        fn(b / blocks, b % blocks, b);
     });
   };
   for_blocks([&](std::int64_t in, std::int64_t blk, std::int64_t b) {

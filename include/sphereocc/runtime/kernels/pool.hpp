@@ -30,8 +30,7 @@ inline void max_pool2d(std::int64_t n, std::int64_t h, std::int64_t w, std::int6
             const std::int64_t ix = ox * s - p + kx;
             if (ix < 0 || ix >= w) continue;
             const float* v = x + ((in * h + iy) * w + ix) * c;
-            for (std::int64_t ch = 0; ch < c; ++ch)
-              out[ch] = (v[ch] > out[ch] || v[ch] != v[ch]) ? v[ch] : out[ch];
+            for (std::int64_t ch = 0; ch < c; ++ch) out[ch] = (v[ch] > out[ch] || v[ch] != v[ch]) ? v[ch] : out[ch];
           }
         }
       }
@@ -103,8 +102,7 @@ void upsample_nearest(std::int64_t n, std::array<std::int64_t, R> in, std::array
       src += rest * mult;  // batch
       const float* row = x + src * in[R - 1] * c;
       float* dst = y + r * out[R - 1] * c;
-      for (std::int64_t o = 0; o < out[R - 1]; ++o)
-        std::copy_n(row + (o / factor[R - 1]) * c, c, dst + o * c);
+      for (std::int64_t o = 0; o < out[R - 1]; ++o) std::copy_n(row + (o / factor[R - 1]) * c, c, dst + o * c);
     }
   });
 }

@@ -64,9 +64,9 @@ void attention_taps(const T* px_in, const T* py_in, const T* a, std::size_t n, c
 
     const fmask in_y = (py > minus_one) & (py < height);
     const fmask y0 = in_y & (fy >= zero), y1 = in_y & (fy + one < height);
-    const ibatch row0 = xsimd::to_int(xsimd::select(in_y, fy, zero)) *
-                            ibatch::load_unaligned(table.row_step.data() + k) +
-                        ibatch::load_unaligned(table.base.data() + k);
+    const ibatch row0 =
+        xsimd::to_int(xsimd::select(in_y, fy, zero)) * ibatch::load_unaligned(table.row_step.data() + k) +
+        ibatch::load_unaligned(table.base.data() + k);
     const ibatch row1 = row0 + ibatch::load_unaligned(table.row_step.data() + k);
 
     fmask x0, x1;
@@ -112,11 +112,11 @@ void attention_taps(const T* px_in, const T* py_in, const T* a, std::size_t n, c
           if (!lane_far[i]) continue;
           const std::size_t j = s + i, kj = first + j;
           const auto taps = bilinear_corners<edge_rule::wrap, edge_rule::zeros>(
-              px_in[j], py_in[j], static_cast<std::int64_t>(table.width[kj]), static_cast<std::int64_t>(table.height[kj]),
-              column_step, static_cast<std::int64_t>(table.row_step[kj]), false);
+              px_in[j], py_in[j], static_cast<std::int64_t>(table.width[kj]),
+              static_cast<std::int64_t>(table.height[kj]), column_step, static_cast<std::int64_t>(table.row_step[kj]),
+              false);
           for (int t = 0; t < 4; ++t) {
-            offset[t * stride + j] =
-                taps.valid[t] ? static_cast<tap_offset_t<T>>(taps.offset[t] + table.base[kj]) : -1;
+            offset[t * stride + j] = taps.valid[t] ? static_cast<tap_offset_t<T>>(taps.offset[t] + table.base[kj]) : -1;
             weight[t * stride + j] = taps.valid[t] ? a[j] * taps.weight[t] : T(0);
           }
         }

@@ -19,8 +19,7 @@ inline std::int64_t checked_product(std::initializer_list<std::int64_t> extents,
   std::int64_t product = 1;
   for (const std::int64_t e : extents) {
     if (e < 0)
-      throw std::invalid_argument(std::string(function) + ": " + what + " has a negative extent " +
-                                  std::to_string(e));
+      throw std::invalid_argument(std::string(function) + ": " + what + " has a negative extent " + std::to_string(e));
     if (__builtin_mul_overflow(product, e, &product))
       throw std::invalid_argument(std::string(function) + ": " + what + " has more than 2^63 elements");
   }

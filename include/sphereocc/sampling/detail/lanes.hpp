@@ -30,15 +30,11 @@ template <class T>
 inline xsimd::batch<T> gather_lanes(const T* base, const xsimd::batch<tap_offset_t<T>>& index) {
   static_assert(sizeof(T) == 4 || sizeof(T) == 8);
 #if XSIMD_WITH_AVX512F
-  if constexpr (sizeof(T) == 4)
-    return _mm512_i32gather_ps(index, base, 4);
-  else
-    return _mm512_i64gather_pd(index, base, 8);
+  if constexpr (sizeof(T) == 4) return _mm512_i32gather_ps(index, base, 4);
+  else return _mm512_i64gather_pd(index, base, 8);
 #elif XSIMD_WITH_AVX2
-  if constexpr (sizeof(T) == 4)
-    return _mm256_i32gather_ps(base, index, 4);
-  else
-    return _mm256_i64gather_pd(base, index, 8);
+  if constexpr (sizeof(T) == 4) return _mm256_i32gather_ps(base, index, 4);
+  else return _mm256_i64gather_pd(base, index, 8);
 #else
   return xsimd::batch<T>::gather(base, index);
 #endif

@@ -140,9 +140,8 @@ struct bilinear_taps {
 };
 
 template <edge_rule RuleX, edge_rule RuleY, std::floating_point T>
-inline bilinear_taps<T> bilinear_corners(T x, T y, std::int64_t width, std::int64_t height,
-                                         std::int64_t column_stride, std::int64_t row_stride,
-                                         bool align_corners) {
+inline bilinear_taps<T> bilinear_corners(T x, T y, std::int64_t width, std::int64_t height, std::int64_t column_stride,
+                                         std::int64_t row_stride, bool align_corners) {
   const auto tx = linear_axis<RuleX>(x, width, align_corners);
   const auto ty = linear_axis<RuleY>(y, height, align_corners);
   bilinear_taps<T> taps;
@@ -163,9 +162,8 @@ struct nearest_sample {
 };
 
 template <edge_rule RuleX, edge_rule RuleY, std::floating_point T>
-inline nearest_sample nearest_corner(T x, T y, std::int64_t width, std::int64_t height,
-                                  std::int64_t column_stride, std::int64_t row_stride,
-                                  bool align_corners) {
+inline nearest_sample nearest_corner(T x, T y, std::int64_t width, std::int64_t height, std::int64_t column_stride,
+                                     std::int64_t row_stride, bool align_corners) {
   const auto tx = nearest_axis<RuleX>(x, width, align_corners);
   const auto ty = nearest_axis<RuleY>(y, height, align_corners);
   if (!tx.valid || !ty.valid) return {};
@@ -179,8 +177,7 @@ inline decltype(auto) dispatch_padding(const sampling_padding& padding, Fn&& fn)
   padding.validate();
   using enum edge_rule;
   if (padding.x == wrap)
-    return padding.y == border ? fn.template operator()<wrap, border>()
-                               : fn.template operator()<wrap, zeros>();
+    return padding.y == border ? fn.template operator()<wrap, border>() : fn.template operator()<wrap, zeros>();
   switch (padding.x) {
     case border: return fn.template operator()<border, border>();
     case reflection: return fn.template operator()<reflection, reflection>();

@@ -43,18 +43,14 @@ inline constexpr std::size_t lane_count = 1;
 
 template <class B>
 inline B load_lanes(const float* p) {
-  if constexpr (std::is_same_v<B, float>)
-    return *p;
-  else
-    return B::load_unaligned(p);
+  if constexpr (std::is_same_v<B, float>) return *p;
+  else return B::load_unaligned(p);
 }
 
 template <class B>
 inline void store_lanes(const B& b, float* p) {
-  if constexpr (std::is_same_v<B, float>)
-    *p = b;
-  else
-    b.store_unaligned(p);
+  if constexpr (std::is_same_v<B, float>) *p = b;
+  else b.store_unaligned(p);
 }
 
 // Returns: lane i holds i.
@@ -134,8 +130,7 @@ struct erp_lookup {
       const auto p = spherical_to_erp(k, s.azimuth, s.elevation);
       const auto covered = is_finite(p.u) && p.v >= v_low && p.v < v_high;
       const B zero(0), half(0.5f);
-      return {select(covered, p.u - half, zero), select(covered, p.v - half, zero), zero,
-              select(covered, B(1), zero)};
+      return {select(covered, p.u - half, zero), select(covered, p.v - half, zero), zero, select(covered, B(1), zero)};
     }
   };
 };
@@ -210,9 +205,12 @@ inline void dispatch_channels(std::size_t channels, F&& f) {
 template <class F>
 inline void dispatch_interpolation(image_interpolation mode, F&& f) {
   switch (mode) {
-    case image_interpolation::nearest: return f(std::integral_constant<image_interpolation, image_interpolation::nearest>{});
-    case image_interpolation::bilinear: return f(std::integral_constant<image_interpolation, image_interpolation::bilinear>{});
-    case image_interpolation::bicubic: return f(std::integral_constant<image_interpolation, image_interpolation::bicubic>{});
+    case image_interpolation::nearest:
+      return f(std::integral_constant<image_interpolation, image_interpolation::nearest>{});
+    case image_interpolation::bilinear:
+      return f(std::integral_constant<image_interpolation, image_interpolation::bilinear>{});
+    case image_interpolation::bicubic:
+      return f(std::integral_constant<image_interpolation, image_interpolation::bicubic>{});
   }
   throw std::invalid_argument("interpolation: unknown mode " + to_string(mode));
 }
@@ -220,8 +218,7 @@ inline void dispatch_interpolation(image_interpolation mode, F&& f) {
 // Writes the interpolated sample of `source` at (x, y) on `face` to out.
 // Precondition: x, y finite, |x|, |y| < 2^24; acc holds `channels` floats.
 template <image_interpolation I, std::size_t C, class Source, class T>
-inline void sample_pixel(const Source& source, int face, float x, float y, T* out, std::size_t channels,
-                         float* acc) {
+inline void sample_pixel(const Source& source, int face, float x, float y, T* out, std::size_t channels, float* acc) {
   constexpr int k = taps_per_axis<I>;
   const std::size_t nc = C ? C : channels;
   float wx[k], wy[k];
@@ -232,7 +229,8 @@ inline void sample_pixel(const Source& source, int face, float x, float y, T* ou
       const auto* p = source.direct(face, r0 + r, c0);
       for (int c = 0; c < k; ++c) {
         const float w = wy[r] * wx[c];
-        for (std::size_t ch = 0; ch < nc; ++ch) acc[ch] += w * static_cast<float>(p[static_cast<std::size_t>(c) * nc + ch]);
+        for (std::size_t ch = 0; ch < nc; ++ch)
+          acc[ch] += w * static_cast<float>(p[static_cast<std::size_t>(c) * nc + ch]);
       }
     }
   } else {
@@ -336,10 +334,8 @@ void remap(const Rays& rays, const Lookup& lookup, const Source& source, image_v
               if (!bilinear_lanes<C>(source.image, &xs[j], &ys[j], &cover[j], o + j * C))
                 for (std::size_t l = j; l < j + lane_count; ++l) {
                   T* px = o + l * C;
-                  if (cover[l] != 0)
-                    sample_pixel<I, C>(source, 0, xs[l], ys[l], px, C, acc.data());
-                  else
-                    std::fill(px, px + C, T(0));
+                  if (cover[l] != 0) sample_pixel<I, C>(source, 0, xs[l], ys[l], px, C, acc.data());
+                  else std::fill(px, px + C, T(0));
                 }
           }
 #endif
@@ -347,8 +343,7 @@ void remap(const Rays& rays, const Lookup& lookup, const Source& source, image_v
             T* px = o + j * out.channels;
             if (cover[j] != 0)
               sample_pixel<I, C>(source, static_cast<int>(faces[j]), xs[j], ys[j], px, out.channels, acc.data());
-            else
-              std::fill(px, px + out.channels, T(0));
+            else std::fill(px, px + out.channels, T(0));
           }
           if (covered)
             for (std::size_t j = 0; j < out.width; ++j) covered[row * out.width + j] = cover[j] != 0;

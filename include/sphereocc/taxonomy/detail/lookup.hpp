@@ -26,9 +26,8 @@ constexpr const auto& row_by_id(const Table& table, int id, std::string_view wha
 // Returns: a == b ignoring ASCII case.
 constexpr bool equal_ignoring_case(std::string_view a, std::string_view b) {
   auto lower = [](char c) { return c >= 'A' && c <= 'Z' ? static_cast<char>(c - 'A' + 'a') : c; };
-  return a.size() == b.size() && std::equal(a.begin(), a.end(), b.begin(), [&](char x, char y) {
-           return lower(x) == lower(y);
-         });
+  return a.size() == b.size() &&
+         std::equal(a.begin(), a.end(), b.begin(), [&](char x, char y) { return lower(x) == lower(y); });
 }
 
 // Returns: the id of the first row one of whose `names` members equals name
