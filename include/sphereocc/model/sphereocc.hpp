@@ -92,15 +92,21 @@ class network {
   }
 
   // Returns: where the weights' values come from ("sphereocc_provenance",
-  // written by the reference: "untrained: seeded initialisation (seed N)" or
-  // "converted from <checkpoint>"), or "unknown" when the file does not say.
+  // written by the reference: "untrained: seeded initialisation (seed N)",
+  // "converted from <checkpoint>", or by tools/train "trained on synthetic
+  // scenes (...), N iterations, commit C, seed S; not the paper's weights"),
+  // or "unknown" when the file does not say.
   static std::string provenance_of(const rt::weight_store& weights) {
     const auto it = weights.metadata().find("sphereocc_provenance");
     return it == weights.metadata().end() ? "unknown" : it->second;
   }
-  // Returns: whether the weights are known to be trained; the demo and the
-  // CLI say plainly when they are not.
-  static bool trained(const rt::weight_store& weights) { return provenance_of(weights).rfind("converted", 0) == 0; }
+  // Returns: whether the weights are known to be trained (converted from a
+  // checkpoint or trained by tools/train); the demo and the CLI say plainly
+  // when they are not, and print the provenance either way.
+  static bool trained(const rt::weight_store& weights) {
+    const std::string p = provenance_of(weights);
+    return p.rfind("converted", 0) == 0 || p.rfind("trained on synthetic scenes", 0) == 0;
+  }
 
   const config& configuration() const { return config_; }
 
