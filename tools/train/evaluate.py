@@ -13,8 +13,14 @@ DIR/pred/<name>/<category>/<key>.npy:
   untrained  the network of --config at the trainer's initialisation
              (init.initialise with --seed, what training starts from), via sphereocc-run;
   <stem>     each --weights file, via sphereocc-run.
-Scores: sphereocc-eval --protocol surroundocc on all frames and on each
-category, tables in DIR/<name>.<category|all>.txt and JSON beside them.
+Scores: sphereocc-eval in both protocols on all frames and on each
+category, tables in DIR/<protocol>.<name>.<category|all>.txt and JSON beside
+them. surroundocc: the complete ground truth as sparse rows. occ3d: the same
+labels mapped to Occ3D's classes (UNIFIED_TO_OCC3D, as metrics/protocol.hpp's
+unified_to_occ3d; empty = free) in DIR/gt_occ3d/<category>/<key>/labels.npz,
+evaluated inside the frame's camera_mask.npy, predictions mapped alike.
+Outputs already present (frames, prior.npy, predictions) are reused, so a
+second run with more --weights only adds those.
 """
 import argparse
 import os
@@ -27,6 +33,12 @@ import numpy as np
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
 import frames  # noqa: E402
+
+# Our classes 0..9 (empty, person, vehicle, bike, building, vegetation, pillar,
+# road, surface, others) -> Occ3D-nuScenes ids (free 17, pedestrian 7, car 4,
+# bicycle 2, manmade 15, vegetation 16, barrier 1, driveable_surface 11,
+# sidewalk 13, others 0).
+UNIFIED_TO_OCC3D = np.array([17, 7, 4, 2, 15, 16, 1, 11, 13, 0], np.uint8)
 
 
 def per_voxel_prior(sim, count, width, height, classes=10):
@@ -67,6 +79,11 @@ def main():
             frames.render(args.sim, seed, category, w, h, d)
         os.makedirs(os.path.join(args.out, "gt", category), exist_ok=True)
         shutil.copyfile(os.path.join(d, "gt_complete.npy"), os.path.join(args.out, "gt", category, key + ".npy"))
+        occ3d = os.path.join(args.out, "gt_occ3d", category, key)
+        os.makedirs(occ3d, exist_ok=True)
+        np.savez(os.path.join(occ3d, "labels.npz"),
+                 semantics=UNIFIED_TO_OCC3D[frames.dense_labels(np.load(os.path.join(d, "gt_complete.npy")))],
+                 mask_lidar=np.ones(frames.GRID, np.uint8), mask_camera=np.load(os.path.join(d, "camera_mask.npy")))
         held.append((category, key, os.path.join(d, "image.png")))
     print(f"evaluate.py: {len(held)} held-out frames", flush=True)
 
@@ -78,7 +95,10 @@ def main():
     for weights in args.weights:
         models[os.path.splitext(os.path.basename(weights))[0]] = weights
 
-    prior = per_voxel_prior(args.sim, args.prior_frames, w, h, config.num_classes)
+    prior_path = os.path.join(args.out, f"prior-{args.prior_frames}.npy")
+    if not os.path.exists(prior_path):
+        np.save(prior_path, per_voxel_prior(args.sim, args.prior_frames, w, h, config.num_classes))
+    prior = np.load(prior_path)
     for category, key, _ in held:
         os.makedirs(os.path.join(args.out, "pred", "prior", category), exist_ok=True)
         np.save(os.path.join(args.out, "pred", "prior", category, key + ".npy"), prior)
@@ -87,22 +107,30 @@ def main():
         for category, key, image in held:
             out = os.path.join(args.out, "pred", name, category, key + ".npy")
             os.makedirs(os.path.dirname(out), exist_ok=True)
+            if os.path.exists(out):
+                continue
             subprocess.run([args.run, "--weights", weights, "--image", image, "--out", out, "--threads",
                             str(args.threads)], check=True, stdout=subprocess.DEVNULL)
         print(f"evaluate.py: {name} predictions written", flush=True)
 
     for name in ["prior"] + list(models):
-        for part in ("all",) + frames.CATEGORIES:
-            gt = os.path.join(args.out, "gt") if part == "all" else os.path.join(args.out, "gt", part)
-            pred = os.path.join(args.out, "pred", name) if part == "all" else os.path.join(args.out, "pred", name, part)
-            if not os.path.isdir(gt):
-                continue
-            r = subprocess.run([args.eval, "--protocol", "surroundocc", "--gt", gt, "--pred", pred, "--quiet",
-                                "--json", os.path.join(args.out, f"{name}.{part}.json")], check=True,
-                               capture_output=True, text=True)
-            with open(os.path.join(args.out, f"{name}.{part}.txt"), "w", encoding="utf-8") as f:
-                f.write(r.stdout)
-            print(f"== {name}, {part}\n{r.stdout}", flush=True)
+        for category, key, _ in held:
+            out = os.path.join(args.out, "pred_occ3d", name, category, key + ".npy")
+            os.makedirs(os.path.dirname(out), exist_ok=True)
+            np.save(out, UNIFIED_TO_OCC3D[np.load(os.path.join(args.out, "pred", name, category, key + ".npy"))])
+        for protocol, gt_dir, pred_dir in (("surroundocc", "gt", "pred"), ("occ3d", "gt_occ3d", "pred_occ3d")):
+            for part in ("all",) + frames.CATEGORIES:
+                sub = () if part == "all" else (part,)
+                gt = os.path.join(args.out, gt_dir, *sub)
+                if not os.path.isdir(gt):
+                    continue
+                stem = os.path.join(args.out, f"{protocol}.{name}.{part}")
+                r = subprocess.run([args.eval, "--protocol", protocol, "--gt", gt, "--pred",
+                                    os.path.join(args.out, pred_dir, name, *sub), "--quiet", "--json", stem + ".json"],
+                                   check=True, capture_output=True, text=True)
+                with open(stem + ".txt", "w", encoding="utf-8") as f:
+                    f.write(r.stdout)
+                print(f"== {protocol}, {name}, {part}\n{r.stdout}", flush=True)
 
 
 if __name__ == "__main__":
