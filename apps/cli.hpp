@@ -1,14 +1,17 @@
 // What sphereocc's command-line programs share: the usage error (the problem,
-// then the usage text, on stderr; exit code 2) and strict number arguments.
+// then the usage text, on stderr; exit code 2), strict number arguments and
+// --shard k/n.
 #pragma once
 
 #include <cerrno>
 #include <climits>
 #include <cmath>
 #include <cstdio>
+#include <cstddef>
 #include <cstdlib>
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace sphereocc::cli {
 
@@ -36,6 +39,31 @@ inline std::optional<double> parse_finite(const std::string& text) {
   const double v = std::strtod(text.c_str(), &end);
   if (text.empty() || *end != '\0' || !std::isfinite(v)) return std::nullopt;
   return v;
+}
+
+// A slice of a data set for one of n processes: --shard k/n.
+struct shard_spec {
+  std::size_t k = 1, n = 1;  // 1 ≤ k ≤ n
+};
+
+inline constexpr std::size_t max_shards = 1000000;
+
+// Returns: "k/n" (decimal digits) with 1 ≤ k ≤ n ≤ max_shards as a shard, or nullopt.
+inline std::optional<shard_spec> parse_shard(const std::string& text) {
+  const auto slash = text.find('/');
+  if (slash == std::string::npos) return std::nullopt;
+  const auto n = parse_unsigned(text.substr(slash + 1), 1, max_shards);
+  const auto k = n ? parse_unsigned(text.substr(0, slash), 1, *n) : std::nullopt;
+  if (!k) return std::nullopt;
+  return shard_spec{static_cast<std::size_t>(*k), static_cast<std::size_t>(*n)};
+}
+
+// Returns: the shard's contiguous slice [count·(k−1)/n, count·k/n) of `all`.
+template <class T>
+std::vector<T> shard_slice(const std::vector<T>& all, shard_spec s) {
+  const std::size_t count = all.size();
+  return {all.begin() + static_cast<std::ptrdiff_t>(count * (s.k - 1) / s.n),
+          all.begin() + static_cast<std::ptrdiff_t>(count * s.k / s.n)};
 }
 
 }  // namespace sphereocc::cli

@@ -66,7 +66,8 @@ constexpr const char* usage_text =
 
 struct options {
   std::string protocol, gt, pred, json, scenes;
-  int shard = 1, shards = 1, classes = num_unified_classes;
+  cli::shard_spec shard;
+  int classes = num_unified_classes;
   std::vector<reduced_fov> fovs;
   azimuth_origin origin = azimuth_origin::heading;
   std::size_t threads = default_thread_count();
@@ -103,12 +104,9 @@ options parse_options(int argc, char** argv) {
       o.threads = static_cast<std::size_t>(n);
     } else if (a == "--shard") {
       const std::string s = value();
-      const auto slash = s.find('/');
-      if (slash == std::string::npos) usage("--shard needs k/n, got '" + s + "'");
-      const long k = parse_number(s.substr(0, slash), a), n = parse_number(s.substr(slash + 1), a);
-      if (n < 1 || k < 1 || k > n) usage("--shard k/n needs 1 <= k <= n, got '" + s + "'");
-      o.shard = static_cast<int>(k);
-      o.shards = static_cast<int>(n);
+      const auto shard = cli::parse_shard(s);
+      if (!shard) usage("--shard k/n needs 1 <= k <= n, got '" + s + "'");
+      o.shard = *shard;
     } else if (a == "--fov") {
       const std::string s = value();
       const auto comma = s.find(',');
@@ -338,9 +336,7 @@ int evaluate(const options& o) {
   if (extra > 0) std::fprintf(stderr, "sphereocc-eval: %zu predictions have no ground truth and are skipped\n", extra);
 
   // This shard's contiguous slice of the frames sorted by key.
-  const std::size_t n = all.size(), k = static_cast<std::size_t>(o.shard - 1), shards = static_cast<std::size_t>(o.shards);
-  const std::vector<std::pair<std::string, fs::path>> frames(all.begin() + static_cast<std::ptrdiff_t>(n * k / shards),
-                                                             all.begin() + static_cast<std::ptrdiff_t>(n * (k + 1) / shards));
+  const auto frames = cli::shard_slice(all, o.shard);
 
   // One accumulator per task of contiguous frames, merged in task order.
   const std::size_t tasks = std::max<std::size_t>(1, std::min(o.threads, frames.size()));
@@ -366,7 +362,7 @@ int evaluate(const options& o) {
   for (std::size_t t = 1; t < tasks; ++t) accs[0].merge(accs[t]);
 
   std::string title = "sphereocc-eval";
-  if (o.shards > 1) title += " (shard " + std::to_string(o.shard) + "/" + std::to_string(o.shards) + ")";
+  if (o.shard.n > 1) title += " (shard " + std::to_string(o.shard.k) + "/" + std::to_string(o.shard.n) + ")";
   if (!o.json.empty()) write_file(o.json, to_json(accs[0]));
   std::fputs(report_text(accs[0], title).c_str(), stdout);
   return 0;

@@ -1,7 +1,9 @@
-// sphereocc-run: SphereOcc on one ERP image.
+// sphereocc-run: SphereOcc on one ERP image, or on many in one process.
 //
 //   sphereocc-run --weights W.safetensors --image pano.(png|ppm) --out pred.npy
 //                 [--sparse pred_sparse.npy] [--logits logits.npy] [--profile] [--threads N]
+//   sphereocc-run --weights W.safetensors (--images DIR | --list FILE [--images DIR]) --out DIR
+//                 [--shard k/n] [--overwrite] [--fail-fast] [--progress | --quiet] [--threads N]
 //
 // The configuration comes from the weights file's "sphereocc_config"
 // metadata; the image must have the network's input size (RGB or RGBA; alpha
@@ -10,17 +12,21 @@
 // occupied voxels; --logits the float32 (C+1, X, Y, Z) logits of the finest
 // stage. Per-stage times are printed; --profile prints the runtime's
 // per-node table. Errors print one line naming the file and exit 1.
+// The second form is the batch mode of batch.hpp (listing, sharding,
+// resuming, prefetching, progress; exit status 1 when a frame failed).
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <map>
 #include <string>
+#include <unistd.h>
 
 #include <sphereocc/grid/sparse.hpp>
 #include <sphereocc/io.hpp>
 #include <sphereocc/model/sphereocc.hpp>
 
 #include "../cli.hpp"
+#include "batch.hpp"
 
 namespace {
 
@@ -28,7 +34,9 @@ using namespace sphereocc;
 
 constexpr const char* usage_text =
     "usage: sphereocc-run --weights W.safetensors --image pano.(png|ppm) --out pred.npy\n"
-    "                     [--sparse sparse.npy] [--logits logits.npy] [--profile] [--threads N]\n";
+    "                     [--sparse sparse.npy] [--logits logits.npy] [--profile] [--threads N]\n"
+    "       sphereocc-run --weights W.safetensors (--images DIR | --list FILE [--images DIR]) --out DIR\n"
+    "                     [--shard k/n] [--overwrite] [--fail-fast] [--progress | --quiet] [--threads N]\n";
 
 [[noreturn]] void usage(const std::string& problem) { cli::usage_exit("sphereocc-run", usage_text, problem); }
 
@@ -37,20 +45,39 @@ constexpr const char* usage_text =
 int main(int argc, char** argv) {
   std::map<std::string, std::string> args;
   bool profile = false;
+  batch::options batch_options;
+  batch_options.progress = isatty(STDERR_FILENO) != 0;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--profile") {
       profile = true;
+    } else if (a == "--overwrite") {
+      batch_options.overwrite = true;
+    } else if (a == "--fail-fast") {
+      batch_options.fail_fast = true;
+    } else if (a == "--progress" || a == "--quiet") {
+      batch_options.progress = a == "--progress";
     } else if (a == "--weights" || a == "--image" || a == "--out" || a == "--sparse" || a == "--logits" ||
-               a == "--threads") {
+               a == "--threads" || a == "--images" || a == "--list" || a == "--shard") {
       if (i + 1 >= argc) usage(a + " needs a value");
       args[a] = argv[++i];
     } else {
       usage("unknown argument " + a);
     }
   }
-  for (const char* required : {"--weights", "--image", "--out"})
+  const bool batch_mode = args.count("--images") || args.count("--list");
+  if (batch_mode && args.count("--image")) usage("--image names one frame; --images and --list name many");
+  for (const char* required : {"--weights", "--out"})
     if (!args.count(required)) usage(std::string(required) + " is required");
+  if (!batch_mode && !args.count("--image")) usage("--image (or --images, --list) is required");
+  if (batch_mode && (profile || args.count("--sparse") || args.count("--logits")))
+    usage("--sparse, --logits and --profile name the outputs of one frame");
+  if (args.count("--shard")) {
+    if (!batch_mode) usage("--shard needs --images or --list");
+    const auto shard = cli::parse_shard(args["--shard"]);
+    if (!shard) usage("--shard k/n needs 1 <= k <= n, got '" + args["--shard"] + "'");
+    batch_options.shard = *shard;
+  }
   try {
     std::size_t threads = default_thread_count();
     if (args.count("--threads")) {
@@ -65,14 +92,24 @@ int main(int argc, char** argv) {
     const auto config = model::network::config_of(weights);
     model::network net(config, weights, {}, pool);
     const auto t1 = clock::now();
-    const io::image im = io::read_image(args["--image"]);
-    const rt::tensor input = net.preprocess(io::rgb_samples(im, args["--image"]), static_cast<std::int64_t>(im.width),
-                                            static_cast<std::int64_t>(im.height), 3);
-    const auto result = net.run(input);
-    const auto t2 = clock::now();
-
+    const auto read_input = [&net](const std::filesystem::path& file) {
+      const io::image im = io::read_image(file);
+      return net.preprocess(io::rgb_samples(im, file.string()), static_cast<std::int64_t>(im.width),
+                            static_cast<std::int64_t>(im.height), 3);
+    };
     const auto out = config.output_size();
     const std::int64_t shape[] = {out[0], out[1], out[2]};
+    if (batch_mode) {
+      const std::filesystem::path root = args.count("--images") ? std::filesystem::path(args["--images"])
+                                                                : std::filesystem::path(args["--list"]).parent_path();
+      const auto relative = args.count("--list") ? batch::images_listed(args["--list"]) : batch::images_under(root);
+      const auto summary = batch::run(batch::frames_of(relative, root, args["--out"]), batch_options, shape, read_input,
+                                      [&net](const rt::tensor& input) { return net.run(input).labels; });
+      return batch::exit_status(summary);
+    }
+    const auto result = net.run(read_input(args["--image"]));
+    const auto t2 = clock::now();
+
     io::write_npy<std::uint8_t>(args["--out"], shape, result.labels);
     if (args.count("--sparse")) {
       const voxel_grid<> grid(out, grid_range{{config.point_cloud_range[0], config.point_cloud_range[1], config.point_cloud_range[2]},
