@@ -12,7 +12,8 @@
 // Resuming: outputs are written atomically (a temporary file renamed over the
 // target, io::write_npy), so an output that exists is complete; frames whose
 // output exists are skipped unless --overwrite, and the temporaries a killed
-// run left beside a frame's output are removed before it is written.
+// run left beside the outputs to be written are removed when the batch
+// starts (so one shard must not run in two processes at once).
 // SIGINT and SIGTERM stop the batch after the frame in flight (exit status
 // 128 + the signal); rerunning the same command resumes it.
 //
@@ -26,6 +27,7 @@
 #pragma once
 
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <csignal>
 #include <cstdint>
@@ -36,6 +38,7 @@
 #include <future>
 #include <map>
 #include <optional>
+#include <set>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -52,7 +55,6 @@ namespace fs = std::filesystem;
 // One frame: its image and where its labels go.
 struct frame {
   fs::path image, output;
-  std::string relative;  // the image's path relative to the dataset root, '/'-separated
 };
 
 inline bool is_image(const fs::path& p) {
@@ -111,7 +113,7 @@ inline std::vector<frame> frames_of(std::vector<fs::path> relative, const fs::pa
     if (const auto [it, fresh] = owner.emplace(o, r); !fresh)
       throw std::runtime_error((root / r).string() + " and " + (root / it->second).string() + " both map to " +
                                o.string());
-    frames.push_back({root / r, std::move(o), r.generic_string()});
+    frames.push_back({root / r, std::move(o)});
   }
   return frames;
 }
@@ -127,13 +129,19 @@ inline void write_labels(const fs::path& output, std::span<const std::int64_t> s
   io::write_npy<std::uint8_t>(output, shape, labels);
 }
 
-// Removes the temporaries a killed writer left beside `output`.
-inline void remove_stale_temporaries(const fs::path& output) {
-  const std::string prefix = output.filename().string() + ".tmp.";
-  std::error_code ec;
-  if (!fs::is_directory(output.parent_path(), ec)) return;
-  for (const auto& e : fs::directory_iterator(output.parent_path(), ec))
-    if (e.path().filename().string().starts_with(prefix)) fs::remove(e.path(), ec);
+// Removes the temporaries "<output>.tmp.*" that a killed writer left beside
+// any of `outputs`, reading each directory once.
+inline void remove_stale_temporaries(const std::vector<fs::path>& outputs) {
+  std::map<fs::path, std::set<std::string>> by_directory;
+  for (const auto& o : outputs) by_directory[o.parent_path()].insert(o.filename().string());
+  for (const auto& [dir, names] : by_directory) {
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(dir, ec)) {
+      const std::string name = e.path().filename().string();
+      const auto tmp = name.rfind(".tmp.");
+      if (tmp != std::string::npos && names.count(name.substr(0, tmp))) fs::remove(e.path(), ec);
+    }
+  }
 }
 
 // --- progress ----------------------------------------------------------------
@@ -196,10 +204,16 @@ inline summary run(const std::vector<frame>& all, const options& o, std::span<co
   summary s;
   s.frames = frames.size();
   std::vector<const frame*> todo;
+  std::vector<fs::path> todo_outputs;
   for (const frame& f : frames) {
-    if (!o.overwrite && fs::exists(f.output)) ++s.skipped;
-    else todo.push_back(&f);
+    if (!o.overwrite && fs::exists(f.output)) {
+      ++s.skipped;
+    } else {
+      todo.push_back(&f);
+      todo_outputs.push_back(f.output);
+    }
   }
+  remove_stale_temporaries(todo_outputs);
   detail::stop_signal = 0;
   std::signal(SIGINT, detail::on_stop_signal);
   std::signal(SIGTERM, detail::on_stop_signal);
@@ -227,7 +241,6 @@ inline summary run(const std::vector<frame>& all, const options& o, std::span<co
     try {
       if (!d.input) throw std::runtime_error(d.error);
       const std::vector<std::uint8_t> labels = infer(*d.input);
-      remove_stale_temporaries(f.output);
       write_labels(f.output, output_shape, labels);
       ++s.written;
     } catch (const std::exception& e) {
