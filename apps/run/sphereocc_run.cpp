@@ -20,6 +20,7 @@
 #include <map>
 #include <string>
 #include <unistd.h>
+#include <vector>
 
 #include <sphereocc/grid/sparse.hpp>
 #include <sphereocc/io.hpp>
@@ -72,6 +73,8 @@ int main(int argc, char** argv) {
   if (!batch_mode && !args.count("--image")) usage("--image (or --images, --list) is required");
   if (batch_mode && (profile || args.count("--sparse") || args.count("--logits")))
     usage("--sparse, --logits and --profile name the outputs of one frame");
+  if (!batch_mode && (batch_options.overwrite || batch_options.fail_fast))
+    usage("--overwrite and --fail-fast need --images or --list");
   if (args.count("--shard")) {
     if (!batch_mode) usage("--shard needs --images or --list");
     const auto shard = cli::parse_shard(args["--shard"]);
@@ -79,6 +82,13 @@ int main(int argc, char** argv) {
     batch_options.shard = *shard;
   }
   try {
+    std::vector<batch::frame> frames;
+    if (batch_mode) {
+      const std::filesystem::path root = args.count("--images") ? std::filesystem::path(args["--images"])
+                                                                : std::filesystem::path(args["--list"]).parent_path();
+      const auto relative = args.count("--list") ? batch::images_listed(args["--list"]) : batch::images_under(root);
+      frames = batch::frames_of(relative, root, args["--out"]);
+    }
     std::size_t threads = default_thread_count();
     if (args.count("--threads")) {
       const auto n = cli::parse_unsigned(args["--threads"], 1, 1024);
@@ -100,10 +110,7 @@ int main(int argc, char** argv) {
     const auto out = config.output_size();
     const std::int64_t shape[] = {out[0], out[1], out[2]};
     if (batch_mode) {
-      const std::filesystem::path root = args.count("--images") ? std::filesystem::path(args["--images"])
-                                                                : std::filesystem::path(args["--list"]).parent_path();
-      const auto relative = args.count("--list") ? batch::images_listed(args["--list"]) : batch::images_under(root);
-      const auto summary = batch::run(batch::frames_of(relative, root, args["--out"]), batch_options, shape, read_input,
+      const auto summary = batch::run(frames, batch_options, shape, read_input,
                                       [&net](const rt::tensor& input) { return net.run(input).labels; });
       return batch::exit_status(summary);
     }

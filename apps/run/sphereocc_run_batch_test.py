@@ -160,6 +160,8 @@ def main():
         run(*common, "--images", images, "--out", out, "--shard", "3/2", code=2, contains="--shard k/n")
         run(*common, "--image", os.path.join(images, good[0]), "--out", out, "--shard", "1/2", code=2,
             contains="--shard needs --images or --list")
+        run(*common, "--image", os.path.join(images, good[0]), "--out", out, "--overwrite", code=2,
+            contains="--overwrite and --fail-fast need --images or --list")
         run(*common, "--image", os.path.join(images, good[0]), "--images", images, "--out", out, code=2,
             contains="--image names one frame")
         run(*common, "--images", images, "--out", out, "--sparse", "s.npy", code=2, contains="one frame")
