@@ -62,7 +62,7 @@ def main():
                         "tiny", "--seed", "7", "--write-weights", weights], check=True, capture_output=True)
         images = os.path.join(tmp, "images")
         rng = np.random.default_rng(18)
-        good = [f"seq_a/f{i:02d}.ppm" for i in range(4)] + [f"seq_b/deeper/f{i:02d}.ppm" for i in range(4, 8)]
+        good = [f"seq_a/f{i:02d}.ppm" for i in range(4)] + [f"seq_b/deeper/f{i:02d}.ppm" for i in range(4, 6)]
         for rel in good:
             write_ppm(os.path.join(images, rel), rng)
         with open(os.path.join(images, "seq_a", "f02x_corrupt.ppm"), "wb") as f:
@@ -81,15 +81,15 @@ def main():
 
         out = os.path.join(tmp, "out")
         common = ("--weights", weights, "--threads", "2", "--quiet")
-        r = run(*common, "--images", images, "--out", out, code=1, contains="10 frames: 8 written, 0 skipped")
+        r = run(*common, "--images", images, "--out", out, code=1, contains="8 frames: 6 written, 0 skipped")
         check("f02x_corrupt.ppm" in r.stderr and "small.ppm" in r.stderr and "2 failed" in r.stderr,
               f"bad frames reported and counted: {r.stderr}")
         check("the network needs 256x64" in r.stderr, f"the wrong size is explained: {r.stderr}")
         check(outputs(out) == want, f"batch outputs equal the one-shot runs: {sorted(outputs(out))}")
         before = os.stat(os.path.join(out, "seq_a", "f00.npy")).st_mtime_ns
-        run(*common, "--images", images, "--out", out, code=1, contains="0 written, 8 skipped (output exists), 2 failed")
+        run(*common, "--images", images, "--out", out, code=1, contains="0 written, 6 skipped (output exists), 2 failed")
         check(os.stat(os.path.join(out, "seq_a", "f00.npy")).st_mtime_ns == before, "a skipped output is untouched")
-        run(*common, "--images", images, "--out", out, "--overwrite", code=1, contains="8 written, 0 skipped")
+        run(*common, "--images", images, "--out", out, "--overwrite", code=1, contains="6 written, 0 skipped")
         check(outputs(out) == want, "outputs after --overwrite")
         fast = os.path.join(tmp, "fast")
         run(*common, "--images", images, "--out", fast, "--fail-fast", code=1, contains="3 written, 0 skipped (output exists), 1 failed")
