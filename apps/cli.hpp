@@ -1,16 +1,19 @@
 // What sphereocc's command-line programs share: the usage error (the problem,
-// then the usage text, on stderr; exit code 2) and strict number arguments
-// (a value out of its range is an error, never wrapped or clamped). Their
-// output files are all written by io::write_file (sphereocc/io/file.hpp).
+// then the usage text, on stderr; exit code 2), strict number arguments
+// (a value out of its range is an error, never wrapped or clamped) and
+// --shard k/n. Their output files are all written by io::write_file
+// (sphereocc/io/file.hpp).
 #pragma once
 
 #include <cerrno>
 #include <climits>
 #include <cmath>
+#include <cstddef>
 #include <cstdio>
 #include <cstdlib>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include <sphereocc/core/thread_pool.hpp>
 
@@ -57,6 +60,31 @@ inline unsigned long long unsigned_argument(const char* program, const char* usa
 inline std::size_t threads_argument(const char* program, const char* usage_text, const std::string& text) {
   return static_cast<std::size_t>(
       unsigned_argument(program, usage_text, "--threads", text, 1, thread_pool::max_threads));
+}
+
+// A slice of a data set for one of n processes: --shard k/n.
+struct shard_spec {
+  std::size_t k = 1, n = 1;  // 1 ≤ k ≤ n
+};
+
+inline constexpr std::size_t max_shards = 1000000;
+
+// Returns: "k/n" (decimal digits) with 1 ≤ k ≤ n ≤ max_shards as a shard, or nullopt.
+inline std::optional<shard_spec> parse_shard(const std::string& text) {
+  const auto slash = text.find('/');
+  if (slash == std::string::npos) return std::nullopt;
+  const auto n = parse_unsigned(text.substr(slash + 1), 1, max_shards);
+  const auto k = n ? parse_unsigned(text.substr(0, slash), 1, *n) : std::nullopt;
+  if (!k) return std::nullopt;
+  return shard_spec{static_cast<std::size_t>(*k), static_cast<std::size_t>(*n)};
+}
+
+// Returns: the shard's contiguous slice [count·(k−1)/n, count·k/n) of `all`.
+template <class T>
+std::vector<T> shard_slice(const std::vector<T>& all, shard_spec s) {
+  const std::size_t count = all.size();
+  return {all.begin() + static_cast<std::ptrdiff_t>(count * (s.k - 1) / s.n),
+          all.begin() + static_cast<std::ptrdiff_t>(count * s.k / s.n)};
 }
 
 }  // namespace sphereocc::cli

@@ -92,7 +92,8 @@ constexpr const char* usage_text =
 
 struct options {
   std::string protocol, gt, pred, json, scenes, class_set = "nuscenes", poses, labels = "occ3d";
-  int shard = 1, shards = 1, classes = num_unified_classes;
+  cli::shard_spec shard;
+  int classes = num_unified_classes;
   std::vector<reduced_fov> fovs;
   azimuth_origin origin = azimuth_origin::heading;
   std::size_t threads = default_thread_count();
@@ -128,13 +129,9 @@ options parse_options(int argc, char** argv) {
       o.threads = cli::threads_argument("sphereocc-eval", usage_text, value());
     } else if (a == "--shard") {
       const std::string s = value();
-      const auto slash = s.find('/');
-      if (slash == std::string::npos) usage("--shard needs k/n, got '" + s + "'");
-      const int k = int_argument(a + " k", s.substr(0, slash), 1, INT_MAX);
-      const int n = int_argument(a + " n", s.substr(slash + 1), 1, INT_MAX);
-      if (k > n) usage("--shard k/n needs 1 <= k <= n, got '" + s + "'");
-      o.shard = k;
-      o.shards = n;
+      const auto shard = cli::parse_shard(s);
+      if (!shard) usage("--shard k/n needs 1 <= k <= n, got '" + s + "'");
+      o.shard = *shard;
     } else if (a == "--fov") {
       const std::string s = value();
       const auto comma = s.find(',');
@@ -330,7 +327,7 @@ class progress_bar {
 
 std::string shard_title(const options& o) {
   std::string title = "sphereocc-eval";
-  if (o.shards > 1) title += " (shard " + std::to_string(o.shard) + "/" + std::to_string(o.shards) + ")";
+  if (o.shard.n > 1) title += " (shard " + std::to_string(o.shard.k) + "/" + std::to_string(o.shard.n) + ")";
   return title;
 }
 
@@ -341,10 +338,10 @@ int evaluate_detection(const options& o) {
     return read_detection_file(read_metrics_file(path, max_detection_file_bytes), path, cfg, ground_truth);
   };
   const detection_file gt = read(o.gt, true), results = read(o.pred, false);
-  const std::size_t n = results.tokens.size(), k = static_cast<std::size_t>(o.shard - 1),
-                    shards = static_cast<std::size_t>(o.shards);
+  // The shard's contiguous slice of the results file's samples (cli::shard_slice's rule).
+  const std::size_t n = results.tokens.size();
   detection_accumulator acc(cfg);
-  add_samples(acc, gt, o.gt, results, o.pred, n * k / shards, n * (k + 1) / shards);
+  add_samples(acc, gt, o.gt, results, o.pred, n * (o.shard.k - 1) / o.shard.n, n * o.shard.k / o.shard.n);
   if (!o.json.empty()) io::write_file(o.json, to_json(acc));
   std::fputs(report_text(acc, shard_title(o)).c_str(), stdout);
   return 0;
@@ -375,11 +372,7 @@ matched_frames shard_frames(const options& o, bool occ3d) {
   if (extra > 0) std::fprintf(stderr, "sphereocc-eval: %zu predictions have no ground truth and are skipped\n", extra);
 
   // This shard's contiguous slice of the frames sorted by key.
-  const std::size_t n = all.size(), k = static_cast<std::size_t>(o.shard - 1),
-                    shards = static_cast<std::size_t>(o.shards);
-  return {{all.begin() + static_cast<std::ptrdiff_t>(n * k / shards),
-           all.begin() + static_cast<std::ptrdiff_t>(n * (k + 1) / shards)},
-          pred};
+  return {cli::shard_slice(all, o.shard), pred};
 }
 
 // The rayiou protocol: every frame cast from the origins of its scene's poses.
