@@ -189,7 +189,10 @@ struct config {
   std::string backbone_name() const {
     if (!internimage()) return "ResNet-" + std::to_string(depth);
     std::string d;
-    for (const auto n : internimage_depths) d += (d.empty() ? "" : "-") + std::to_string(n);
+    for (const auto n : internimage_depths) {
+      if (!d.empty()) d += '-';
+      d += std::to_string(n);
+    }
     return "InternImage (channels " + std::to_string(internimage_channels) + ", depths " + d + ")";
   }
 
