@@ -25,12 +25,12 @@ rt::weight_store empty_weights() {
 }  // namespace
 
 TEST_CASE("configurations declaring absurd sizes are rejected before they are built", "[model][limits]") {
-  auto huge_image = model::config::full();
+  auto huge_image = model::config::baseline();
   huge_image.image_width = 1 << 20;
   huge_image.image_height = 1024;  // 10^9 pixels
-  auto huge_grid = model::config::full();
+  auto huge_grid = model::config::baseline();
   huge_grid.grid_levels = {{1000000, 1000000, 1000000}, {500000, 500000, 500000}, {250000, 250000, 250000}};
-  auto many_classes = model::config::full();
+  auto many_classes = model::config::baseline();
   many_classes.num_classes = 100000;
   for (const auto* c : {&huge_image, &huge_grid, &many_classes}) {
     REQUIRE_NOTHROW(c->validate());
@@ -40,7 +40,7 @@ TEST_CASE("configurations declaring absurd sizes are rejected before they are bu
     CHECK_THROWS_WITH(model::network(*c, weights), Catch::Contains("GiB, more than the limit"));
   }
   // The paper's configuration fits the default; the limit is the caller's to set.
-  CHECK(model::config::full().estimated_bytes() < static_cast<double>(model::options::default_max_bytes));
+  CHECK(model::config::baseline().estimated_bytes() < static_cast<double>(model::options::default_max_bytes));
   auto weights = empty_weights();
   CHECK_THROWS_WITH(model::network(model::config::tiny(), weights, {.max_bytes = 1000}),
                     Catch::Contains("more than the limit"));
