@@ -221,9 +221,9 @@ def test_occ3d(root):
 def test_usage():
     run(code=2, contains="--protocol is required")
     run("--protocol", "kitti", "--gt", "a", "--pred", "b", code=2)
-    run("--protocol", "occ3d", "--gt", "a", "--pred", "b", "--shard", "0/3", code=2, contains="--shard k needs")
+    run("--protocol", "occ3d", "--gt", "a", "--pred", "b", "--shard", "0/3", code=2, contains="--shard k/n needs 1 <= k <= n, got '0/3'")
     run("--protocol", "occ3d", "--gt", "a", "--pred", "b", "--shard", "4/3", code=2, contains="1 <= k <= n")
-    run("--protocol", "occ3d", "--gt", "a", "--pred", "b", "--shard", "1/4294967297", code=2, contains="--shard n")
+    run("--protocol", "occ3d", "--gt", "a", "--pred", "b", "--shard", "1/4294967297", code=2, contains="got '1/4294967297'")
     # Numbers are parsed strictly: out of range is an error, never wrapped.
     for value in ("4294967297", "0", "254", "-1", "9x", ""):
         run("--protocol", "surroundocc", "--gt", "a", "--pred", "b", "--classes", value, code=2,

@@ -65,7 +65,7 @@ def main():
         frames.render(sim, seed, category, model.config.image_width, model.config.image_height, frame_dir)
         image_path = os.path.join(frame_dir, "image.png")
         with torch.no_grad():
-            ref = model(images.normalise(images.read_image(image_path)))[-1][0].numpy()
+            ref = model(images.normalise(images.read_image(image_path), model.config))[-1][0].numpy()
         logits, labels = os.path.join(tmp, "logits.npy"), os.path.join(tmp, "labels.npy")
         r = subprocess.run([run, "--weights", os.path.join(straight, "weights.safetensors"), "--image", image_path,
                             "--out", labels, "--logits", logits, "--threads", "2"], capture_output=True, text=True)

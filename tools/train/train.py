@@ -69,7 +69,7 @@ def frame(args, config, i):
     index = i % args.frames if args.frames else i
     seed, category = frames.training_frame(index)
     image, rows = frames.load_frame(args.sim, seed, category, config.image_width, config.image_height)
-    return images.normalise(image), rows
+    return images.normalise(image, config), rows
 
 
 def voxel_counts(args, config):
