@@ -1,8 +1,9 @@
 """End-to-end test of sphereocc-run's batch mode: usage: sphereocc_run_batch_test.py SPHEREOCC_RUN.
 
 The PyTorch reference writes tiny seeded weights; numpy writes panoramas
-(PPM, fixed seeds) into a directory tree with a corrupt and a wrong-sized
-frame among them. Checks, against sphereocc-run's one-shot output of each
+(PPM, fixed seeds) into a directory tree with two unreadable frames among
+them (a truncated PPM, a .png that is no PNG; an image of another size is
+resampled, not a failure). Checks, against sphereocc-run's one-shot output of each
 frame (itself checked against the reference by sphereocc_run_test.py):
   - a batch over --images writes every good frame's labels byte for byte
     equal to the one-shot run, at the mirrored path, reports the two bad
@@ -67,7 +68,8 @@ def main():
             write_ppm(os.path.join(images, rel), rng)
         with open(os.path.join(images, "seq_a", "f02x_corrupt.ppm"), "wb") as f:
             f.write(b"P6\n256 64\n255\n" + bytes(100))  # truncated pixels
-        write_ppm(os.path.join(images, "seq_b", "small.ppm"), rng, 32, 8)
+        with open(os.path.join(images, "seq_b", "broken.png"), "wb") as f:
+            f.write(b"not a PNG at all")
         with open(os.path.join(images, "notes.txt"), "w") as f:
             f.write("not an image\n")
 
@@ -82,9 +84,9 @@ def main():
         out = os.path.join(tmp, "out")
         common = ("--weights", weights, "--threads", "2", "--quiet")
         r = run(*common, "--images", images, "--out", out, code=1, contains="8 frames: 6 written, 0 skipped")
-        check("f02x_corrupt.ppm" in r.stderr and "small.ppm" in r.stderr and "2 failed" in r.stderr,
+        check("f02x_corrupt.ppm" in r.stderr and "broken.png" in r.stderr and "2 failed" in r.stderr,
               f"bad frames reported and counted: {r.stderr}")
-        check("the network needs 256x64" in r.stderr, f"the wrong size is explained: {r.stderr}")
+        check("shorter than the 49152 bytes declared" in r.stderr, f"the truncation is explained: {r.stderr}")
         check(outputs(out) == want, f"batch outputs equal the one-shot runs: {sorted(outputs(out))}")
         before = os.stat(os.path.join(out, "seq_a", "f00.npy")).st_mtime_ns
         run(*common, "--images", images, "--out", out, code=1, contains="0 written, 6 skipped (output exists), 2 failed")
@@ -115,7 +117,7 @@ def main():
             run(*common, "--list", os.path.join(tmp, "bad_list.txt"), "--out", listed, code=1, contains=problem)
 
         # Shards: disjoint, together every frame.
-        for bad in ("seq_a/f02x_corrupt.ppm", "seq_b/small.ppm", "list.txt"):
+        for bad in ("seq_a/f02x_corrupt.ppm", "seq_b/broken.png", "list.txt"):
             os.remove(os.path.join(images, bad))
         sharded = os.path.join(tmp, "sharded")
         seen = {}
