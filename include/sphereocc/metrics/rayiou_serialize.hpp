@@ -120,17 +120,9 @@ inline rayiou_accumulator rayiou_from_json(std::string_view text, const std::str
   return with_source(source, [&] {
     const json_value doc = parse_json(text);
     check_format(doc, rayiou_json_format);
-    const int num_labels = doc.at("num_labels").integer<int>(1, 255);
-    const protocol_spec p = protocol_by_name(doc.at("protocol").string(), num_labels - 1);
-    if (p.num_labels != num_labels) throw json_error("num_labels does not fit the protocol");
-    if (strings_from_json(doc.at("class_names")) != p.class_names)
-      throw json_error("class_names differ from the protocol's");
-    const auto& g = doc.at("grid");
-    const auto& e = g.at("extents").array();
-    if (e.size() != 3) throw json_error("grid extents must be 3 integers");
-    const voxel_grid<> grid(
-        {e[0].integer<std::int64_t>(1), e[1].integer<std::int64_t>(1), e[2].integer<std::int64_t>(1)},
-        {doubles_from_json(g.at("min")), doubles_from_json(g.at("max"))});
+    const protocol_spec p = protocol_from_json(doc);
+    const int num_labels = p.num_labels;
+    const voxel_grid<> grid = grid_from_json(doc.at("grid"));
     const auto& th = doc.at("thresholds").array();
     if (th.size() != rayiou_thresholds.size()) throw json_error("thresholds must be [1, 2, 4]");
     for (std::size_t t = 0; t < th.size(); ++t)

@@ -162,6 +162,24 @@ inline void check_consistent(const occupancy_counts& c) {
   for (const auto& e : c.fov)
     if (!within(e.confusion, c.overall)) throw json_error("FoV region " + e.name + " exceeds the overall counts");
 }
+// The protocol of a report ("protocol", "num_labels", "class_names"), checked for consistency.
+inline protocol_spec protocol_from_json(const json_value& doc) {
+  const int num_labels = doc.at("num_labels").integer<int>(1, 255);
+  const protocol_spec p = protocol_by_name(doc.at("protocol").string(), num_labels - 1);
+  if (p.num_labels != num_labels) throw json_error("num_labels does not fit the protocol");
+  if (strings_from_json(doc.at("class_names")) != p.class_names)
+    throw json_error("class_names differ from the protocol's");
+  return p;
+}
+
+// The grid of a report: "extents" (3 positive integers), "min", "max".
+inline voxel_grid<> grid_from_json(const json_value& g) {
+  const auto& e = g.at("extents").array();
+  if (e.size() != 3) throw json_error("grid extents must be 3 integers");
+  return voxel_grid<>({e[0].integer<std::int64_t>(1), e[1].integer<std::int64_t>(1), e[2].integer<std::int64_t>(1)},
+                      {doubles_from_json(g.at("min")), doubles_from_json(g.at("max"))});
+}
+
 }  // namespace detail
 
 // Returns: the JSON report of the accumulator (layout in the header).
@@ -219,18 +237,10 @@ inline occupancy_accumulator occupancy_from_json(std::string_view text, const st
   return with_source(source, [&] {
     const json_value doc = parse_json(text);
     check_format(doc, occupancy_json_format);
-    const int num_labels = doc.at("num_labels").integer<int>(1, 255);
-    const protocol_spec p = protocol_by_name(doc.at("protocol").string(), num_labels - 1);
-    if (p.num_labels != num_labels) throw json_error("num_labels does not fit the protocol");
-    if (strings_from_json(doc.at("class_names")) != p.class_names)
-      throw json_error("class_names differ from the protocol's");
+    const protocol_spec p = protocol_from_json(doc);
+    const int num_labels = p.num_labels;
 
-    const auto& g = doc.at("grid");
-    const auto& e = g.at("extents").array();
-    if (e.size() != 3) throw json_error("grid extents must be 3 integers");
-    const voxel_grid<> grid(
-        {e[0].integer<std::int64_t>(1), e[1].integer<std::int64_t>(1), e[2].integer<std::int64_t>(1)},
-        {doubles_from_json(g.at("min")), doubles_from_json(g.at("max"))});
+    const voxel_grid<> grid = grid_from_json(doc.at("grid"));
 
     const auto& q = doc.at("partitions");
     partition_options o;
