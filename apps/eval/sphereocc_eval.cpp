@@ -375,21 +375,16 @@ matched_frames shard_frames(const options& o, bool occ3d) {
   return {cli::shard_slice(all, o.shard), pred};
 }
 
-// The rayiou protocol: every frame cast from the origins of its scene's poses.
-int evaluate_rayiou(const options& o) {
-  const bool occ3d = o.labels == "occ3d";
-  const protocol_spec protocol = protocol_by_name(o.labels, o.classes);
-  const voxel_grid<> grid(occ3d ? voxel_grid<>(occ3d_grid()) : voxel_grid<>(occupancy_grid()));
-  const ego_pose_index poses(io::read_ego_poses(o.poses));
-  const matched_frames matched = shard_frames(o, occ3d);
+// Feeds the shard's frames to one accumulator per task of contiguous frames
+// on a pool of o.threads, merged in task order (so the counts do not depend
+// on the number of tasks), and returns the merged one. add(accumulator, key,
+// gt path, ground truth, prediction) adds one frame (the frame's views must
+// not outlive the call, hence a callback rather than a returned frame).
+template <class Accumulator, class Add>
+Accumulator accumulate(const options& o, bool occ3d, const voxel_grid<>& grid, const matched_frames& matched,
+                       const Accumulator& empty, std::size_t tasks, Add&& add) {
   const auto& frames = matched.frames;
-  const auto& pred = matched.pred;
-  for (const auto& [key, path] : frames)
-    if (!poses.contains(key)) throw std::runtime_error(o.poses + ": no ego pose for frame '" + key + "'");
-
-  // One accumulator per task of contiguous frames, merged in task order.
-  const std::size_t tasks = std::max<std::size_t>(1, std::min(o.threads, frames.size()));
-  std::vector<rayiou_accumulator> accs(tasks, rayiou_accumulator(protocol, grid));
+  std::vector<Accumulator> accs(tasks, empty);
   progress_bar bar(frames.size(), o.progress);
   thread_pool pool(o.threads);
   pool.parallel_for(tasks, [&](std::size_t begin, std::size_t end) {
@@ -397,10 +392,10 @@ int evaluate_rayiou(const options& o) {
       for (std::size_t f = frames.size() * t / tasks; f < frames.size() * (t + 1) / tasks; ++f) {
         const auto& [key, gt_path] = frames[f];
         const gt_frame g = read_gt(gt_path, occ3d, grid);
-        const fs::path& pred_path = pred.at(key);
+        const fs::path& pred_path = matched.pred.at(key);
         const std::vector<std::uint8_t> p = read_pred(pred_path, grid);
         try {
-          accs[t].add({g.labels, p, poses.origins(key, grid)});
+          add(accs[t], key, gt_path, g, p);
         } catch (const std::invalid_argument& e) {
           throw std::runtime_error(pred_path.string() + " / " + gt_path.string() + ": " + e.what());
         }
@@ -409,8 +404,28 @@ int evaluate_rayiou(const options& o) {
     }
   });
   for (std::size_t t = 1; t < tasks; ++t) accs[0].merge(accs[t]);
-  if (!o.json.empty()) io::write_file(o.json, to_json(accs[0]));
-  std::fputs(report_text(accs[0], shard_title(o)).c_str(), stdout);
+  return accs[0];
+}
+
+// The rayiou protocol: every frame cast from the origins of its scene's poses.
+int evaluate_rayiou(const options& o) {
+  const bool occ3d = o.labels == "occ3d";
+  const protocol_spec protocol = protocol_by_name(o.labels, o.classes);
+  const voxel_grid<> grid(occ3d ? voxel_grid<>(occ3d_grid()) : voxel_grid<>(occupancy_grid()));
+  const ego_pose_index poses(io::read_ego_poses(o.poses));
+  const matched_frames matched = shard_frames(o, occ3d);
+  const auto& frames = matched.frames;
+  for (const auto& [key, path] : frames)
+    if (!poses.contains(key)) throw std::runtime_error(o.poses + ": no ego pose for frame '" + key + "'");
+
+  const std::size_t tasks = std::max<std::size_t>(1, std::min(o.threads, frames.size()));
+  const auto acc = accumulate(o, occ3d, grid, matched, rayiou_accumulator(protocol, grid), tasks,
+                              [&](rayiou_accumulator& acc, const std::string& key, const fs::path&, const gt_frame& g,
+                                  const std::vector<std::uint8_t>& p) {
+                                acc.add({g.labels, p, poses.origins(key, grid)});
+                              });
+  if (!o.json.empty()) io::write_file(o.json, to_json(acc));
+  std::fputs(report_text(acc, shard_title(o)).c_str(), stdout);
   return 0;
 }
 
@@ -427,7 +442,6 @@ int evaluate(const options& o) {
 
   const matched_frames matched = shard_frames(o, occ3d);
   const auto& frames = matched.frames;
-  const auto& pred = matched.pred;
 
   // One accumulator per task of contiguous frames, merged in task order (so
   // the counts do not depend on the number of tasks). Each task's state, its
@@ -436,29 +450,14 @@ int evaluate(const options& o) {
   constexpr std::size_t max_task_bytes = std::size_t{16} << 30;
   const std::size_t per_task = 32 * static_cast<std::size_t>(grid.size());
   const std::size_t tasks = std::max<std::size_t>(1, std::min({o.threads, frames.size(), max_task_bytes / per_task}));
-  std::vector<occupancy_accumulator> accs(tasks, occupancy_accumulator(protocol, grid, partitions));
-  progress_bar bar(frames.size(), o.progress);
-  thread_pool pool(o.threads);
-  pool.parallel_for(tasks, [&](std::size_t begin, std::size_t end) {
-    for (std::size_t t = begin; t < end; ++t) {
-      for (std::size_t f = frames.size() * t / tasks; f < frames.size() * (t + 1) / tasks; ++f) {
-        const auto& [key, gt_path] = frames[f];
-        const gt_frame g = read_gt(gt_path, occ3d, grid);
-        const fs::path& pred_path = pred.at(key);
-        const std::vector<std::uint8_t> p = read_pred(pred_path, grid);
-        try {
-          accs[t].add({g.labels, p, g.mask, scene_of(scenes, key, gt_path, o.gt)});
-        } catch (const std::invalid_argument& e) {
-          throw std::runtime_error(pred_path.string() + " / " + gt_path.string() + ": " + e.what());
-        }
-        bar.step();
-      }
-    }
-  });
-  for (std::size_t t = 1; t < tasks; ++t) accs[0].merge(accs[t]);
+  const auto acc = accumulate(o, occ3d, grid, matched, occupancy_accumulator(protocol, grid, partitions), tasks,
+                              [&](occupancy_accumulator& acc, const std::string& key, const fs::path& gt_path,
+                                  const gt_frame& g, const std::vector<std::uint8_t>& p) {
+                                acc.add({g.labels, p, g.mask, scene_of(scenes, key, gt_path, o.gt)});
+                              });
 
-  if (!o.json.empty()) io::write_file(o.json, to_json(accs[0]));
-  std::fputs(report_text(accs[0], shard_title(o)).c_str(), stdout);
+  if (!o.json.empty()) io::write_file(o.json, to_json(acc));
+  std::fputs(report_text(acc, shard_title(o)).c_str(), stdout);
   return 0;
 }
 
