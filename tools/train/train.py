@@ -7,9 +7,10 @@
 Iteration i trains on training frame i (frames.training_frame; with --frames K
 on frame i mod K), batch 1. Losses: losses.occupancy_loss on the four
 decoder stages, class weights from the voxel counts of the first
---weight-frames training frames. AdamW (lr 2e-4, weight decay 0.01), linear
+--weight-frames training frames. AdamW (lr 5e-4, weight decay 0.01), linear
 warm-up over the first 5 % of iterations from lr/3, then cosine to lr/1000
-(upstream's schedule), gradient norm clipped at 35. Deterministic given
+(upstream's schedule shape; upstream's lr is 2e-4 for 24 epochs, ours is higher
+for a run of about a thousand frames), gradient norm clipped at 35. Deterministic given
 --seed and --threads: the initialisation is init.initialise(seed), the data
 depends only on the iteration, torch runs deterministic algorithms.
 
@@ -38,7 +39,7 @@ from sphereocc_ref import config as config_module  # noqa: E402
 from sphereocc_ref import images, init, store  # noqa: E402
 from sphereocc_ref.model import SphereOcc  # noqa: E402
 
-LR, WEIGHT_DECAY, CLIP, WARMUP_SHARE, WARMUP_RATIO, MIN_LR_RATIO = 2e-4, 0.01, 35.0, 0.05, 1 / 3, 1e-3
+LR, WEIGHT_DECAY, CLIP, WARMUP_SHARE, WARMUP_RATIO, MIN_LR_RATIO = 5e-4, 0.01, 35.0, 0.05, 1 / 3, 1e-3
 
 
 def learning_rate_factor(step, total):
@@ -58,10 +59,10 @@ def commit():
         return "unknown"
 
 
-def provenance(iterations, seed, frame_count):
+def provenance(iterations, seed, frame_count, commit_id):
     frames_text = f"{frame_count} frames repeated" if frame_count else "one new frame per iteration"
     return (f"trained on synthetic scenes (sphereocc-sim, training seeds from {frames.TRAIN_SEED_BASE}, "
-            f"{frames_text}), {iterations} iterations, commit {commit()}, seed {seed}; "
+            f"{frames_text}), {iterations} iterations, commit {commit_id}, seed {seed}; "
             "not the paper's weights")
 
 
@@ -92,7 +93,7 @@ def main():
     p.add_argument("--sim", required=True)
     p.add_argument("--out", required=True)
     p.add_argument("--config", default=os.path.join(HERE, "train_config.json"))
-    p.add_argument("--iterations", type=int, default=150)
+    p.add_argument("--iterations", type=int, default=1000)
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--threads", type=int, default=2)
     p.add_argument("--frames", type=int, default=0, help="cycle over the first K training frames (0: no repeat)")
@@ -105,6 +106,7 @@ def main():
     if args.iterations < 1 or args.threads < 1 or args.weight_frames < 1 or args.frames < 0:
         p.error("--iterations, --threads, --weight-frames need >= 1 and --frames >= 0")
 
+    started_at = commit()  # the code the run started from, not what HEAD is when it ends
     torch.set_num_threads(args.threads)
     torch.use_deterministic_algorithms(True)
     torch.manual_seed(args.seed)
@@ -168,7 +170,7 @@ def main():
     finished = min(end, args.iterations)
     checkpoint(finished)
     if finished == args.iterations:
-        model.provenance = provenance(args.iterations, args.seed, args.frames)
+        model.provenance = provenance(args.iterations, args.seed, args.frames, started_at)
         store.save(os.path.join(args.out, "weights.safetensors"), model)
         print(f"train.py: wrote {os.path.join(args.out, 'weights.safetensors')}: {model.provenance}", flush=True)
 
