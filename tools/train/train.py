@@ -1,7 +1,7 @@
 """Trains the reference SphereOcc on frames that sphereocc-sim generates on the fly.
 
   train.py --sim build/release/apps/sim/sphereocc-sim --out DIR [--config tools/train/train_config.json]
-           [--iterations N] [--seed S] [--threads 2] [--frames K] [--checkpoint-minutes M]
+           [--iterations N] [--seed S] [--threads 1] [--frames K] [--checkpoint-minutes M]
            [--resume] [--stop-after I]
 
 Iteration i trains on training frame i (frames.training_frame; with --frames K
@@ -10,7 +10,7 @@ decoder stages, class weights from the voxel counts of the first
 --weight-frames training frames. AdamW (lr 5e-4, weight decay 0.01), linear
 warm-up over the first 5 % of iterations from lr/3, then cosine to lr/1000
 (upstream's schedule shape; upstream's lr is 2e-4 for 24 epochs, ours is higher
-for a run of about a thousand frames), gradient norm clipped at 35. Deterministic given
+for a run of a few hundred frames), gradient norm clipped at 35. Deterministic given
 --seed and --threads: the initialisation is init.initialise(seed), the data
 depends only on the iteration, torch runs deterministic algorithms.
 
@@ -93,9 +93,9 @@ def main():
     p.add_argument("--sim", required=True)
     p.add_argument("--out", required=True)
     p.add_argument("--config", default=os.path.join(HERE, "train_config.json"))
-    p.add_argument("--iterations", type=int, default=1000)
+    p.add_argument("--iterations", type=int, default=800)
     p.add_argument("--seed", type=int, default=1)
-    p.add_argument("--threads", type=int, default=2)
+    p.add_argument("--threads", type=int, default=1)
     p.add_argument("--frames", type=int, default=0, help="cycle over the first K training frames (0: no repeat)")
     p.add_argument("--weight-frames", type=int, default=10)
     p.add_argument("--checkpoint-minutes", type=float, default=10.0)
