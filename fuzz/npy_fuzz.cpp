@@ -18,7 +18,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   } catch (const io::io_error&) {
     return 0;
   }
-  if (a.shape.size() > io::max_npy_rank || io::detail::shape_bytes(a.shape, io::dtype_size(a.type)) != a.data.size()) {
+  if (a.shape.rank() > io::max_npy_rank ||
+      io::detail::shape_bytes(a.shape.dims(), sphereocc::dtype_size(a.type)) != a.data.size()) {
     __builtin_trap();
   }
   auto again = io::detail::npy_header_bytes(a.type, a.shape);

@@ -19,7 +19,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     return 0;
   }
   for (const auto& [name, a] : arrays) {
-    if (io::detail::shape_bytes(a.shape, io::dtype_size(a.type)) != a.data.size()) __builtin_trap();
+    if (io::detail::shape_bytes(a.shape.dims(), sphereocc::dtype_size(a.type)) != a.data.size()) __builtin_trap();
   }
   return 0;
 }

@@ -23,7 +23,7 @@ bool same_bytes(std::span<const std::byte> a, std::span<const std::byte> b) {
 
 void check_round_trip(const io::safetensors_file& file) {
   for (const auto& t : file.tensors()) {
-    const auto [size, problem] = io::detail::tensor_bytes(t.dtype, t.shape);
+    const auto [size, problem] = io::detail::tensor_bytes(t.dtype, t.shape.dims());
     if (!problem.empty() || size != t.data.size()) __builtin_trap();
   }
   const auto bytes = io::serialize_safetensors(file.tensors(), file.metadata(), "round trip");

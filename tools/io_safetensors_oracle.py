@@ -161,7 +161,6 @@ def corpus(directory):
         "metadata_null": raw('{"__metadata__":null}'),
         "whitespace": raw(' \t\n{"t":' + entry() + "}\r\n ", f4),
         "rank0_and_empty": serialize({"s": ("I32", [], b"\1\0\0\0"), "z": ("F64", [0, 7], b"")}, {}),
-        "huge_dimension_empty": raw('{"z":' + entry("U8", (0, 18446744073709551615), (0, 0)) + "}"),
         "unsorted": raw('{"b":' + entry(offsets=(4, 8)) + ',"a":' + entry() + "}", f4 + f4),
         "unaligned": raw('{"t":' + entry("F64", (1,), (0, 8)) + "}", b"\0" * 8),
         "sub_byte": serialize({"f4": ("F4", [2, 2], b"\x12\x34"), "f6": ("F6_E2M3", [4], b"\1\2\3")}, {}),
@@ -172,6 +171,8 @@ def corpus(directory):
     one = '{"t":' + entry() + "}"
     bad = {
         "header_too_small_empty": b"",
+        # Valid upstream, but over the library's int64 extents (docs/io.md).
+        "huge_dimension_empty": raw('{"z":' + entry("U8", (0, 18446744073709551615), (0, 0)) + "}"),
         "header_too_small": b"\x08\0\0",
         "header_too_large": struct.pack("<Q", 100_000_001) + b"{}",
         "header_length_max": struct.pack("<Q", 2**64 - 1) + b"{}",

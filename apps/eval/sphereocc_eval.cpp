@@ -194,27 +194,26 @@ std::map<std::string, fs::path> frames_in(const std::string& dir, role r) {
 std::vector<std::uint8_t> labels_of(const io::npy_array& a, const voxel_grid<>& grid, bool zero_is_ignore) {
   const auto& s = a.shape;
   const std::string& file = a.source;
-  if (s.size() == 2 && s[1] == 4) {
+  if (s.rank() == 2 && s[1] == 4) {
     const sparse_options opt{zero_is_ignore};
     try {
       switch (a.type) {
-        case io::dtype::i8: return sparse_to_dense(grid, a.values<std::int64_t>(), opt);
-        case io::dtype::i4: return sparse_to_dense(grid, a.values<std::int32_t>(), opt);
-        case io::dtype::f4: return sparse_to_dense(grid, a.values<float>(), opt);
-        case io::dtype::f8: return sparse_to_dense(grid, a.values<double>(), opt);
-        case io::dtype::u1: return sparse_to_dense(grid, a.values<std::uint8_t>(), opt);
+        case dtype::i64: return sparse_to_dense(grid, a.values<std::int64_t>(), opt);
+        case dtype::i32: return sparse_to_dense(grid, a.values<std::int32_t>(), opt);
+        case dtype::f32: return sparse_to_dense(grid, a.values<float>(), opt);
+        case dtype::f64: return sparse_to_dense(grid, a.values<double>(), opt);
+        case dtype::u8: return sparse_to_dense(grid, a.values<std::uint8_t>(), opt);
         default: break;
       }
     } catch (const std::invalid_argument& e) {
       throw std::runtime_error(file + ": " + e.what());
     }
-    throw std::runtime_error(file + ": sparse rows of dtype " + std::string(io::dtype_name(a.type)) +
-                             " are not supported");
+    throw std::runtime_error(file + ": sparse rows of dtype " + std::string(name_of(a.type)) + " are not supported");
   }
-  if (s != std::vector<std::int64_t>{grid.extent(0), grid.extent(1), grid.extent(2)})
-    throw std::runtime_error(file + ": shape " + io::shape_string(s) +
-                             " is neither (N, 4) sparse rows nor the grid's (" + std::to_string(grid.extent(0)) + ", " +
-                             std::to_string(grid.extent(1)) + ", " + std::to_string(grid.extent(2)) + ")");
+  if (s != shape{grid.extent(0), grid.extent(1), grid.extent(2)})
+    throw std::runtime_error(file + ": shape " + s.str() + " is neither (N, 4) sparse rows nor the grid's (" +
+                             std::to_string(grid.extent(0)) + ", " + std::to_string(grid.extent(1)) + ", " +
+                             std::to_string(grid.extent(2)) + ")");
   auto narrowed = [&](auto values) {
     std::vector<std::uint8_t> out(values.size());
     for (std::size_t v = 0; v < values.size(); ++v) {
@@ -226,15 +225,15 @@ std::vector<std::uint8_t> labels_of(const io::npy_array& a, const voxel_grid<>& 
     return out;
   };
   switch (a.type) {
-    case io::dtype::u1: {
+    case dtype::u8: {
       const auto v = a.values<std::uint8_t>();
       return std::vector<std::uint8_t>(v.begin(), v.end());
     }
-    case io::dtype::i4: return narrowed(a.values<std::int32_t>());
-    case io::dtype::i8: return narrowed(a.values<std::int64_t>());
+    case dtype::i32: return narrowed(a.values<std::int32_t>());
+    case dtype::i64: return narrowed(a.values<std::int64_t>());
     default:
       throw std::runtime_error(file + ": a dense label volume must be uint8, int32 or int64, not " +
-                               std::string(io::dtype_name(a.type)));
+                               std::string(name_of(a.type)));
   }
 }
 

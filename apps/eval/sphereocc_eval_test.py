@@ -134,7 +134,7 @@ def test_surroundocc(root):
         contains="seq_b_0004.npy / ")
     run("--protocol", "surroundocc", "--gt", gt_dir, "--pred", bad, code=1, contains="voxel (1, 2, 3) has label 11")
     np.save(os.path.join(bad, "seq_b_0004.npy"), np.zeros((200, 200), dtype=np.uint8))
-    run("--protocol", "surroundocc", "--gt", gt_dir, "--pred", bad, code=1, contains="seq_b_0004.npy: shape (200, 200)")
+    run("--protocol", "surroundocc", "--gt", gt_dir, "--pred", bad, code=1, contains="seq_b_0004.npy: shape [200, 200]")
     np.save(os.path.join(bad, "seq_b_0004.npy"), np.full(EXTENTS, 300, dtype=np.int64))
     run("--protocol", "surroundocc", "--gt", gt_dir, "--pred", bad, code=1, contains="label 300, outside 0..255")
     np.save(os.path.join(bad, "seq_b_0004.npy"), np.array([[1, 2, 300, 1]], dtype=np.int64))

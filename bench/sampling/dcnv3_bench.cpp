@@ -54,18 +54,15 @@ void run_core(benchmark::State& state, const std::string& dir, int i, sampling_p
 rt::weight_store module_weights(const std::string& dir, int i, std::vector<buffer>& storage) {
   const auto& s = dcnv3_stages[i];
   const std::uint64_t C = s.channels, G = s.groups;
-  const std::vector<std::pair<std::string, std::vector<std::uint64_t>>> shapes = {
+  const std::vector<std::pair<std::string, sphereocc::shape>> shapes = {
       {"input_proj.weight", {C, C}},  {"input_proj.bias", {C}},       {"dw_conv.0.weight", {C, 1, 3, 3}},
       {"dw_conv.0.bias", {C}},        {"dw_conv.1.1.weight", {C}},    {"dw_conv.1.1.bias", {C}},
       {"offset.weight", {G * 18, C}}, {"offset.bias", {G * 18}},      {"mask.weight", {G * 9, C}},
       {"mask.bias", {G * 9}},         {"output_proj.weight", {C, C}}, {"output_proj.bias", {C}}};
   std::vector<io::tensor_view> views;
   for (const auto& [key, shape] : shapes) {
-    std::int64_t count = 1;
-    for (auto d : shape) count *= static_cast<std::int64_t>(d);
-    storage.push_back(load_input(dir, "dcnv3m_" + std::to_string(i) + "_" + key, count));
-    views.push_back(
-        {key, io::safetensors_dtype::f32, shape, std::as_bytes(std::span<const float>(storage.back())), ""});
+    storage.push_back(load_input(dir, "dcnv3m_" + std::to_string(i) + "_" + key, shape.numel()));
+    views.push_back({key, sphereocc::dtype::f32, shape, std::as_bytes(std::span<const float>(storage.back())), ""});
   }
   return rt::weight_store(io::parse_safetensors(io::serialize_safetensors(views), "dcnv3 module " + std::to_string(i)));
 }

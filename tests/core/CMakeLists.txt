@@ -1,1 +1,2 @@
 sphereocc_add_test(enum_names_test enum_names_test.cpp)
+sphereocc_add_test(dtype_test dtype_test.cpp)

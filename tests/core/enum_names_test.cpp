@@ -6,6 +6,7 @@
 #include <set>
 #include <string>
 
+#include "sphereocc/core/dtype.hpp"
 #include "sphereocc/core/enum_names.hpp"
 #include "sphereocc/metrics/protocol.hpp"
 #include "sphereocc/sim/synthetic_scene.hpp"
@@ -51,6 +52,7 @@ TEST_CASE("name_of, enum_from_name and enum_name_list read one table", "[enum_na
 TEST_CASE("the library's named enums have unique names that read back", "[enum_names]") {
   check_table<sphereocc::sim::scene_kind>();
   check_table<sphereocc::protocol>();
+  check_table<sphereocc::dtype>();
   CHECK(sphereocc::enum_name_list<sphereocc::protocol>() == "surroundocc or occ3d");
   CHECK_THROWS_WITH(sphereocc::protocol_by_name("OCC3D"), Catch::Contains("(surroundocc or occ3d)"));
 }

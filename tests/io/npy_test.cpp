@@ -58,13 +58,13 @@ TEST_CASE("read_npy reads what numpy writes, write_npy writes what numpy writes"
                  << ", Fortran order " << meta[3]);
 
     const io::npy_array a = io::read_npy(path);
-    CHECK(a.type == static_cast<io::dtype>(meta[0]));
-    CHECK(a.shape == std::vector<std::int64_t>(meta.begin() + 5, meta.end()));
+    CHECK(a.type == io::npy_dtypes.at(static_cast<std::size_t>(meta[0])).first);
+    CHECK(std::ranges::equal(a.shape, std::vector<std::int64_t>(meta.begin() + 5, meta.end())));
     CHECK(a.size() == expected.size());
     CHECK(a.source == path.string());
     // Bitwise: NaN payloads and -0.0 must survive too.
     CHECK(a.data == data_bytes(expected));
-    if (a.type == io::dtype::b1) {
+    if (a.type == sphereocc::dtype::boolean) {
       const auto flags = a.values<bool>();
       CHECK(std::equal(flags.begin(), flags.end(), expected.bytes.begin(),
                        [](bool f, unsigned char e) { return f == (e != 0); }));
@@ -91,11 +91,11 @@ TEMPLATE_TEST_CASE("typed write_npy round trips bit-exactly", "", float, double)
   const std::vector<std::int64_t> shape{2, 3, 5};
   io::write_npy<TestType>(dir / "a.npy", shape, values);
   const auto a = io::read_npy(dir / "a.npy");
-  CHECK(a.shape == shape);
+  CHECK(std::ranges::equal(a.shape, shape));
   const auto read = a.values<TestType>();
   REQUIRE(read.size() == values.size());
   CHECK(std::memcmp(read.data(), values.data(), values.size() * sizeof(TestType)) == 0);
-  require_io_error([&] { (void)a.values<std::int64_t>(); }, (dir / "a.npy").string(), "not i8");
+  require_io_error([&] { (void)a.values<std::int64_t>(); }, (dir / "a.npy").string(), "not i64");
 }
 
 TEST_CASE("make_npy_array rejects a shape that does not match the values") {
@@ -111,14 +111,14 @@ TEST_CASE("parse_npy accepts the edge cases numpy accepts") {
     const auto a = io::parse_npy(
         npy_file("{'descr': '<i8', 'fortran_order': False, 'shape': (), }", std::string("\x2a\0\0\0\0\0\0\0", 8)),
         "rank0");
-    CHECK(a.shape.empty());
+    CHECK(a.shape.rank() == 0);
     CHECK(a.values<std::int64_t>()[0] == 42);
   }
   SECTION("double quotes, no trailing comma, extra spaces, versions 2 and 3") {
     for (const int major : {1, 2, 3}) {
       const auto a = io::parse_npy(
           npy_file("{ \"shape\" : ( 2 , 1 ) , \"fortran_order\":False,\"descr\":\"|u1\"}", "ab", major), "v");
-      CHECK(a.shape == std::vector<std::int64_t>{2, 1});
+      CHECK(a.shape == sphereocc::shape{2, 1});
       CHECK(a.values<std::uint8_t>()[1] == 'b');
     }
   }
@@ -200,11 +200,11 @@ TEST_CASE("read_npy names the file it cannot read") {
 TEST_CASE("write_npy refuses an inconsistent array and leaves no file") {
   sphereocc::test::scratch_dir dir;
   const auto path = dir / "x.npy";
-  io::npy_array a{io::dtype::f4, {2, 2}, std::vector<std::byte>(12), {}};
+  io::npy_array a{sphereocc::dtype::f32, {2, 2}, std::vector<std::byte>(12), {}};
   require_io_error([&] { io::write_npy(path, a); }, path.string(), "needs 16");
-  a.shape = {-1, 2};
-  require_io_error([&] { io::write_npy(path, a); }, path.string(), "cannot write shape");
-  a = {io::dtype::b1, {1}, {std::byte(7)}, {}};
+  a = {sphereocc::dtype::i16, {2}, std::vector<std::byte>(4), {}};
+  require_io_error([&] { io::write_npy(path, a); }, path.string(), "npy files cannot hold i16 elements");
+  a = {sphereocc::dtype::boolean, {1}, {std::byte(7)}, {}};
   require_io_error([&] { io::write_npy(path, a); }, path.string(), "other than 0 or 1");
   require_io_error([&] { io::write_npy(dir / "no-such-dir" / "x.npy", a); }, (dir / "no-such-dir" / "x.npy").string(),
                    "other than 0 or 1");

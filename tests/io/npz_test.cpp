@@ -108,7 +108,7 @@ std::vector<std::byte> small_npy() {
 
 void check_equal(const io::npy_array& a, const sphereocc::test::oracle_array& expected,
                  const std::vector<std::int64_t>& shape) {
-  CHECK(a.shape == shape);
+  CHECK(std::ranges::equal(a.shape, shape));
   const auto* p = reinterpret_cast<const std::byte*>(expected.bytes.data());
   CHECK(a.data == std::vector<std::byte>(p, p + expected.bytes.size()));
 }
@@ -129,9 +129,9 @@ TEST_CASE("read_npz reads numpy's stored, deflated and zip64 archives") {
       check_equal(a, oracle.at(key), oracle.at("shape_" + key).as<std::int64_t>());
       CHECK(a.source == (dir / file).string() + ":" + key);
     }
-    CHECK(arrays.at("a_b1").type == io::dtype::b1);
-    CHECK(arrays.at("a_f8").shape.empty());
-    CHECK(arrays.at("a_fortran").shape.size() == 2);  // read from Fortran order
+    CHECK(arrays.at("a_b1").type == sphereocc::dtype::boolean);
+    CHECK(arrays.at("a_f8").shape.rank() == 0);
+    CHECK(arrays.at("a_fortran").shape.rank() == 2);  // read from Fortran order
   }
 }
 
@@ -141,7 +141,7 @@ TEST_CASE("parse_npz reads an empty archive and archives built here") {
       io::parse_npz(build_zip({{"x.npy", small_npy(), false}, {"d/y.npy", small_npy(), true}}), "two.npz");
   REQUIRE(arrays.size() == 2);
   CHECK(arrays.at("d/y").values<std::int32_t>()[5] == 5);
-  CHECK(arrays.at("x").shape == std::vector<std::int64_t>{2, 3});
+  CHECK(arrays.at("x").shape == sphereocc::shape{2, 3});
 }
 
 TEST_CASE("parse_npz rejects hostile archives with a clear error") {

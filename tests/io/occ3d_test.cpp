@@ -29,8 +29,8 @@ TEST_CASE("read_occ3d_labels reads a numpy-written labels.npz and rejects broken
   };
   bad("labels_missing.npz", "Occ3D labels: missing member 'mask_camera'");
   bad("labels_extra.npz", "Occ3D labels: unexpected member 'flow'");
-  bad("labels_dtype.npz", "member 'semantics' is i4 (200, 200, 16), not u1 (200, 200, 16)");
-  bad("labels_shape.npz", "member 'mask_lidar' is u1 (200, 200, 15), not u1 (200, 200, 16)");
+  bad("labels_dtype.npz", "member 'semantics' is i32 [200, 200, 16], not u8 [200, 200, 16]");
+  bad("labels_shape.npz", "member 'mask_lidar' is u8 [200, 200, 15], not u8 [200, 200, 16]");
   bad("stored.npz", "Occ3D labels: missing member 'semantics'");
   // A member cap below the 640000 bytes of one array stops the read before inflating.
   const auto path = dir / "labels.npz";

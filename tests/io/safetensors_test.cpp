@@ -43,11 +43,11 @@ expected_file expected_from(const sphereocc::test::oracle_result& oracle) {
   for (std::int64_t k = 0; k < counts[0]; ++k) {
     const auto key = std::to_string(k);
     const std::string name = text_of(oracle.at("name_" + key));
-    const auto shape = oracle.at("shape_" + key).as<std::uint64_t>();
+    const auto extents = oracle.at("shape_" + key).as<std::int64_t>();
     e.data[name] = bytes_of(oracle.at("data_" + key));
     e.tensors[name] = {name,
-                       static_cast<io::safetensors_dtype>(oracle.at("dtype_" + key).as<std::int64_t>()[0]),
-                       shape,
+                       io::safetensors_dtypes.at(oracle.at("dtype_" + key).as<std::size_t>()[0]).first,
+                       sphereocc::shape(extents),
                        e.data[name],
                        {}};
   }
@@ -68,7 +68,7 @@ void check_same(const io::safetensors_file& file, const expected_file& e) {
     CHECK(got->dtype == t.dtype);
     CHECK(got->shape == t.shape);
     CHECK(bytes_of(got->data) == e.data.at(name));
-    const std::size_t align = std::max<std::size_t>(1, io::dtype_bits(got->dtype) / 8);
+    const std::size_t align = std::max<std::size_t>(1, sphereocc::dtype_size(got->dtype));
     if (!got->data.empty()) CHECK(reinterpret_cast<std::uintptr_t>(got->data.data()) % align == 0);
   }
   for (std::size_t k = 1; k < file.tensors().size(); ++k) {  // offset order: data back to back
@@ -135,7 +135,7 @@ TEST_CASE("upstream's test vectors") {
   SECTION("test_serialization: exact bytes") {
     const std::vector<float> values{0, 1, 2, 3, 4, 5};
     const std::vector<io::tensor_view> tensors{
-        {"attn.0", io::safetensors_dtype::f32, {1, 2, 3}, std::as_bytes(std::span(values)), {}}};
+        {"attn.0", sphereocc::dtype::f32, {1, 2, 3}, std::as_bytes(std::span(values)), {}}};
     const std::vector<unsigned char> upstream{
         64,  0,  0,   0,  0,   0,  0,   0,   123, 34,  97,  116, 116, 110, 46,  48, 34, 58, 123, 34, 100, 116, 121, 112,
         101, 34, 58,  34, 70,  51, 50,  34,  44,  34,  115, 104, 97,  112, 101, 34, 58, 91, 49,  44, 50,  44,  51,  93,
@@ -146,14 +146,14 @@ TEST_CASE("upstream's test vectors") {
   SECTION("test_serialization_forced_alignement: padded header") {
     const std::vector<float> values{0, 1, 2, 3, 4, 5};
     const std::vector<io::tensor_view> tensors{
-        {"attn0", io::safetensors_dtype::f32, {1, 1, 2, 3}, std::as_bytes(std::span(values)), {}}};
+        {"attn0", sphereocc::dtype::f32, {1, 1, 2, 3}, std::as_bytes(std::span(values)), {}}};
     const auto out = io::serialize_safetensors(tensors);
     CHECK(out[0] == std::byte{72});
     CHECK(std::string(reinterpret_cast<const char*>(out.data()) + 8 + 65, 7) == "       ");
   }
   SECTION("test_serialization_fp4") {
     const std::vector<std::byte> data{std::byte{0}};
-    const std::vector<io::tensor_view> tensors{{"attn.0", io::safetensors_dtype::f4, {1, 2}, data, {}}};
+    const std::vector<io::tensor_view> tensors{{"attn.0", sphereocc::dtype::f4_e2m1, {1, 2}, data, {}}};
     const auto out = io::serialize_safetensors(tensors);
     CHECK(out ==
           literal("@\0\0\0\0\0\0\0{\"attn.0\":{\"dtype\":\"F4\",\"shape\":[1,2],\"data_offsets\":[0,1]}}    \0", 73));
@@ -167,13 +167,13 @@ TEST_CASE("upstream's test vectors") {
   }
   SECTION("test_deserialization, test_empty_shapes_allowed, test_zero_sized_tensor, whitespace padding") {
     const auto t = io::parse_safetensors(to_bytes(le8(60) + info + zeros16), "d");
-    CHECK(t.at("test").shape == std::vector<std::uint64_t>{2, 2});
+    CHECK(t.at("test").shape == sphereocc::shape{2, 2});
     CHECK(t.at("test").values<std::int32_t>().size() == 4);
     const auto scalar = io::parse_safetensors(
         literal("8\0\0\0\0\0\0\0{\"test\":{\"dtype\":\"I32\",\"shape\":[],\"data_offsets\":[0,4]}}\0\0\0\0",
                 8 + 56 + 4),
         "s");
-    CHECK(scalar.at("test").shape.empty());
+    CHECK(scalar.at("test").shape.rank() == 0);
     CHECK(scalar.at("test").size() == 1);
     const auto empty = io::parse_safetensors(
         literal("<\0\0\0\0\0\0\0{\"test\":{\"dtype\":\"I32\",\"shape\":[2,0],\"data_offsets\":[0, 0]}}", 8 + 60), "z");
@@ -202,11 +202,23 @@ TEST_CASE("upstream's test vectors") {
                  zeros16),
         "overflow computing buffer size");
   }
+  SECTION("valid upstream, beyond what a shape holds") {
+    const auto bad = [](const std::string& header, const char* fragment) {
+      require_io_error([&] { (void)io::parse_safetensors(to_bytes(le8(header.size()) + header), "u"); }, "u", fragment);
+    };
+    std::string rank33 = "[";
+    for (int k = 0; k < 33; ++k) rank33 += k ? ",1" : "1";
+    bad(R"({"t":{"dtype":"U8","shape":)" + rank33 + R"(],"data_offsets":[0,1]}})",
+        "has rank 33, over the library's 32");
+    bad(R"({"t":{"dtype":"U8","shape":[0,18446744073709551615],"data_offsets":[0,0]}})",
+        "has extent 18446744073709551615, over int64");
+  }
 }
 
 TEST_CASE("the seed corpus: good files load, each bad file fails with its error") {
   const std::map<std::string, std::string> errors{
       {"header_too_small_empty", "header too small: 0 bytes"},
+      {"huge_dimension_empty", "tensor `z` has extent 18446744073709551615, over int64"},
       {"header_too_small", "header too small: 3 bytes"},
       {"header_too_large", "header too large: 100000001 bytes"},
       {"header_length_max", "header too large: 18446744073709551615 bytes"},
@@ -295,9 +307,8 @@ TEST_CASE("the seed corpus: good files load, each bad file fails with its error"
 TEST_CASE("tensor views check the type they are read as") {
   const std::vector<std::byte> bools{std::byte{0}, std::byte{1}, std::byte{2}};
   const std::vector<std::int16_t> shorts{1, -2};
-  const std::vector<io::tensor_view> tensors{
-      {"b", io::safetensors_dtype::boolean, {3}, bools, {}},
-      {"s", io::safetensors_dtype::i16, {2}, std::as_bytes(std::span(shorts)), {}}};
+  const std::vector<io::tensor_view> tensors{{"b", sphereocc::dtype::boolean, {3}, bools, {}},
+                                             {"s", sphereocc::dtype::i16, {2}, std::as_bytes(std::span(shorts)), {}}};
   const auto file = io::parse_safetensors(io::serialize_safetensors(tensors), "v.safetensors");
   CHECK(file.at("s").values<std::int16_t>()[1] == -2);
   require_io_error([&] { (void)file.at("b").values<std::uint8_t>(); }, "v.safetensors", "tensor 'b' is BOOL, not U8");
@@ -317,15 +328,14 @@ TEST_CASE("write_safetensors refuses what it could not read back") {
     require_io_error([&] { io::write_safetensors(path, tensors, metadata); }, path.string(), fragment);
     CHECK_FALSE(std::filesystem::exists(path));
   };
-  using io::safetensors_dtype;
-  refuse({{"a", safetensors_dtype::f32, {3}, data, {}}}, {},
-         "tensor `a` of type F32 and shape [3] can't be created from 16 bytes");
-  refuse({{"a", safetensors_dtype::f32, {4}, data, {}}, {"a", safetensors_dtype::f32, {2, 2}, data, {}}}, {},
-         "tensor name `a` appears twice");
-  refuse({{"__metadata__", safetensors_dtype::f32, {4}, data, {}}}, {}, "cannot be called __metadata__");
-  refuse({{"bad\xff", safetensors_dtype::f32, {4}, data, {}}}, {}, "a tensor name is not valid UTF-8");
+  using sphereocc::dtype;
+  refuse({{"a", dtype::f32, {3}, data, {}}}, {}, "tensor `a` of type F32 and shape [3] can't be created from 16 bytes");
+  refuse({{"a", dtype::f32, {4}, data, {}}, {"a", dtype::f32, {2, 2}, data, {}}}, {}, "tensor name `a` appears twice");
+  refuse({{"__metadata__", dtype::f32, {4}, data, {}}}, {}, "cannot be called __metadata__");
+  refuse({{"bad\xff", dtype::f32, {4}, data, {}}}, {}, "a tensor name is not valid UTF-8");
   refuse({}, {{"k", "\xc0\xaf"}}, "a metadata value is not valid UTF-8");
-  refuse({{"f4", safetensors_dtype::f4, {3}, data.first(2), {}}}, {}, "misaligned slice");
-  refuse({{"big", safetensors_dtype::u8, {1ull << 40, 1ull << 40}, data, {}}}, {}, "overflow computing buffer size");
+  refuse({{"f4", dtype::f4_e2m1, {3}, data.first(2), {}}}, {}, "misaligned slice");
+  // 2^62 elements fit a shape; their 2^68 bits do not fit 64.
+  refuse({{"big", dtype::f64, {1ll << 30, 1ll << 30, 4}, data, {}}}, {}, "overflow computing buffer size");
   refuse({}, {{"huge", std::string(100'000'000, 'a')}}, "header too large");
 }

@@ -26,8 +26,7 @@ rt::weight_store weights_of(const test::oracle_result& r, const std::string& nam
     if (key.rfind(name + ".", 0) != 0) continue;
     const std::string rest = key.substr(name.size() + 1);
     if (rest == "input" || rest == "out" || rest == "channels") continue;
-    std::vector<std::uint64_t> shape(a.shape.begin(), a.shape.end());
-    views.push_back({key, io::safetensors_dtype::f32, shape,
+    views.push_back({key, sphereocc::dtype::f32, sphereocc::shape(a.shape),
                      std::as_bytes(std::span<const unsigned char>(a.bytes.data(), a.bytes.size())), ""});
   }
   return rt::weight_store(io::parse_safetensors(io::serialize_safetensors(views), name));

@@ -23,8 +23,8 @@ std::vector<float> random_values(std::size_t n, std::uint32_t seed, float lo = -
   return v;
 }
 
-io::tensor_view view_of(const std::string& name, std::vector<std::uint64_t> shape, const std::vector<float>& data) {
-  return {name, io::safetensors_dtype::f32, std::move(shape), std::as_bytes(std::span(data)), {}};
+io::tensor_view view_of(const std::string& name, const sphereocc::shape& shape, const std::vector<float>& data) {
+  return {name, sphereocc::dtype::f32, shape, std::as_bytes(std::span(data)), {}};
 }
 
 }  // namespace
@@ -37,7 +37,7 @@ TEST_CASE("weight_store hands out checked views and reports what it did not use"
   const std::vector<std::int32_t> c{1, 2, 3};
   std::vector<io::tensor_view> views{view_of("layer.weight", {2, 3}, a),
                                      view_of("layer.bias", {4}, b),
-                                     {"steps", io::safetensors_dtype::i32, {3}, std::as_bytes(std::span(c)), {}}};
+                                     {"steps", sphereocc::dtype::i32, {3}, std::as_bytes(std::span(c)), {}}};
   io::write_safetensors(path, views);
 
   weight_store store(path);

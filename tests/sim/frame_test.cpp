@@ -72,8 +72,8 @@ TEST_CASE("write_frame's files read back through the io readers", "[frame]") {
   CHECK(std::equal(labels.begin(), labels.end(), f.sweep.labels.begin(), f.sweep.labels.end()));
 
   const io::npy_array gt = io::read_npy(d / "gt.npy");
-  REQUIRE(gt.type == io::dtype::i8);
-  REQUIRE(gt.shape.size() == 2);
+  REQUIRE(gt.type == dtype::i64);
+  REQUIRE(gt.shape.rank() == 2);
   CHECK(gt.shape[1] == 4);
   CHECK(gt.shape[0] > 100);
   // The rows are SurroundOcc's: back to the dense volume that voxelize made.
@@ -108,14 +108,14 @@ TEST_CASE("write_frame's files read back through the io readers", "[frame]") {
   // The complete ground truth: every voxel of the scene's geometry, the
   // sweep's voxels among them; the camera mask is 0/1 and sees part of it.
   const io::npy_array complete = io::read_npy(d / "gt_complete.npy");
-  REQUIRE(complete.type == io::dtype::i8);
+  REQUIRE(complete.type == dtype::i64);
   const auto dense = sparse_to_dense(grid, complete.values<std::int64_t>());
   CHECK(dense == voxelize_scene(f.scene, grid));
   CHECK(complete.shape[0] > gt.shape[0]);
   CHECK(doc.at("grid").at("complete_occupied_voxels").integer<std::int64_t>() == complete.shape[0]);
   const io::npy_array mask = io::read_npy(d / "camera_mask.npy");
-  REQUIRE(mask.type == io::dtype::u1);
-  CHECK(mask.shape == std::vector<std::int64_t>{200, 200, 16});
+  REQUIRE(mask.type == dtype::u8);
+  CHECK(mask.shape == sphereocc::shape{200, 200, 16});
   const auto mask_values = mask.values<std::uint8_t>();
   CHECK(std::equal(mask_values.begin(), mask_values.end(), f.camera_mask.begin(), f.camera_mask.end()));
   std::int64_t seen = 0;

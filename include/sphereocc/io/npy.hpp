@@ -7,8 +7,10 @@
 // order, first axis fastest, when 'fortran_order' is True).
 //
 // Conventions of this library:
-// - dtypes: u1, i4, i8, f4, f8 and b1 (bool), the ones the field's files use;
-//   any other descr, a structured dtype and Fortran order are rejected.
+// - dtypes: numpy's u1, i4, i8, f4, f8 and b1, the ones the field's files
+//   use, i.e. the library's u8, i32, i64, f32, f64 and bool (npy_dtypes,
+//   core/dtype.hpp); any other descr and structured dtypes are rejected.
+//   Fortran-order files are reordered to C order on reading.
 // - Byte order: arrays in memory are little-endian (the host's order).
 //   Big-endian files ('>i4', ...) are byteswapped on reading (our choice;
 //   numpy reads them too). Writing always produces little-endian.
@@ -42,69 +44,53 @@
 #include <string_view>
 #include <vector>
 
+#include "sphereocc/core/dtype.hpp"
+#include "sphereocc/core/shape.hpp"
 #include "sphereocc/io/detail/bytes.hpp"
 #include "sphereocc/io/error.hpp"
 #include "sphereocc/io/file.hpp"
 
 namespace sphereocc::io {
 
-// Element types of .npy arrays; the names are numpy's kind letter and size.
-enum class dtype { u1, i4, i8, f4, f8, b1 };
+// The element types .npy files may hold here, with numpy's descr codes
+// (kind letter and byte count; the byte-order character is separate).
+inline constexpr std::array<std::pair<dtype, std::string_view>, 6> npy_dtypes{{
+    {dtype::u8, "u1"},
+    {dtype::i32, "i4"},
+    {dtype::i64, "i8"},
+    {dtype::f32, "f4"},
+    {dtype::f64, "f8"},
+    {dtype::boolean, "b1"},
+}};
 
-// Returns: the size of one element of `type`, in bytes.
-constexpr std::size_t dtype_size(dtype type) noexcept {
-  switch (type) {
-    case dtype::u1:
-    case dtype::b1: return 1;
-    case dtype::i4:
-    case dtype::f4: return 4;
-    case dtype::i8:
-    case dtype::f8: return 8;
-  }
-  return 0;
+// Returns: numpy's code of `type` ("u1", "f4", ...), empty when npy files here cannot hold it.
+constexpr std::string_view npy_code(dtype type) noexcept {
+  for (const auto& [t, code] : npy_dtypes)
+    if (t == type) return code;
+  return {};
 }
 
-// Returns: "u1", "i4", "i8", "f4", "f8" or "b1".
-constexpr std::string_view dtype_name(dtype type) noexcept {
-  constexpr std::array<std::string_view, 6> names{"u1", "i4", "i8", "f4", "f8", "b1"};
-  return names[static_cast<std::size_t>(type)];
-}
-
-// The C++ element types that have a dtype.
+// The C++ element types a .npy array holds.
 template <class T>
-concept npy_element = std::same_as<T, std::uint8_t> || std::same_as<T, std::int32_t> || std::same_as<T, std::int64_t> ||
-                      std::same_as<T, float> || std::same_as<T, double> || std::same_as<T, bool>;
-
-// The dtype of the C++ element type T.
-template <npy_element T>
-inline constexpr dtype dtype_of = std::same_as<T, std::uint8_t>   ? dtype::u1
-                                  : std::same_as<T, std::int32_t> ? dtype::i4
-                                  : std::same_as<T, std::int64_t> ? dtype::i8
-                                  : std::same_as<T, float>        ? dtype::f4
-                                  : std::same_as<T, double>       ? dtype::f8
-                                                                  : dtype::b1;
+concept npy_element = dtype_element<T> && !npy_code(dtype_of<T>).empty();
 
 // The largest .npy header this library reads, in bytes (our choice).
 inline constexpr std::size_t max_npy_header_bytes = 65536;
 // The largest rank this library reads or writes (numpy 1.x's NPY_MAXDIMS).
-inline constexpr std::size_t max_npy_rank = 32;
+inline constexpr std::size_t max_npy_rank = max_shape_rank;
 
 // An n-dimensional array as stored in a .npy file.
 // Invariant (of arrays returned by the readers): shape entries ≥ 0, rank ≤
-// max_npy_rank, data.size() == size() · dtype_size(type), b1 bytes are 0 or 1.
+// max_npy_rank, data.size() == size() · dtype_size(type), bool bytes are 0 or 1,
+// type one of npy_dtypes.
 struct npy_array {
-  dtype type = dtype::u1;
-  std::vector<std::int64_t> shape;
+  dtype type = dtype::u8;
+  sphereocc::shape shape;
   std::vector<std::byte> data;  // C order, little-endian
   std::string source;           // the file or buffer it was read from, for messages
 
   // Returns: the number of elements, the product of shape (1 for rank 0).
-  // Precondition: the product fits in int64 (true of every parsed array).
-  std::int64_t size() const noexcept {
-    std::int64_t n = 1;
-    for (const auto d : shape) n *= d;
-    return n;
-  }
+  std::int64_t size() const noexcept { return shape.numel(); }
 
   // Returns: the elements as T, viewing data.
   // Throws: io_error naming `source` when T's dtype is not `type`.
@@ -123,13 +109,14 @@ struct npy_array {
   void check_type(dtype wanted) const {
     if (wanted != type) {
       throw io_error(source.empty() ? std::string("npy_array") : source,
-                     "holds " + std::string(dtype_name(type)) + " elements, not " + std::string(dtype_name(wanted)));
+                     "holds " + std::string(name_of(type)) + " elements, not " + std::string(name_of(wanted)));
     }
   }
 };
 
-// Returns: "(2, 3)", "(5,)" or "()", the Python spelling of a shape.
-inline std::string shape_string(std::span<const std::int64_t> shape) {
+namespace detail {
+// Returns: "(2, 3)", "(5,)" or "()", the Python tuple of a shape in a .npy header.
+inline std::string python_tuple(std::span<const std::int64_t> shape) {
   std::string s = "(";
   for (std::size_t i = 0; i < shape.size(); ++i) {
     if (i > 0) s += ", ";
@@ -138,7 +125,6 @@ inline std::string shape_string(std::span<const std::int64_t> shape) {
   return s + (shape.size() == 1 ? ",)" : ")");
 }
 
-namespace detail {
 // Returns: the byte size of an array of `shape` with `item`-byte elements, or
 // nothing when a dimension is negative or the size exceeds int64.
 inline std::optional<std::uint64_t> shape_bytes(std::span<const std::int64_t> shape, std::size_t item) {
@@ -161,10 +147,10 @@ template <npy_element T>
 npy_array make_npy_array(std::span<const std::int64_t> shape, std::span<const T> values) {
   const auto bytes = std::as_bytes(values);
   if (shape.size() > max_npy_rank || detail::shape_bytes(shape, sizeof(T)) != bytes.size()) {
-    throw std::invalid_argument("make_npy_array: shape " + shape_string(shape) + " does not hold " +
+    throw std::invalid_argument("make_npy_array: shape " + detail::python_tuple(shape) + " does not hold " +
                                 std::to_string(values.size()) + " values");
   }
-  npy_array a{dtype_of<T>, {shape.begin(), shape.end()}, {}, {}};
+  npy_array a{dtype_of<T>, sphereocc::shape(shape), {}, {}};
   a.data.assign(bytes.begin(), bytes.end());
   return a;
 }
@@ -175,7 +161,7 @@ inline constexpr std::string_view npy_magic = "\x93NUMPY";
 
 // What the header of a .npy file declares.
 struct npy_header {
-  dtype type = dtype::u1;
+  dtype type = dtype::u8;
   bool big_endian = false;
   bool fortran_order = false;  // elements stored first axis fastest
   std::vector<std::int64_t> shape;
@@ -187,20 +173,12 @@ struct npy_header {
 inline std::optional<std::pair<dtype, bool>> parse_descr(std::string_view descr) {
   if (descr.size() != 3) return std::nullopt;
   const std::string_view code = descr.substr(1);
-  static constexpr std::array<std::pair<std::string_view, dtype>, 6> codes{{
-      {"u1", dtype::u1},
-      {"i4", dtype::i4},
-      {"i8", dtype::i8},
-      {"f4", dtype::f4},
-      {"f8", dtype::f8},
-      {"b1", dtype::b1},
-  }};
-  const auto* it = std::find_if(codes.begin(), codes.end(), [&](const auto& c) { return c.first == code; });
-  if (it == codes.end()) return std::nullopt;
+  const auto* it = std::find_if(npy_dtypes.begin(), npy_dtypes.end(), [&](const auto& c) { return c.second == code; });
+  if (it == npy_dtypes.end()) return std::nullopt;
   const char order = descr[0];
   // One-byte types have no byte order: numpy writes '|', and '<' or '>' mean the same.
-  if (dtype_size(it->second) == 1 && (order == '|' || order == '<' || order == '>')) return {{it->second, false}};
-  if (order == '<' || order == '>') return {{it->second, order == '>'}};
+  if (dtype_size(it->first) == 1 && (order == '|' || order == '<' || order == '>')) return {{it->first, false}};
+  if (order == '<' || order == '>') return {{it->first, order == '>'}};
   return std::nullopt;
 }
 
@@ -372,26 +350,26 @@ inline npy_header parse_npy_header(std::span<const std::byte> bytes, const std::
   header.data_offset = prefix + header_length;
 
   const auto needed = shape_bytes(header.shape, dtype_size(header.type));
-  if (!needed) throw io_error(name, "shape " + shape_string(header.shape) + " overflows 64-bit sizes");
+  if (!needed) throw io_error(name, "shape " + python_tuple(header.shape) + " overflows 64-bit sizes");
   const std::uint64_t bytes_needed = header.data_bytes = *needed;
   const std::uint64_t available = bytes.size() - header.data_offset;
   if (available != bytes_needed) {
     throw io_error(name, "data is " + std::to_string(available) + " bytes, " +
                              (available < bytes_needed ? "shorter" : "longer") + " than the " +
-                             std::to_string(bytes_needed) + " bytes of shape " + shape_string(header.shape) +
-                             " and dtype " + std::string(dtype_name(header.type)));
+                             std::to_string(bytes_needed) + " bytes of shape " + python_tuple(header.shape) +
+                             " and dtype " + std::string(npy_code(header.type)));
   }
   return header;
 }
 
 // Returns: the numpy.save header (magic to newline) of an array of `type` and `shape`.
-inline std::vector<std::byte> npy_header_bytes(dtype type, std::span<const std::int64_t> shape) {
+inline std::vector<std::byte> npy_header_bytes(dtype type, const shape& shape) {
   constexpr std::size_t growth_axis_max_digits = 21, array_align = 64;
   const char order = dtype_size(type) == 1 ? '|' : '<';
-  std::string dict = std::string("{'descr': '") + order + std::string(dtype_name(type)) +
-                     "', 'fortran_order': False, 'shape': " + shape_string(shape) + ", }";
+  std::string dict = std::string("{'descr': '") + order + std::string(npy_code(type)) +
+                     "', 'fortran_order': False, 'shape': " + python_tuple(shape.dims()) + ", }";
   // numpy's spare room for growing the first axis in place.
-  if (!shape.empty()) dict.append(growth_axis_max_digits - std::to_string(shape[0]).size(), ' ');
+  if (shape.rank() > 0) dict.append(growth_axis_max_digits - std::to_string(shape[0]).size(), ' ');
   // Version 1.0 always suffices: with rank ≤ max_npy_rank the dict stays far
   // under the 65535 bytes of its uint16 length.
   const std::size_t unpadded = npy_magic.size() + 2 + 2 + dict.size() + 1;
@@ -455,7 +433,7 @@ inline std::optional<std::size_t> find_bad_bool(std::span<const std::byte> data)
 // allocated before the sizes are checked against `bytes`.
 inline npy_array parse_npy(std::span<const std::byte> bytes, const std::string& name) {
   const auto header = detail::parse_npy_header(bytes, name);
-  npy_array a{header.type, header.shape, {}, name};
+  npy_array a{header.type, shape(header.shape), {}, name};
   const auto data = bytes.subspan(header.data_offset);
   const std::size_t item = dtype_size(a.type);
   if (header.fortran_order && header.shape.size() > 1) a.data = detail::c_order_of_fortran(data, header.shape, item);
@@ -465,7 +443,7 @@ inline npy_array parse_npy(std::span<const std::byte> bytes, const std::string& 
       std::reverse(it, it + static_cast<std::ptrdiff_t>(item));
     }
   }
-  if (a.type == dtype::b1) {
+  if (a.type == dtype::boolean) {
     if (const auto bad = detail::find_bad_bool(a.data)) {
       throw io_error(name, "bool element " + std::to_string(*bad) + " is byte " +
                                std::to_string(static_cast<unsigned>(a.data[*bad])) + ", not 0 or 1");
@@ -489,13 +467,15 @@ inline npy_array read_npy(const std::filesystem::path& path) {
 // written; nothing is written then.
 inline void write_npy(const std::filesystem::path& path, const npy_array& array) {
   const std::string name = path.string();
-  const auto n = detail::shape_bytes(array.shape, dtype_size(array.type));
-  if (!n || array.shape.size() > max_npy_rank) throw io_error(name, "cannot write shape " + shape_string(array.shape));
+  if (npy_code(array.type).empty())
+    throw io_error(name, "npy files cannot hold " + std::string(name_of(array.type)) + " elements");
+  const auto n = detail::shape_bytes(array.shape.dims(), dtype_size(array.type));
+  if (!n) throw io_error(name, "cannot write shape " + array.shape.str());
   if (*n != array.data.size()) {
-    throw io_error(name, "array data is " + std::to_string(array.data.size()) + " bytes, shape " +
-                             shape_string(array.shape) + " needs " + std::to_string(*n));
+    throw io_error(name, "array data is " + std::to_string(array.data.size()) + " bytes, shape " + array.shape.str() +
+                             " needs " + std::to_string(*n));
   }
-  if (array.type == dtype::b1 && detail::find_bad_bool(array.data))
+  if (array.type == dtype::boolean && detail::find_bad_bool(array.data))
     throw io_error(name, "bool data holds a byte other than 0 or 1");
   const auto header = detail::npy_header_bytes(array.type, array.shape);
   const std::array<std::span<const std::byte>, 2> pieces{std::span<const std::byte>(header),

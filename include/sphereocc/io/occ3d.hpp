@@ -31,18 +31,18 @@ struct occ3d_labels {
 // Returns: the three arrays, element values as stored.
 // Throws: io_error naming the file when it is not a valid .npz (see
 // read_npz), when a member is missing or an extra one is present, or when a
-// member is not uint8 (u1) of shape (200, 200, 16).
+// member is not u8 of shape [200, 200, 16].
 inline occ3d_labels read_occ3d_labels(const std::filesystem::path& path, const npz_limits& limits = {}) {
   auto arrays = read_npz(path, limits);
   const std::string name = path.string();
-  const std::vector<std::int64_t> shape{occ3d_extent_x, occ3d_extent_y, occ3d_extent_z};
+  const sphereocc::shape expected{occ3d_extent_x, occ3d_extent_y, occ3d_extent_z};
   const auto take = [&](const std::string& key) {
     const auto it = arrays.find(key);
     if (it == arrays.end()) throw io_error(name, "Occ3D labels: missing member '" + key + "'");
     const npy_array& a = it->second;
-    if (a.type != dtype::u1 || a.shape != shape) {
-      throw io_error(name, "Occ3D labels: member '" + key + "' is " + std::string(dtype_name(a.type)) + " " +
-                               shape_string(a.shape) + ", not u1 " + shape_string(shape));
+    if (a.type != dtype::u8 || a.shape != expected) {
+      throw io_error(name, "Occ3D labels: member '" + key + "' is " + std::string(name_of(a.type)) + " " +
+                               a.shape.str() + ", not u8 " + expected.str());
     }
     const auto values = a.values<std::uint8_t>();
     std::vector<std::uint8_t> out(values.begin(), values.end());

@@ -38,6 +38,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <limits>
 #include <map>
 #include <numeric>
 #include <optional>
@@ -48,6 +49,8 @@
 #include <utility>
 #include <vector>
 
+#include "sphereocc/core/dtype.hpp"
+#include "sphereocc/core/shape.hpp"
 #include "sphereocc/detail/json_reader.hpp"
 #include "sphereocc/io/detail/bytes.hpp"
 #include "sphereocc/io/error.hpp"
@@ -61,83 +64,58 @@ using sphereocc::detail::json_error;
 using sphereocc::detail::json_reader;
 }  // namespace detail
 
-// Element types, in upstream's order (the writer sorts by it, largest first).
-enum class safetensors_dtype {
-  boolean,
-  f4,
-  f6_e2m3,
-  f6_e3m2,
-  u8,
-  i8,
-  f8_e5m2,
-  f8_e4m3,
-  f8_e8m0,
-  f8_e4m3fnuz,
-  f8_e5m2fnuz,
-  i16,
-  u16,
-  f16,
-  bf16,
-  i32,
-  u32,
-  f32,
-  c64,
-  f64,
-  i64,
-  u64
-};
+// The element types of safetensors files with their header names, in
+// upstream's order of its Dtype enum (the writer sorts tensors by it,
+// latest first: upstream orders by alignment that way).
+inline constexpr std::array<std::pair<dtype, std::string_view>, 22> safetensors_dtypes{{
+    {dtype::boolean, "BOOL"},
+    {dtype::f4_e2m1, "F4"},
+    {dtype::f6_e2m3, "F6_E2M3"},
+    {dtype::f6_e3m2, "F6_E3M2"},
+    {dtype::u8, "U8"},
+    {dtype::i8, "I8"},
+    {dtype::f8_e5m2, "F8_E5M2"},
+    {dtype::f8_e4m3, "F8_E4M3"},
+    {dtype::f8_e8m0, "F8_E8M0"},
+    {dtype::f8_e4m3fnuz, "F8_E4M3FNUZ"},
+    {dtype::f8_e5m2fnuz, "F8_E5M2FNUZ"},
+    {dtype::i16, "I16"},
+    {dtype::u16, "U16"},
+    {dtype::f16, "F16"},
+    {dtype::bf16, "BF16"},
+    {dtype::i32, "I32"},
+    {dtype::u32, "U32"},
+    {dtype::f32, "F32"},
+    {dtype::c64, "C64"},
+    {dtype::f64, "F64"},
+    {dtype::i64, "I64"},
+    {dtype::u64, "U64"},
+}};
 
 namespace detail {
-struct safetensors_dtype_info {
-  std::string_view name;  // as in the header
-  std::size_t bits;       // per element
-};
-inline constexpr std::array<safetensors_dtype_info, 22> safetensors_dtypes{{
-    {"BOOL", 8},    {"F4", 4},      {"F6_E2M3", 6}, {"F6_E3M2", 6},     {"U8", 8},          {"I8", 8},
-    {"F8_E5M2", 8}, {"F8_E4M3", 8}, {"F8_E8M0", 8}, {"F8_E4M3FNUZ", 8}, {"F8_E5M2FNUZ", 8}, {"I16", 16},
-    {"U16", 16},    {"F16", 16},    {"BF16", 16},   {"I32", 32},        {"U32", 32},        {"F32", 32},
-    {"C64", 64},    {"F64", 64},    {"I64", 64},    {"U64", 64},
-}};
+// Returns: the position of `type` in safetensors_dtypes (every dtype has one).
+constexpr std::size_t safetensors_rank(dtype type) noexcept {
+  std::size_t k = 0;
+  while (k + 1 < safetensors_dtypes.size() && safetensors_dtypes[k].first != type) ++k;
+  return k;
+}
 }  // namespace detail
 
 // Returns: the header name of `type`: "BOOL", "F32", "BF16", ...
-constexpr std::string_view dtype_name(safetensors_dtype type) noexcept {
-  return detail::safetensors_dtypes[static_cast<std::size_t>(type)].name;
-}
-
-// Returns: the bits per element of `type` (4 and 6 for the sub-byte types).
-constexpr std::size_t dtype_bits(safetensors_dtype type) noexcept {
-  return detail::safetensors_dtypes[static_cast<std::size_t>(type)].bits;
+constexpr std::string_view safetensors_name(dtype type) noexcept {
+  return safetensors_dtypes[detail::safetensors_rank(type)].second;
 }
 
 // Returns: the dtype called `name` in a header, if there is one (case matters).
-constexpr std::optional<safetensors_dtype> safetensors_dtype_from_name(std::string_view name) noexcept {
-  for (std::size_t k = 0; k < detail::safetensors_dtypes.size(); ++k) {
-    if (detail::safetensors_dtypes[k].name == name) return static_cast<safetensors_dtype>(k);
-  }
+constexpr std::optional<dtype> safetensors_dtype_from_name(std::string_view name) noexcept {
+  for (const auto& [type, n] : safetensors_dtypes)
+    if (n == name) return type;
   return std::nullopt;
 }
 
-// The C++ types that view tensor data directly.
+// The C++ types that view tensor data directly: every dtype_element.
 template <class T>
-concept safetensors_element =
-    std::same_as<T, bool> || std::same_as<T, std::uint8_t> || std::same_as<T, std::int8_t> ||
-    std::same_as<T, std::int16_t> || std::same_as<T, std::uint16_t> || std::same_as<T, std::int32_t> ||
-    std::same_as<T, std::uint32_t> || std::same_as<T, std::int64_t> || std::same_as<T, std::uint64_t> ||
-    std::same_as<T, float> || std::same_as<T, double>;
-
-template <safetensors_element T>
-inline constexpr safetensors_dtype safetensors_dtype_of = std::same_as<T, bool>            ? safetensors_dtype::boolean
-                                                          : std::same_as<T, std::uint8_t>  ? safetensors_dtype::u8
-                                                          : std::same_as<T, std::int8_t>   ? safetensors_dtype::i8
-                                                          : std::same_as<T, std::int16_t>  ? safetensors_dtype::i16
-                                                          : std::same_as<T, std::uint16_t> ? safetensors_dtype::u16
-                                                          : std::same_as<T, std::int32_t>  ? safetensors_dtype::i32
-                                                          : std::same_as<T, std::uint32_t> ? safetensors_dtype::u32
-                                                          : std::same_as<T, std::int64_t>  ? safetensors_dtype::i64
-                                                          : std::same_as<T, std::uint64_t> ? safetensors_dtype::u64
-                                                          : std::same_as<T, float>         ? safetensors_dtype::f32
-                                                                                           : safetensors_dtype::f64;
+concept safetensors_element = dtype_element<T>;
 
 // The largest header the reader accepts and the writer writes (upstream's MAX_HEADER_SIZE).
 inline constexpr std::uint64_t max_safetensors_header_bytes = 100'000'000;
@@ -147,16 +125,13 @@ inline constexpr std::uint64_t max_safetensors_header_bytes = 100'000'000;
 // writer takes views of the caller's memory.
 struct tensor_view {
   std::string name;
-  safetensors_dtype dtype = safetensors_dtype::f32;
-  std::vector<std::uint64_t> shape;  // [] for a scalar; a 0 makes the tensor empty
+  sphereocc::dtype dtype = sphereocc::dtype::f32;
+  sphereocc::shape shape;  // [] for a scalar; a 0 makes the tensor empty
   std::span<const std::byte> data;
   std::string file;  // the file it was read from, for messages (empty for the writer's input)
 
   // Returns: the number of elements (1 for rank 0).
-  // Precondition: the product fits in 64 bits (true of every tensor read).
-  std::uint64_t size() const noexcept {
-    return std::accumulate(shape.begin(), shape.end(), std::uint64_t{1}, std::multiplies<>());
-  }
+  std::uint64_t size() const noexcept { return static_cast<std::uint64_t>(shape.numel()); }
 
   // Returns: the elements as T.
   // Throws: io_error naming the file and tensor when T is not the tensor's
@@ -164,8 +139,8 @@ struct tensor_view {
   template <safetensors_element T>
   std::span<const T> values() const {
     const auto fail = [&](const std::string& problem) { throw io_error(file, "tensor '" + name + "' " + problem); };
-    if (safetensors_dtype_of<T> != dtype) {
-      fail("is " + std::string(dtype_name(dtype)) + ", not " + std::string(dtype_name(safetensors_dtype_of<T>)));
+    if (dtype_of<T> != dtype) {
+      fail("is " + std::string(safetensors_name(dtype)) + ", not " + std::string(safetensors_name(dtype_of<T>)));
     }
     if constexpr (std::same_as<T, bool>) {
       if (std::any_of(data.begin(), data.end(), [](std::byte b) { return b > std::byte{1}; })) {
@@ -181,11 +156,11 @@ namespace detail {
 // Returns: the byte size of a tensor of `type` and `shape`, or upstream's
 // error text: ValidationOverflow when elements · bits overflow 64 bits,
 // MisalignedSlice when the bits are not whole bytes.
-inline std::pair<std::uint64_t, std::string> tensor_bytes(safetensors_dtype type,
-                                                          std::span<const std::uint64_t> shape) {
+template <class Extent>
+std::pair<std::uint64_t, std::string> tensor_bytes(dtype type, std::span<const Extent> shape) {
   std::optional<std::uint64_t> elements = 1;
   for (const auto d : shape) {
-    if (elements) elements = checked_mul(*elements, d);
+    if (elements) elements = checked_mul(*elements, static_cast<std::uint64_t>(d));
   }
   const auto bits = elements ? checked_mul(*elements, dtype_bits(type)) : std::nullopt;
   if (!bits) return {0, "overflow computing buffer size from shape and/or element type"};
@@ -193,20 +168,11 @@ inline std::pair<std::uint64_t, std::string> tensor_bytes(safetensors_dtype type
   return {*bits / 8, {}};
 }
 
-// Returns: "[2, 3]", a shape for messages.
-inline std::string shape_text(std::span<const std::uint64_t> shape) {
-  std::string s = "[";
-  for (std::size_t k = 0; k < shape.size(); ++k) {
-    if (k) s += ", ";
-    s += std::to_string(shape[k]);
-  }
-  return s + "]";
-}
-
 // A header entry before validation.
+// Extents stay uint64 (upstream's usize) until validated.
 struct safetensors_entry {
   std::string name;
-  safetensors_dtype dtype = safetensors_dtype::f32;
+  sphereocc::dtype dtype = sphereocc::dtype::f32;
   std::vector<std::uint64_t> shape;
   std::uint64_t begin = 0, end = 0;
 };
@@ -371,13 +337,22 @@ inline safetensors_file parse_safetensors(std::span<const std::byte> bytes, cons
            "], the previous tensor ends at " + std::to_string(start));
     }
     start = e.end;
-    const auto [size, problem] = detail::tensor_bytes(e.dtype, e.shape);
+    const auto [size, problem] = detail::tensor_bytes(e.dtype, std::span<const std::uint64_t>(e.shape));
     if (!problem.empty()) fail(problem + " for tensor `" + e.name + "`");
     if (e.end - e.begin != size) {
-      fail("invalid shape, data type, or offset for tensor `" + e.name + "`: " + std::string(dtype_name(e.dtype)) +
-           " " + detail::shape_text(e.shape) + " needs " + std::to_string(size) + " bytes, the offsets give " +
-           std::to_string(e.end - e.begin));
+      fail("invalid shape, data type, or offset for tensor `" + e.name + "`: " +
+           std::string(safetensors_name(e.dtype)) + " " + extents_text(std::span<const std::uint64_t>(e.shape)) +
+           " needs " + std::to_string(size) + " bytes, the offsets give " + std::to_string(e.end - e.begin));
     }
+    // What upstream accepts but a shape cannot hold: a rank over
+    // max_shape_rank, or an extent over int64 in a tensor that another
+    // extent of 0 makes empty (a non-empty one has fewer than 2^63 elements).
+    if (e.shape.size() > max_shape_rank)
+      fail("tensor `" + e.name + "` has rank " + std::to_string(e.shape.size()) + ", over the library's " +
+           std::to_string(max_shape_rank));
+    for (const auto d : e.shape)
+      if (d > static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max()))
+        fail("tensor `" + e.name + "` has extent " + std::to_string(d) + ", over int64");
   }
   const std::uint64_t data_bytes = bytes.size() - 8 - n;
   if (start != data_bytes) {
@@ -392,14 +367,15 @@ inline safetensors_file parse_safetensors(std::span<const std::byte> bytes, cons
   const auto data = bytes.subspan(8 + n);
   for (auto& e : entries) {
     std::span<const std::byte> view = data.subspan(e.begin, e.end - e.begin);
-    const std::size_t align = std::max<std::size_t>(1, dtype_bits(e.dtype) / 8);
+    const std::size_t align = std::max<std::size_t>(1, dtype_size(e.dtype));
     if (!view.empty() && reinterpret_cast<std::uintptr_t>(view.data()) % align != 0) {
       // operator new aligns to at least 16 bytes, more than any element needs.
       view = file.copies_.emplace_back(view.begin(), view.end());
       file.copied_bytes_ += view.size();
     }
     file.index_.emplace(e.name, file.tensors_.size());
-    file.tensors_.push_back({std::move(e.name), e.dtype, std::move(e.shape), view, name});
+    const std::vector<std::int64_t> extents(e.shape.begin(), e.shape.end());
+    file.tensors_.push_back({std::move(e.name), e.dtype, shape(extents), view, name});
   }
   return file;
 }
@@ -456,7 +432,8 @@ inline safetensors_layout layout_safetensors(std::span<const tensor_view> tensor
   std::sort(layout.order.begin(), layout.order.end(), [&](std::size_t a, std::size_t b) {
     const auto& x = tensors[a];
     const auto& y = tensors[b];
-    return x.dtype != y.dtype ? x.dtype > y.dtype : x.name < y.name;
+    const auto rx = safetensors_rank(x.dtype), ry = safetensors_rank(y.dtype);
+    return rx != ry ? rx > ry : x.name < y.name;
   });
 
   std::string json = "{";
@@ -480,10 +457,10 @@ inline safetensors_layout layout_safetensors(std::span<const tensor_view> tensor
     const auto& t = tensors[k];
     require_utf8(t.name, "a tensor name");
     if (t.name == "__metadata__") fail("a tensor cannot be called __metadata__");
-    const auto [size, problem] = tensor_bytes(t.dtype, t.shape);
+    const auto [size, problem] = tensor_bytes(t.dtype, t.shape.dims());
     if (!problem.empty()) fail(problem + " for tensor `" + t.name + "`");
     if (size != t.data.size()) {
-      fail("tensor `" + t.name + "` of type " + std::string(dtype_name(t.dtype)) + " and shape " + shape_text(t.shape) +
+      fail("tensor `" + t.name + "` of type " + std::string(safetensors_name(t.dtype)) + " and shape " + t.shape.str() +
            " can't be created from " + std::to_string(t.data.size()) + " bytes");
     }
     names.push_back(&t.name);
@@ -491,9 +468,9 @@ inline safetensors_layout layout_safetensors(std::span<const tensor_view> tensor
     append_json_string(json, t.name);
     // Appended piece by piece: `"literal" + std::string` trips GCC 12's -Wrestrict (PR 105329).
     json += ":{\"dtype\":\"";
-    json += dtype_name(t.dtype);
+    json += safetensors_name(t.dtype);
     json += "\",\"shape\":[";
-    for (std::size_t d = 0; d < t.shape.size(); ++d) {
+    for (std::size_t d = 0; d < t.shape.rank(); ++d) {
       if (d) json += ',';
       json += std::to_string(t.shape[d]);
     }

@@ -153,7 +153,7 @@ class network {
   run_result run(const rt::tensor& input) {
     const rt::shape want{1, config_.image_height, config_.image_width, 3};
     if (input.type() != rt::dtype::f32 || !(input.shape() == want))
-      throw model_error("input image is " + std::string(rt::dtype_name(input.type())) + input.shape().str() +
+      throw model_error("input image is " + std::string(name_of(input.type())) + input.shape().str() +
                         ", the network needs f32" + want.str() + " ([N][H][W][" + config_.pixel_order + "])");
     auto outputs = executor_->run({{"image", input}});
     run_result r;

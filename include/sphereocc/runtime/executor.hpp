@@ -108,8 +108,9 @@ class executor {
           const auto it = inputs.find(n.name);
           if (it == inputs.end()) throw graph_error("run: input '" + n.name + "' is missing");
           if (it->second.type() != n.type || !(it->second.shape() == n.shape))
-            throw graph_error("run: input '" + n.name + "' is " + dtype_name(it->second.type()) +
-                              it->second.shape().str() + ", the graph needs " + dtype_name(n.type) + n.shape.str());
+            throw graph_error("run: input '" + n.name + "' is " + std::string(name_of(it->second.type())) +
+                              it->second.shape().str() + ", the graph needs " + std::string(name_of(n.type)) +
+                              n.shape.str());
           values[i] = it->second;
           break;
         }

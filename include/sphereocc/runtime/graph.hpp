@@ -378,8 +378,8 @@ class graph {
     check_id(id, name, op);
     if (nodes_[id].type != t)
       fail(name, op,
-           std::string(role) + " '" + nodes_[id].name + "' is " + dtype_name(nodes_[id].type) + ", needs " +
-               dtype_name(t));
+           std::string(role) + " '" + nodes_[id].name + "' is " + std::string(name_of(nodes_[id].type)) + ", needs " +
+               std::string(name_of(t)));
     return nodes_[id].shape;
   }
   const rt::shape& f32(node_id id, const std::string& name, const char* op, const char* role) const {

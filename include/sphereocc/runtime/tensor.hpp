@@ -24,93 +24,27 @@
 #include <stdexcept>
 #include <string>
 
+#include "sphereocc/core/dtype.hpp"
+#include "sphereocc/core/shape.hpp"
+
 namespace sphereocc::rt {
 
-enum class dtype : std::uint8_t { f32, i32, i64, u8 };
-
-constexpr std::size_t dtype_size(dtype t) {
-  switch (t) {
-    case dtype::f32:
-    case dtype::i32: return 4;
-    case dtype::i64: return 8;
-    case dtype::u8: return 1;
-  }
-  return 0;
-}
-
-constexpr const char* dtype_name(dtype t) {
-  switch (t) {
-    case dtype::f32: return "f32";
-    case dtype::i32: return "i32";
-    case dtype::i64: return "i64";
-    case dtype::u8: return "u8";
-  }
-  return "?";
-}
-
-template <class T>
-constexpr dtype dtype_of();
-template <>
-constexpr dtype dtype_of<float>() {
-  return dtype::f32;
-}
-template <>
-constexpr dtype dtype_of<std::int32_t>() {
-  return dtype::i32;
-}
-template <>
-constexpr dtype dtype_of<std::int64_t>() {
-  return dtype::i64;
-}
-template <>
-constexpr dtype dtype_of<std::uint8_t>() {
-  return dtype::u8;
-}
-
+// The library's element types and shapes (core/dtype.hpp, core/shape.hpp).
+// The runtime's kernels take f32, i32, i64 and u8 tensors of rank ≤
+// max_rank; every tensor is checked when it is made (tensor::empty, view,
+// reshaped), so no kernel sees a larger rank.
+using sphereocc::dtype;
+using sphereocc::dtype_of;
+using sphereocc::dtype_size;
+using sphereocc::shape;
 inline constexpr std::size_t max_rank = 6;
 
-// Invariant: 0 ≤ rank ≤ max_rank, every extent ≥ 0, numel() fits int64.
-class shape {
- public:
-  constexpr shape() = default;
-  shape(std::initializer_list<std::int64_t> dims) : shape(std::span<const std::int64_t>(dims.begin(), dims.size())) {}
-  explicit shape(std::span<const std::int64_t> dims) {
-    if (dims.size() > max_rank)
-      throw std::invalid_argument("shape: rank " + std::to_string(dims.size()) + " exceeds " +
-                                  std::to_string(max_rank));
-    rank_ = dims.size();
-    std::int64_t n = 1;
-    for (std::size_t i = 0; i < rank_; ++i) {
-      if (dims[i] < 0) throw std::invalid_argument("shape: negative extent " + std::to_string(dims[i]));
-      if (dims[i] != 0 && n > INT64_MAX / dims[i]) throw std::invalid_argument("shape: element count overflows");
-      n *= dims[i];
-      dims_[i] = dims[i];
-    }
-  }
-
-  std::size_t rank() const { return rank_; }
-  std::int64_t operator[](std::size_t i) const { return dims_.at(i); }
-  // The extent of axis i counted from the end: back(0) is the last axis.
-  std::int64_t back(std::size_t i = 0) const { return dims_.at(rank_ - 1 - i); }
-  std::int64_t numel() const {
-    return std::accumulate(dims_.begin(), dims_.begin() + static_cast<std::ptrdiff_t>(rank_), std::int64_t{1},
-                           std::multiplies<>());
-  }
-  std::span<const std::int64_t> dims() const { return {dims_.data(), rank_}; }
-  bool operator==(const shape& o) const {
-    return rank_ == o.rank_ &&
-           std::equal(dims_.begin(), dims_.begin() + static_cast<std::ptrdiff_t>(rank_), o.dims_.begin());
-  }
-  std::string str() const {
-    std::string s = "[";
-    for (std::size_t i = 0; i < rank_; ++i) s += (i ? ", " : "") + std::to_string(dims_[i]);
-    return s + "]";
-  }
-
- private:
-  std::array<std::int64_t, max_rank> dims_{};
-  std::size_t rank_ = 0;
-};
+// Throws std::invalid_argument naming `name` when `s` has a rank over max_rank.
+inline void check_rank(const shape& s, const std::string& name) {
+  if (s.rank() > max_rank)
+    throw std::invalid_argument("tensor " + name + ": rank " + std::to_string(s.rank()) + " of " + s.str() +
+                                " exceeds the runtime's " + std::to_string(max_rank));
+}
 
 // Bytes currently and at most allocated by the runtime's owned storage.
 struct allocation_counter {
@@ -145,6 +79,7 @@ class tensor {
 
   // Returns: an owned tensor of uninitialised elements.
   static tensor empty(dtype type, const rt::shape& s, std::string name = {}) {
+    check_rank(s, name);
     tensor t;
     t.type_ = type;
     t.shape_ = s;
@@ -162,6 +97,7 @@ class tensor {
   // be aligned for the dtype.
   static tensor view(dtype type, const rt::shape& s, void* data, std::string name = {},
                      std::shared_ptr<const void> keep_alive = {}) {
+    check_rank(s, name);
     tensor t;
     t.type_ = type;
     t.shape_ = s;
@@ -206,6 +142,7 @@ class tensor {
   tensor reshaped(const rt::shape& s) const {
     if (s.numel() != numel())
       throw std::invalid_argument("tensor " + name_ + ": cannot reshape " + shape_.str() + " to " + s.str());
+    check_rank(s, name_);
     tensor t = *this;
     t.shape_ = s;
     return t;
@@ -214,9 +151,9 @@ class tensor {
  private:
   template <class T>
   void check() const {
-    if (dtype_of<std::remove_const_t<T>>() != type_)
-      throw std::invalid_argument("tensor " + name_ + ": is " + dtype_name(type_) + ", not " +
-                                  dtype_name(dtype_of<std::remove_const_t<T>>()));
+    if (dtype_of<std::remove_const_t<T>> != type_)
+      throw std::invalid_argument("tensor " + name_ + ": is " + std::string(name_of(type_)) + ", not " +
+                                  std::string(name_of(dtype_of<std::remove_const_t<T>>)));
   }
 
   dtype type_ = dtype::f32;

@@ -42,17 +42,11 @@ class weight_store {
   tensor get(const std::string& name, const shape& expected) {
     const io::tensor_view* t = file_->find(name);
     if (!t) throw weights_error(file_->name() + ": missing weight '" + name + "' " + expected.str());
-    if (t->dtype != io::safetensors_dtype::f32)
-      throw weights_error(file_->name() + ": weight '" + name + "' is " + std::string(io::dtype_name(t->dtype)) +
+    if (t->dtype != dtype::f32)
+      throw weights_error(file_->name() + ": weight '" + name + "' is " + std::string(io::safetensors_name(t->dtype)) +
                           ", needs F32");
-    std::vector<std::int64_t> dims(t->shape.begin(), t->shape.end());
-    bool same = dims.size() == expected.rank();
-    for (std::size_t i = 0; same && i < dims.size(); ++i) same = dims[i] == expected[i];
-    if (!same) {
-      std::string got = "[";
-      for (std::size_t i = 0; i < dims.size(); ++i) got += (i ? ", " : "") + std::to_string(dims[i]);
-      throw weights_error(file_->name() + ": weight '" + name + "' is " + got + "], needs " + expected.str());
-    }
+    if (t->shape != expected)
+      throw weights_error(file_->name() + ": weight '" + name + "' is " + t->shape.str() + ", needs " + expected.str());
     used_.insert(name);
     // Constants are never written by the runtime; the view is read-only in use.
     return tensor::view(dtype::f32, expected, const_cast<std::byte*>(t->data.data()), name, file_);
