@@ -53,7 +53,7 @@ void run_core(benchmark::State& state, const std::string& dir, int i, sampling_p
 // weight store.
 rt::weight_store module_weights(const std::string& dir, int i, std::vector<buffer>& storage) {
   const auto& s = dcnv3_stages[i];
-  const std::uint64_t C = s.channels, G = s.groups;
+  const std::int64_t C = s.channels, G = s.groups;
   const std::vector<std::pair<std::string, sphereocc::shape>> shapes = {
       {"input_proj.weight", {C, C}},  {"input_proj.bias", {C}},       {"dw_conv.0.weight", {C, 1, 3, 3}},
       {"dw_conv.0.bias", {C}},        {"dw_conv.1.1.weight", {C}},    {"dw_conv.1.1.bias", {C}},
