@@ -45,7 +45,7 @@ TEST_CASE("building checks shapes and names the node", "[runtime][graph]") {
   const node_id w = g.constant(tensor::zeros(dtype::f32, {3, 3, 5, 6}, "w"));
   const node_id idx = g.constant(tensor::zeros(dtype::f32, {3}, "idx"));
   CHECK_THROWS_WITH(g.conv(x, w, no_node, {}, "stem"),
-                    Catch::Contains("'stem' (conv)") && Catch::Contains("input channels 4"));
+                    Catch::Contains("'stem' (conv2d)") && Catch::Contains("input channels 4"));
   CHECK_THROWS_WITH(g.conv(x, no_node, no_node, {}, "stem"), Catch::Contains("'stem'") && Catch::Contains("missing"));
   CHECK_THROWS_WITH(g.relu(node_id{99}, "act"), Catch::Contains("'act'") && Catch::Contains("99 is dangling"));
   CHECK_THROWS_WITH(g.add(x, g.constant(tensor::zeros(dtype::f32, {3}, "b")), "sum"),
@@ -89,8 +89,8 @@ TEST_CASE("the planner reuses dead buffers and runs elementwise ops in place", "
   std::size_t in_place = 0;
   for (std::size_t i = 0; i < nodes.size(); ++i) {
     in_place += p.in_place[i];
-    if (nodes[i].kind == op_kind::input) CHECK(p.where[i] == storage::input);
-    if (nodes[i].kind == op_kind::constant) CHECK(p.where[i] == storage::constant);
+    if (nodes[i].is<ops::input>()) CHECK(p.where[i] == storage::input);
+    if (nodes[i].is<ops::constant>()) CHECK(p.where[i] == storage::constant);
   }
   CHECK(in_place >= 6);
   CHECK(p.where[g.outputs()[0]] == storage::output);

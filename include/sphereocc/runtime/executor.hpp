@@ -30,11 +30,6 @@
 
 #include "sphereocc/core/thread_pool.hpp"
 #include "sphereocc/runtime/graph.hpp"
-#include "sphereocc/runtime/kernels/conv.hpp"
-#include "sphereocc/runtime/kernels/elementwise.hpp"
-#include "sphereocc/runtime/kernels/layout.hpp"
-#include "sphereocc/runtime/kernels/norm.hpp"
-#include "sphereocc/runtime/kernels/pool.hpp"
 #include "sphereocc/runtime/planner.hpp"
 
 namespace sphereocc::rt {
@@ -85,7 +80,7 @@ class executor {
         plan_.arena_bytes,    plan_.output_bytes, static_cast<std::int64_t>(scratch_.size_bytes()), packed_bytes_, 0,
         plan_.unplanned_bytes};
     for (const auto& n : graph_.nodes())
-      if (n.kind == op_kind::constant) m.constants += static_cast<std::int64_t>(n.value.bytes());
+      if (const auto* c = std::get_if<ops::constant>(&n.op)) m.constants += static_cast<std::int64_t>(c->value.bytes());
     return m;
   }
 
@@ -114,7 +109,7 @@ class executor {
           break;
         }
         case storage::constant:
-          if (plan_.root[i] == i) values[i] = n.value;
+          if (plan_.root[i] == i) values[i] = std::get<ops::constant>(n.op).value;
           break;
         case storage::arena:
           if (plan_.root[i] == i) values[i] = tensor::view(n.type, n.shape, arena_.get() + plan_.offset[i], n.name);
@@ -129,14 +124,14 @@ class executor {
           break;
       }
       if (plan_.root[i] != i) values[i] = values[plan_.root[i]].reshaped(n.shape);
-      if (n.kind == op_kind::input || n.kind == op_kind::constant || n.kind == op_kind::reshape) continue;
+      if (!op_computes(n.op)) continue;
       const auto start = std::chrono::steady_clock::now();
-      if (repack_[i]) repack(n, values[n.inputs[1]].data<float>(), packed_[i]);
-      execute(n, values, values[i]);
+      if (repack_[i]) pack(i, values[n.inputs[1]].data<float>());
+      op_run(n.op, {values, n.inputs, values[i], packed_[i], pool_, scratch_});
       auto& prof = profile_[i];
       prof.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       prof.runs += 1;
-      prof.flops = flops(n);
+      prof.flops = op_flops(n.op, n.shape);
       prof.bytes = static_cast<std::int64_t>(values[i].bytes());
       for (auto in : n.inputs)
         if (in != no_node) prof.bytes += static_cast<std::int64_t>(values[in].bytes());
@@ -182,7 +177,7 @@ class executor {
       const auto& p = profile_[i];
       const double t = p.seconds / static_cast<double>(p.runs);
       std::snprintf(line, sizeof line, "%-40.40s %-18.18s %-22.22s %10.3f %6.1f %9.1f %8.1f\n", nodes[i].name.c_str(),
-                    display_op(nodes[i]).c_str(), nodes[i].shape.str().c_str(), t * 1e3, 100 * t / total,
+                    std::string(op_name(nodes[i].op)).c_str(), nodes[i].shape.str().c_str(), t * 1e3, 100 * t / total,
                     static_cast<double>(p.flops) / t * 1e-9, static_cast<double>(p.bytes) / t * 1e-9);
       table += line;
     }
@@ -191,174 +186,6 @@ class executor {
   }
 
  private:
-  std::int64_t flops(const node& n) const {
-    const auto& in = [&](std::size_t k) -> const rt::shape& { return graph_.at(n.inputs[k]).shape; };
-    switch (n.kind) {
-      case op_kind::conv2d:
-      case op_kind::conv3d: return 2 * (n.shape.numel() / n.shape.back()) * in(1).numel();
-      case op_kind::conv_transpose3d: return 2 * in(0).numel() / in(0).back() * in(1).numel();
-      case op_kind::linear: return 2 * (n.shape.numel() / n.shape.back()) * in(1).numel();
-      case op_kind::custom: return std::get<custom_op>(n.attrs).flops;
-      default: return n.shape.numel();
-    }
-  }
-
-  static const float* optional(const std::vector<tensor>& v, node_id id) {
-    return id == no_node ? nullptr : v[id].data<float>();
-  }
-
-  void execute(const node& n, const std::vector<tensor>& v, tensor& out) {
-    const auto& x = v[n.inputs.empty() ? 0 : n.inputs[0]];
-    switch (n.kind) {
-      case op_kind::conv2d: {
-        const auto p = conv_problem_of<2>(graph_, n);
-        if (kernels::is_depthwise(p))
-          kernels::depthwise_conv2d(p, x.data<float>(), v[n.inputs[1]].data<float>(), optional(v, n.inputs[2]),
-                                    out.data<float>(), pool_);
-        else
-          kernels::conv<2>(p, x.data<float>(), packed_[index(n)], optional(v, n.inputs[2]), out.data<float>(), pool_);
-        break;
-      }
-      case op_kind::conv3d:
-        kernels::conv<3>(conv_problem_of<3>(graph_, n), x.data<float>(), packed_[index(n)], optional(v, n.inputs[2]),
-                         out.data<float>(), pool_);
-        break;
-      case op_kind::conv_transpose3d: {
-        const auto& s = x.shape();
-        kernels::conv_transpose3d_k2s2(s[0], {s[1], s[2], s[3]}, s[4], out.shape().back(), x.data<float>(),
-                                       packed_[index(n)], optional(v, n.inputs[2]), out.data<float>(), pool_);
-        break;
-      }
-      case op_kind::linear: {
-        const auto& w = v[n.inputs[1]].shape();
-        kernels::linear(x.numel() / w[0], w[0], w[1], x.data<float>(), packed_[index(n)], optional(v, n.inputs[2]),
-                        out.data<float>(), pool_);
-        break;
-      }
-      case op_kind::layer_norm: {
-        const auto c = x.shape().back();
-        kernels::layer_norm(x.numel() / c, c, x.data<float>(), optional(v, n.inputs[1]), optional(v, n.inputs[2]),
-                            std::get<norm_attrs>(n.attrs).eps, out.data<float>(), pool_);
-        break;
-      }
-      case op_kind::group_norm: {
-        const auto& s = x.shape();
-        const auto& a = std::get<norm_attrs>(n.attrs);
-        kernels::group_norm(s[0], x.numel() / (s[0] * s.back()), s.back(), a.groups, x.data<float>(),
-                            optional(v, n.inputs[1]), optional(v, n.inputs[2]), a.eps, out.data<float>(), pool_);
-        break;
-      }
-      case op_kind::unary:
-        kernels::unary(std::get<kernels::unary_op>(n.attrs), x.numel(), x.data<float>(), out.data<float>(), pool_);
-        break;
-      case op_kind::binary: {
-        const auto& b = v[n.inputs[1]];
-        kernels::binary(std::get<kernels::binary_op>(n.attrs), x.shape(), x.data<float>(), b.shape(), b.data<float>(),
-                        out.data<float>(), pool_);
-        break;
-      }
-      case op_kind::softmax: {
-        const auto c = x.shape().back();
-        kernels::softmax(x.numel() / c, c, x.data<float>(), out.data<float>(), pool_);
-        break;
-      }
-      case op_kind::max_pool2d: {
-        const auto& s = x.shape();
-        const auto& a = std::get<pool_attrs>(n.attrs);
-        kernels::max_pool2d(s[0], s[1], s[2], s[3], a.kernel, a.stride, a.padding, x.data<float>(), out.data<float>(),
-                            pool_);
-        break;
-      }
-      case op_kind::avg_pool: {
-        const auto& s = x.shape();
-        const auto& a = std::get<avg_pool_attrs>(n.attrs);
-        if (a.kernel.size() == 1)
-          kernels::avg_pool<1>(s[0], {s[1]}, {a.kernel[0]}, {a.stride[0]}, s.back(), x.data<float>(), out.data<float>(),
-                               pool_);
-        else if (a.kernel.size() == 2)
-          kernels::avg_pool<2>(s[0], {s[1], s[2]}, {a.kernel[0], a.kernel[1]}, {a.stride[0], a.stride[1]}, s.back(),
-                               x.data<float>(), out.data<float>(), pool_);
-        else
-          kernels::avg_pool<3>(s[0], {s[1], s[2], s[3]}, {a.kernel[0], a.kernel[1], a.kernel[2]},
-                               {a.stride[0], a.stride[1], a.stride[2]}, s.back(), x.data<float>(), out.data<float>(),
-                               pool_);
-        break;
-      }
-      case op_kind::upsample_nearest: {
-        const auto& s = x.shape();
-        const auto& f = std::get<resample_attrs>(n.attrs).factor;
-        if (f.size() == 1)
-          kernels::upsample_nearest<1>(s[0], {s[1]}, {f[0]}, s.back(), x.data<float>(), out.data<float>(), pool_);
-        else if (f.size() == 2)
-          kernels::upsample_nearest<2>(s[0], {s[1], s[2]}, {f[0], f[1]}, s.back(), x.data<float>(), out.data<float>(),
-                                       pool_);
-        else
-          kernels::upsample_nearest<3>(s[0], {s[1], s[2], s[3]}, {f[0], f[1], f[2]}, s.back(), x.data<float>(),
-                                       out.data<float>(), pool_);
-        break;
-      }
-      case op_kind::concat: {
-        const auto& b = v[n.inputs[1]];
-        const auto ca = x.shape().back(), cb = b.shape().back();
-        kernels::concat_last(x.numel() / ca, ca, x.data<float>(), cb, b.data<float>(), out.data<float>(), pool_);
-        break;
-      }
-      case op_kind::permute:
-        kernels::permute(x.shape(), std::get<permute_attrs>(n.attrs).perm, dtype_size(x.type()), x.raw(), out.raw(),
-                         pool_);
-        break;
-      case op_kind::gather_rows:
-        kernels::gather_rows(x.shape()[0], x.shape()[1], x.data<float>(), v[n.inputs[1]].values<std::int64_t>(),
-                             out.data<float>(), pool_);
-        break;
-      case op_kind::scatter_rows:
-        kernels::scatter_rows(out.shape()[0], x.shape()[1], x.data<float>(), v[n.inputs[1]].values<std::int64_t>(),
-                              out.data<float>(), pool_);
-        break;
-      case op_kind::custom: {
-        std::vector<const tensor*> ins;
-        for (auto i : n.inputs) ins.push_back(&v[i]);
-        std::get<custom_op>(n.attrs).run(ins, out, pool_, scratch_);
-        break;
-      }
-      case op_kind::input:
-      case op_kind::constant:
-      case op_kind::reshape: break;
-    }
-  }
-
-  // The packed layout of a conv, conv-transpose or linear node's weight
-  // (blocks == 0 for other nodes and depthwise convolutions, whose kernel
-  // reads the weight as it is).
-  kernels::packed_weights packed_layout(const node& n) const {
-    switch (n.kind) {
-      case op_kind::conv2d: {
-        const auto p = conv_problem_of<2>(graph_, n);
-        return kernels::is_depthwise(p) ? kernels::packed_weights{} : kernels::conv_weight_layout(p);
-      }
-      case op_kind::conv3d: return kernels::conv_weight_layout(conv_problem_of<3>(graph_, n));
-      case op_kind::conv_transpose3d: {
-        const auto& w = graph_.at(n.inputs[1]).shape;  // [C_in][2][2][2][C_out]
-        return kernels::conv_transpose_weight_layout(w[0], w.back());
-      }
-      case op_kind::linear: {
-        const auto& w = graph_.at(n.inputs[1]).shape;  // [K][N]
-        return {nullptr, 1, w[0], w[1]};
-      }
-      default: return {};
-    }
-  }
-
-  void repack(const node& n, const float* w, kernels::packed_weights& into) const {
-    float* dst = const_cast<float*>(into.data);
-    switch (n.kind) {
-      case op_kind::conv2d: into = kernels::pack_conv_weights(conv_problem_of<2>(graph_, n), w, dst); break;
-      case op_kind::conv3d: into = kernels::pack_conv_weights(conv_problem_of<3>(graph_, n), w, dst); break;
-      case op_kind::conv_transpose3d: into = kernels::pack_conv_transpose_weights(into.depth, into.cols, w, dst); break;
-      default: into = kernels::pack_weights(w, 1, 0, into.cols, into.depth, into.cols, dst); break;
-    }
-  }
-
   // Reserves and fills the packed weights: one copy per constant weight and
   // layout, one buffer per node whose weight is not a constant.
   void pack_all_weights() {
@@ -369,11 +196,11 @@ class executor {
     std::map<std::array<std::int64_t, 4>, std::int64_t> shared;  // (constant, blocks, depth, cols) → offset
     std::int64_t floats = 0;
     for (std::size_t i = 0; i < nodes.size(); ++i) {
-      const auto l = packed_layout(nodes[i]);
+      const auto l = op_packed_layout(nodes[i].op);
       if (l.blocks == 0) continue;
       packed_[i] = l;
       const node_id w = nodes[i].inputs[1];
-      repack_[i] = graph_.at(w).kind != op_kind::constant;
+      repack_[i] = !graph_.at(w).is<ops::constant>();
       if (!repack_[i]) {
         const auto [it, fresh] = shared.try_emplace({w, l.blocks, l.depth, l.cols}, floats);
         offset[i] = it->second;
@@ -393,11 +220,14 @@ class executor {
       packed_[i].data = base + offset[i];
       if (repack_[i] || done[static_cast<std::size_t>(offset[i] / 16)]) continue;
       done[static_cast<std::size_t>(offset[i] / 16)] = true;
-      repack(nodes[i], graph_.at(nodes[i].inputs[1]).value.data<float>(), packed_[i]);
+      pack(i, std::get<ops::constant>(graph_.at(nodes[i].inputs[1]).op).value.data<float>());
     }
   }
 
-  std::size_t index(const node& n) const { return static_cast<std::size_t>(&n - graph_.nodes().data()); }
+  // Packs node i's weight w into the storage packed_[i] points at.
+  void pack(std::size_t i, const float* w) {
+    packed_[i] = op_pack(graph_.nodes()[i].op, w, const_cast<float*>(packed_[i].data));
+  }
 
   const graph& graph_;
   thread_pool& pool_;

@@ -16,7 +16,6 @@
 #include <vector>
 
 #include "sphereocc/runtime/graph.hpp"
-#include "sphereocc/runtime/kernels/conv.hpp"
 
 namespace sphereocc::rt {
 
@@ -41,43 +40,69 @@ inline std::int64_t aligned_bytes(const node& n) {
   return (b + arena_alignment - 1) / arena_alignment * arena_alignment;
 }
 
-// The convolution problem of a conv2d (R = 2) or conv3d (R = 3) node.
-template <std::size_t R>
-kernels::conv_problem<R> conv_problem_of(const graph& g, const node& n) {
-  const auto& x = g.at(n.inputs[0]).shape;
-  const auto& w = g.at(n.inputs[1]).shape;
-  const auto& a = std::get<conv_attrs>(n.attrs);
-  kernels::conv_problem<R> p;
-  p.batch = x[0];
-  for (std::size_t d = 0; d < R; ++d) {
-    p.in[d] = x[1 + d];
-    p.kernel[d] = w[d];
-    p.stride[d] = a.stride[d];
-    p.padding[d] = a.padding[d];
-    p.dilation[d] = a.dilation[d];
+namespace detail {
+
+// Fills p.root (a reshape's root is its input's) and p.last_use (the last
+// node reading each root; outputs, and the buffers they view, live to the end).
+inline void find_last_uses(const graph& g, plan& p) {
+  const auto& nodes = g.nodes();
+  const std::size_t count = nodes.size();
+  for (std::size_t i = 0; i < count; ++i) {
+    const auto& n = nodes[i];
+    p.root[i] = n.is<ops::reshape>() ? p.root[n.inputs[0]] : static_cast<node_id>(i);
+    p.last_use[p.root[i]] = std::max(p.last_use[p.root[i]], i);
+    for (auto in : n.inputs)
+      if (in != no_node) p.last_use[p.root[in]] = std::max(p.last_use[p.root[in]], i);
   }
-  p.c_in = x.back();
-  p.c_out = w.back();
-  p.groups = a.groups;
-  return p;
+  for (auto o : g.outputs()) p.last_use[p.root[o]] = count;
 }
 
-// Floats of per-thread scratch node n needs while it runs (the convolution
-// kernels read their input in place and need none).
-inline std::int64_t scratch_floats(const graph&, const node& n) {
-  return n.kind == op_kind::custom ? std::get<custom_op>(n.attrs).scratch_floats_per_thread : 0;
-}
+// The arena's free list: first fit, neighbours coalesced, the arena grown at
+// its end when no free block fits.
+class arena_allocator {
+ public:
+  explicit arena_allocator(std::int64_t& arena_bytes) : arena_bytes_(arena_bytes) {}
 
-inline bool may_run_in_place(const graph& g, const node& n) {
-  switch (n.kind) {
-    case op_kind::unary:
-    case op_kind::layer_norm:
-    case op_kind::group_norm:
-    case op_kind::softmax: return true;
-    case op_kind::binary: return g.at(n.inputs[0]).shape == n.shape;
-    default: return false;
+  void release(std::int64_t offset, std::int64_t bytes) {
+    auto it = free_blocks_.emplace(offset, bytes).first;
+    if (auto next = std::next(it); next != free_blocks_.end() && it->first + it->second == next->first) {
+      it->second += next->second;
+      free_blocks_.erase(next);
+    }
+    if (it != free_blocks_.begin())
+      if (auto prev = std::prev(it); prev->first + prev->second == it->first) {
+        prev->second += it->second;
+        free_blocks_.erase(it);
+      }
   }
-}
+
+  std::int64_t allocate(std::int64_t bytes) {
+    for (auto it = free_blocks_.begin(); it != free_blocks_.end(); ++it)
+      if (it->second >= bytes) {
+        const std::int64_t offset = it->first, rest = it->second - bytes;
+        free_blocks_.erase(it);
+        if (rest > 0) free_blocks_.emplace(offset + bytes, rest);
+        return offset;
+      }
+    // Grow the arena; a free block at its end is merged into the new one.
+    std::int64_t offset = arena_bytes_;
+    if (!free_blocks_.empty()) {
+      auto last = std::prev(free_blocks_.end());
+      if (last->first + last->second == arena_bytes_) {
+        offset = last->first;
+        free_blocks_.erase(last);
+      }
+    }
+    arena_bytes_ = offset + bytes;
+    return offset;
+  }
+
+ private:
+  std::int64_t& arena_bytes_;
+  std::map<std::int64_t, std::int64_t> free_blocks_;  // offset → bytes
+};
+
+}  // namespace detail
 
 inline plan make_plan(const graph& g) {
   const auto& nodes = g.nodes();
@@ -90,62 +115,20 @@ inline plan make_plan(const graph& g) {
   p.in_place.assign(count, false);
   std::vector<bool> is_output(count);
   for (auto o : g.outputs()) is_output[o] = true;
-
-  for (std::size_t i = 0; i < count; ++i) {
-    const auto& n = nodes[i];
-    p.root[i] = n.kind == op_kind::reshape ? p.root[n.inputs[0]] : static_cast<node_id>(i);
-    p.last_use[p.root[i]] = std::max(p.last_use[p.root[i]], i);
-    for (auto in : n.inputs)
-      if (in != no_node) p.last_use[p.root[in]] = std::max(p.last_use[p.root[in]], i);
-  }
-  // Outputs (and the buffers they view) live to the end.
-  for (auto o : g.outputs()) p.last_use[p.root[o]] = count;
-
-  std::map<std::int64_t, std::int64_t> free_blocks;  // offset → bytes
-  auto release = [&](std::int64_t offset, std::int64_t bytes) {
-    auto it = free_blocks.emplace(offset, bytes).first;
-    if (auto next = std::next(it); next != free_blocks.end() && it->first + it->second == next->first) {
-      it->second += next->second;
-      free_blocks.erase(next);
-    }
-    if (it != free_blocks.begin())
-      if (auto prev = std::prev(it); prev->first + prev->second == it->first) {
-        prev->second += it->second;
-        free_blocks.erase(it);
-      }
-  };
-  auto allocate = [&](std::int64_t bytes) {
-    for (auto it = free_blocks.begin(); it != free_blocks.end(); ++it)
-      if (it->second >= bytes) {
-        const std::int64_t offset = it->first, rest = it->second - bytes;
-        free_blocks.erase(it);
-        if (rest > 0) free_blocks.emplace(offset + bytes, rest);
-        return offset;
-      }
-    // Grow the arena; a free block at its end is merged into the new one.
-    std::int64_t offset = p.arena_bytes;
-    if (!free_blocks.empty()) {
-      auto last = std::prev(free_blocks.end());
-      if (last->first + last->second == p.arena_bytes) {
-        offset = last->first;
-        free_blocks.erase(last);
-      }
-    }
-    p.arena_bytes = offset + bytes;
-    return offset;
-  };
+  detail::find_last_uses(g, p);
+  detail::arena_allocator arena(p.arena_bytes);
 
   std::vector<bool> freed(count);
   for (std::size_t i = 0; i < count; ++i) {
     const auto& n = nodes[i];
-    p.scratch_floats_per_thread = std::max(p.scratch_floats_per_thread, scratch_floats(g, n));
+    p.scratch_floats_per_thread = std::max(p.scratch_floats_per_thread, op_scratch_floats(n.op));
     if (p.root[i] != i) {
       p.where[i] = p.where[p.root[i]];
       continue;
     }
-    if (n.kind == op_kind::input) {
+    if (n.is<ops::input>()) {
       p.where[i] = storage::input;
-    } else if (n.kind == op_kind::constant) {
+    } else if (n.is<ops::constant>()) {
       p.where[i] = storage::constant;
     } else if (is_output[i]) {
       p.where[i] = storage::output;
@@ -154,20 +137,21 @@ inline plan make_plan(const graph& g) {
       p.where[i] = storage::arena;
       p.unplanned_bytes += aligned_bytes(n);
       const node_id first = n.inputs.empty() ? no_node : p.root[n.inputs[0]];
-      if (may_run_in_place(g, n) && first != no_node && p.where[first] == storage::arena && !freed[first] &&
-          p.last_use[first] == i && aligned_bytes(nodes[first]) == aligned_bytes(n)) {
+      if (first != no_node && op_in_place(n.op, nodes[n.inputs[0]].shape, n.shape) &&
+          p.where[first] == storage::arena && !freed[first] && p.last_use[first] == i &&
+          aligned_bytes(nodes[first]) == aligned_bytes(n)) {
         p.offset[i] = p.offset[first];
         p.in_place[i] = true;
         freed[first] = true;  // its block now belongs to node i
       } else {
-        p.offset[i] = allocate(aligned_bytes(n));
+        p.offset[i] = arena.allocate(aligned_bytes(n));
       }
     }
     // Free the arena buffers whose last reader is this node (this node's own
     // buffer too, if nothing reads it).
     auto retire = [&](node_id r) {
       if (p.where[r] == storage::arena && !freed[r] && p.last_use[r] == i) {
-        release(p.offset[r], aligned_bytes(nodes[r]));
+        arena.release(p.offset[r], aligned_bytes(nodes[r]));
         freed[r] = true;
       }
     };
