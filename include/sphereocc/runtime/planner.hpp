@@ -2,9 +2,10 @@
 //
 // Walking the nodes in order, the planner allocates each node's buffer
 // (first fit in a free list that coalesces neighbours), then frees the
-// buffers whose last consumer this node is. An elementwise-style node
-// (unary, binary of the left input's shape, layer/group norm, softmax) takes
-// over its first input's buffer when that input dies here. A reshape is a
+// buffers whose last consumer this node is. A node whose op allows it
+// (in_place() in runtime/ops.hpp: unary, binary of the left input's shape,
+// layer/group norm, softmax) takes over its first input's buffer when that
+// input dies here. A reshape is a
 // view: it shares its input's buffer and extends its life. Graph inputs and
 // constants live outside the arena; outputs get buffers of their own; none of
 // them is ever reused.
