@@ -176,6 +176,57 @@ TEST_CASE("profile table and DOT export", "[runtime][executor]") {
   CHECK_THAT(dot, Catch::StartsWith("digraph") && Catch::Contains("n0 -> n2") && Catch::Contains("style=dashed"));
 }
 
+TEST_CASE("each op reports its name, FLOPs and packed weight", "[runtime][ops]") {
+  graph g;
+  const node_id x = g.input("x", dtype::f32, {1, 4, 5, 6, 3});
+  const node_id v = g.input("v", dtype::f32, {2, 6, 7, 8});
+  const node_id c3 =
+      g.conv(x, g.constant(tensor::zeros(dtype::f32, {3, 3, 3, 3, 5}, "w3")), no_node, {{}, {1, 1, 1}, {}, 1}, "c3");
+  const node_id ct = g.conv_transpose3d(x, g.constant(tensor::zeros(dtype::f32, {3, 2, 2, 2, 4}, "wt")), no_node, "ct");
+  const node_id dw =
+      g.conv(v, g.constant(tensor::zeros(dtype::f32, {3, 3, 1, 8}, "wd")), no_node, {{}, {1, 1}, {}, 8}, "dw");
+  const node_id fc = g.linear(v, g.constant(tensor::zeros(dtype::f32, {8, 3}, "wl")), no_node, "fc");
+  const node_id r = g.relu(fc, "r");
+  const node_id flat = g.reshape(r, {84, 3}, "flat");
+  custom_op op;
+  op.kind = "fill";
+  op.flops = 1234;
+  op.run = [](std::span<const tensor* const>, tensor& out, thread_pool&, std::span<float>) {
+    for (auto& e : out.values<float>()) e = 1;
+  };
+  const node_id u = g.custom(std::move(op), {flat}, {84, 3}, "u");
+  for (auto o : {c3, ct, dw, r, u}) g.output(o, g.at(o).name);
+  executor e(g);
+  e.run({{"x", tensor::zeros(dtype::f32, {1, 4, 5, 6, 3})}, {"v", tensor::zeros(dtype::f32, {2, 6, 7, 8})}});
+
+  CHECK(op_name(g.at(c3).op) == "conv3d");
+  CHECK(op_name(g.at(ct).op) == "conv_transpose3d");
+  CHECK(op_name(g.at(dw).op) == "conv2d");
+  CHECK(op_name(g.at(fc).op) == "linear");
+  CHECK(op_name(g.at(r).op) == "relu");
+  CHECK(op_name(g.at(u).op) == "fill");
+  // A multiply-add counts two: per output pixel, the whole weight.
+  const auto& p = e.profile();
+  CHECK(p[c3].flops == 2 * (4 * 5 * 6) * (27 * 3 * 5));
+  CHECK(p[ct].flops == 2 * (4 * 5 * 6) * (3 * 8 * 4));  // per input voxel, 8 taps of C_in × C_out
+  CHECK(p[dw].flops == 2 * (2 * 6 * 7) * (9 * 1 * 8));
+  CHECK(p[fc].flops == 2 * (2 * 6 * 7) * (8 * 3));
+  CHECK(p[r].flops == 2 * 6 * 7 * 3);  // elementwise: one per output element
+  CHECK(p[u].flops == 1234);
+  for (auto id : {x, v, flat}) {
+    CHECK_FALSE(op_computes(g.at(id).op));
+    CHECK(p[id].runs == 0);
+  }
+  // Depthwise convolutions read their weight unpacked; a linear's is one [K][N] block.
+  CHECK(op_packed_layout(g.at(dw).op).blocks == 0);
+  CHECK(op_packed_layout(g.at(c3).op).blocks == 1);
+  const auto l = op_packed_layout(g.at(fc).op);
+  CHECK((l.blocks == 1 && l.depth == 8 && l.cols == 3));
+  CHECK(op_packed_layout(g.at(r).op).blocks == 0);
+  CHECK(op_in_place(g.at(r).op, g.at(fc).shape, g.at(r).shape));
+  CHECK_FALSE(op_in_place(g.at(fc).op, g.at(v).shape, g.at(fc).shape));
+}
+
 TEST_CASE("reshape shares its buffer; reshaped outputs are copied out", "[runtime][planner]") {
   graph g;
   const node_id x = g.input("x", dtype::f32, {2, 6});

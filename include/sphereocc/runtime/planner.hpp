@@ -5,10 +5,9 @@
 // buffers whose last consumer this node is. A node whose op allows it
 // (in_place() in runtime/ops.hpp: unary, binary of the left input's shape,
 // layer/group norm, softmax) takes over its first input's buffer when that
-// input dies here. A reshape is a
-// view: it shares its input's buffer and extends its life. Graph inputs and
-// constants live outside the arena; outputs get buffers of their own; none of
-// them is ever reused.
+// input dies here. A reshape is a view: it shares its input's buffer and
+// extends its life. Graph inputs and constants live outside the arena;
+// outputs get buffers of their own; none of them is ever reused.
 #pragma once
 
 #include <algorithm>
