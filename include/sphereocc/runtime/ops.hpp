@@ -623,7 +623,7 @@ struct custom {
   std::string_view name() const { return op.kind; }
 
   typed_shape infer(const op_check& c) const {
-    for (std::size_t k = 0; k < c.size(); ++k) c.at(k);
+    for (std::size_t k = 0; k < c.size(); ++k) c.at(k);  // every input present
     return {dtype::f32, out};
   }
 

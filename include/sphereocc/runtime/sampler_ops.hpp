@@ -30,9 +30,7 @@ namespace sphereocc::rt {
 // Throws graph_error naming the node for inconsistent shapes or an
 // unsupported padding.
 inline node_id grid_sample(graph& g, node_id x, node_id grid, grid_sample_options options, std::string name) {
-  const auto fail = [&](const std::string& what) {
-    throw graph_error("graph: node '" + name + "' (grid_sample): " + what);
-  };
+  const auto fail = [&](const std::string& what) { fail_node(name, "grid_sample", what); };
   for (auto id : {x, grid})
     if (id >= g.nodes().size()) fail("an input is missing or dangling");
   const auto& sx = g.at(x).shape;
@@ -65,9 +63,7 @@ inline node_id grid_sample(graph& g, node_id x, node_id grid, grid_sample_option
 inline node_id deformable_attention(graph& g, node_id value, node_id locations, node_id weights,
                                     std::vector<attention_level> levels, std::int64_t heads, sampling_padding padding,
                                     std::string name) {
-  const auto fail = [&](const std::string& what) {
-    throw graph_error("graph: node '" + name + "' (deformable_attention): " + what);
-  };
+  const auto fail = [&](const std::string& what) { fail_node(name, "deformable_attention", what); };
   for (auto id : {value, locations, weights})
     if (id >= g.nodes().size()) fail("an input is missing or dangling");
   const auto& sv = g.at(value).shape;
@@ -109,9 +105,7 @@ inline node_id deformable_attention(graph& g, node_id value, node_id locations, 
 // Throws graph_error naming the node for inconsistent shapes.
 inline node_id modulated_deform_conv(graph& g, node_id x, node_id offset, node_id mask, node_id weight, node_id bias,
                                      std::string name, deformable_conv_params p) {
-  const auto fail = [&](const std::string& what) {
-    throw graph_error("graph: node '" + name + "' (modulated_deform_conv): " + what);
-  };
+  const auto fail = [&](const std::string& what) { fail_node(name, "modulated_deform_conv", what); };
   for (auto id : {x, offset, mask, weight})
     if (id >= g.nodes().size()) fail("an input is missing or dangling");
   if (bias != no_node && bias >= g.nodes().size()) fail("the bias is dangling");
@@ -161,7 +155,7 @@ inline node_id modulated_deform_conv(graph& g, node_id x, node_id offset, node_i
 // taken).
 // Throws graph_error naming the node for inconsistent shapes or parameters.
 inline node_id dcnv3(graph& g, node_id x, node_id offset, node_id mask, const dcnv3_params& p, std::string name) {
-  const auto fail = [&](const std::string& what) { throw graph_error("graph: node '" + name + "' (dcnv3): " + what); };
+  const auto fail = [&](const std::string& what) { fail_node(name, "dcnv3", what); };
   for (auto id : {x, offset, mask})
     if (id >= g.nodes().size()) fail("an input is missing or dangling");
   const auto& sx = g.at(x).shape;
