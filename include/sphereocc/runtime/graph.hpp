@@ -88,6 +88,7 @@ class graph {
   }
 
   // x [N][S..][C_in] (R spatial axes, R = 2 or 3), w [K..][C_in/g][C_out], bias [C_out].
+  // A 5-D x makes a conv3d node, any other a conv2d one (which rejects a rank other than 4).
   node_id conv(node_id x, node_id w, node_id bias, conv_attrs a, std::string name) {
     check_id(x, name, "conv");
     if (nodes_[x].shape.rank() == 5)

@@ -655,6 +655,7 @@ inline bool op_computes(const any_op& op) {
   return std::visit([](const auto& o) { return requires(const run_args& r) { o.run(r); }; }, op);
 }
 
+// Runs the op (nothing for an op that computes nothing).
 inline void op_run(const any_op& op, const run_args& args) {
   std::visit(
       [&](const auto& o) {
