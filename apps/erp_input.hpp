@@ -1,5 +1,5 @@
 // What the programs that take an ERP image share: the elevation-range
-// argument, and turning any panorama into the network camera's input.
+// option, and turning any panorama into the network camera's input.
 #pragma once
 
 #include <cstdio>
@@ -25,6 +25,19 @@ inline std::optional<erp_range> parse_erp_range(const std::string& text) {
   const auto lo = parse_finite(text.substr(0, comma)), hi = parse_finite(text.substr(comma + 1));
   if (!lo || !hi || !(*lo >= -90 && *lo < *hi && *hi <= 90)) return std::nullopt;
   return erp_range{*lo * std::numbers::pi / 180, *hi * std::numbers::pi / 180};
+}
+
+// --range R (or another name): an ERP's elevation range.
+inline option range_option(std::string name = "--range",
+                           std::string help = "the image's elevation range (default: the whole sphere)",
+                           std::string fallback = {}) {
+  return text(std::move(name), "full|spheriverse|MIN,MAX", std::move(help), std::move(fallback));
+}
+
+// Returns: the range the option gives (or its default), nullopt when it has
+// neither; exits as a usage error for a value parse_erp_range refuses.
+inline std::optional<erp_range> range_of(const arguments& a, std::string_view name = "--range") {
+  return a.convert(name, parse_erp_range, "full, spheriverse or MIN,MAX degrees with -90 <= MIN < MAX <= 90");
 }
 
 // Returns: "[MIN, MAX] deg" of r.

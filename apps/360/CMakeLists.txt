@@ -1,5 +1,5 @@
 add_executable(sphereocc-360 sphereocc_360.cpp)
-target_link_libraries(sphereocc-360 PRIVATE sphereocc_dev ZLIB::ZLIB)
+target_link_libraries(sphereocc-360 PRIVATE sphereocc_app ZLIB::ZLIB)
 install(TARGETS sphereocc-360)
 
 # End to end against the numpy reference of tools/spherical_image_oracle.py.

@@ -1,5 +1,5 @@
 add_executable(sphereocc-demo sphereocc_demo.cpp)
-target_link_libraries(sphereocc-demo PRIVATE sphereocc_dev ZLIB::ZLIB)
+target_link_libraries(sphereocc-demo PRIVATE sphereocc_app ZLIB::ZLIB)
 install(TARGETS sphereocc-demo)
 
 # End to end: progress, files, both protocols against numpy, files fed back, errors.

@@ -1,5 +1,5 @@
 add_executable(sphereocc-eval sphereocc_eval.cpp)
-target_link_libraries(sphereocc-eval PRIVATE sphereocc_dev)
+target_link_libraries(sphereocc-eval PRIVATE sphereocc_app)
 install(TARGETS sphereocc-eval)
 
 # End to end: directories written with numpy, figures checked against the

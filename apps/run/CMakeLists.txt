@@ -1,5 +1,5 @@
 add_executable(sphereocc-run sphereocc_run.cpp)
-target_link_libraries(sphereocc-run PRIVATE sphereocc_dev ZLIB::ZLIB)
+target_link_libraries(sphereocc-run PRIVATE sphereocc_app ZLIB::ZLIB)
 install(TARGETS sphereocc-run)
 
 # End to end against the PyTorch reference: labels, logits, sparse rows, errors.

@@ -189,10 +189,10 @@ struct summary {
   int signal = 0;  // the signal that stopped the batch, 0 if none
 };
 
-namespace detail {
+namespace signals {
 inline volatile std::sig_atomic_t stop_signal = 0;
 inline void on_stop_signal(int s) { stop_signal = s; }
-}  // namespace detail
+}  // namespace signals
 
 // Runs `infer` on the shard's frames that need it. `decode` reads a frame's
 // image into the network's input (on the prefetch thread; it must not touch
@@ -215,9 +215,9 @@ inline summary run(const std::vector<frame>& all, const options& o, std::span<co
     }
   }
   remove_stale_temporaries(todo_outputs);
-  detail::stop_signal = 0;
-  std::signal(SIGINT, detail::on_stop_signal);
-  std::signal(SIGTERM, detail::on_stop_signal);
+  signals::stop_signal = 0;
+  std::signal(SIGINT, signals::on_stop_signal);
+  std::signal(SIGTERM, signals::on_stop_signal);
 
   struct decoded {
     std::optional<rt::tensor> input;
@@ -235,7 +235,7 @@ inline summary run(const std::vector<frame>& all, const options& o, std::span<co
   progress bar(todo.size(), o.progress);
   std::future<decoded> next;
   if (!todo.empty()) next = prefetch(0);
-  for (std::size_t i = 0; i < todo.size() && !detail::stop_signal; ++i) {
+  for (std::size_t i = 0; i < todo.size() && !signals::stop_signal; ++i) {
     decoded d = next.get();
     if (i + 1 < todo.size()) next = prefetch(i + 1);
     const frame& f = *todo[i];
@@ -257,7 +257,7 @@ inline summary run(const std::vector<frame>& all, const options& o, std::span<co
     bar.step();
   }
   if (next.valid()) next.wait();
-  s.signal = static_cast<int>(detail::stop_signal);
+  s.signal = static_cast<int>(signals::stop_signal);
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);
   if (s.signal) bar.interrupt();

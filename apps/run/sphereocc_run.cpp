@@ -26,7 +26,6 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
-#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -43,79 +42,68 @@ namespace {
 
 using namespace sphereocc;
 
-constexpr const char* usage_text =
-    "usage: sphereocc-run --weights W.safetensors --image pano.(png|ppm) --out pred.npy\n"
-    "                     [--config PRESET|cfg.json] [--range full|spheriverse|MIN,MAX]\n"
-    "                     [--sparse sparse.npy] [--logits logits.npy] [--profile] [--threads N]\n"
-    "       sphereocc-run --weights W.safetensors (--images DIR | --list FILE [--images DIR]) --out DIR\n"
-    "                     [--config PRESET|cfg.json] [--range full|spheriverse|MIN,MAX]\n"
-    "                     [--shard k/n] [--overwrite] [--fail-fast] [--progress | --quiet] [--threads N]\n";
-
-[[noreturn]] void usage(const std::string& problem) { cli::usage_exit("sphereocc-run", usage_text, problem); }
+cli::tool run_tool() {
+  return {
+      .name = "sphereocc-run",
+      .summary = "SphereOcc on one ERP image (--image), or on many in one process (--images, --list: batch mode).",
+      .commands = {{.options = {cli::text("--weights", "W.safetensors", "the network's weights").required(),
+                                cli::text("--image", "PANO", "one ERP image (.png or .ppm)"),
+                                cli::text("--images", "DIR", "batch: every image under DIR, or the root of --list"),
+                                cli::text("--list", "FILE", "batch: the images FILE lists, one a line"),
+                                cli::text("--out", "OUT", "pred.npy of one image; the output directory in batch mode")
+                                    .required(),
+                                cli::text("--config", "PRESET|cfg.json",
+                                          "the configuration (default: the weights file's)"),
+                                cli::range_option(), cli::text("--sparse", "FILE", "one image: its sparse rows (.npy)"),
+                                cli::text("--logits", "FILE", "one image: its finest logits (.npy)"),
+                                cli::flag("--profile", "one image: print the runtime's per-node table"),
+                                cli::shard_option("the sorted frames (batch)"),
+                                cli::flag("--overwrite", "batch: run frames whose output exists"),
+                                cli::flag("--fail-fast", "batch: stop at the first failed frame"),
+                                cli::flag("--progress", "batch: draw the progress bar (default on a terminal)"),
+                                cli::flag("--quiet", "batch: no progress bar"), cli::threads_option()},
+                    .notes = "The configuration comes from the weights file's metadata, or from --config (a "
+                             "preset: sphereocc, baseline, tiny, tiny_sphereocc; or a JSON file). An image of "
+                             "exactly the network's size with no --range is taken as it is; any other is "
+                             "resampled to the network camera."}}};
+}
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::map<std::string, std::string> args;
-  bool profile = false;
+  static const cli::tool tool = run_tool();
+  const cli::arguments a = cli::parse(tool, argc, argv);
+  const bool batch_mode = a.has("--images") || a.has("--list");
+  if (batch_mode && a.has("--image")) a.fail("--image names one frame; --images and --list name many");
+  if (!batch_mode && !a.has("--image")) a.fail("--image (or --images, --list) is required");
+  if (batch_mode && (a.has("--profile") || a.has("--sparse") || a.has("--logits")))
+    a.fail("--sparse, --logits and --profile name the outputs of one frame");
+  if (!batch_mode && (a.has("--overwrite") || a.has("--fail-fast")))
+    a.fail("--overwrite and --fail-fast need --images or --list");
+  if (!batch_mode && a.has("--shard")) a.fail("--shard needs --images or --list");
+  if (a.has("--progress") && a.has("--quiet")) a.fail("--progress and --quiet exclude each other");
   batch::options batch_options;
-  batch_options.progress = isatty(STDERR_FILENO) != 0;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "--profile") {
-      profile = true;
-    } else if (a == "--overwrite") {
-      batch_options.overwrite = true;
-    } else if (a == "--fail-fast") {
-      batch_options.fail_fast = true;
-    } else if (a == "--progress" || a == "--quiet") {
-      batch_options.progress = a == "--progress";
-    } else if (a == "--weights" || a == "--image" || a == "--out" || a == "--sparse" || a == "--logits" ||
-               a == "--threads" || a == "--config" || a == "--range" || a == "--images" || a == "--list" ||
-               a == "--shard") {
-      if (i + 1 >= argc) usage(a + " needs a value");
-      args[a] = argv[++i];
-    } else {
-      usage("unknown argument " + a);
-    }
-  }
-  const bool batch_mode = args.count("--images") || args.count("--list");
-  if (batch_mode && args.count("--image")) usage("--image names one frame; --images and --list name many");
-  for (const char* required : {"--weights", "--out"})
-    if (!args.count(required)) usage(std::string(required) + " is required");
-  if (!batch_mode && !args.count("--image")) usage("--image (or --images, --list) is required");
-  if (batch_mode && (profile || args.count("--sparse") || args.count("--logits")))
-    usage("--sparse, --logits and --profile name the outputs of one frame");
-  if (!batch_mode && (batch_options.overwrite || batch_options.fail_fast))
-    usage("--overwrite and --fail-fast need --images or --list");
-  if (args.count("--shard")) {
-    if (!batch_mode) usage("--shard needs --images or --list");
-    const auto shard = cli::parse_shard(args["--shard"]);
-    if (!shard) usage("--shard k/n needs 1 <= k <= n, got '" + args["--shard"] + "'");
-    batch_options.shard = *shard;
-  }
+  batch_options.progress = a.has("--progress") || (!a.has("--quiet") && isatty(STDERR_FILENO) != 0);
+  batch_options.overwrite = a.has("--overwrite");
+  batch_options.fail_fast = a.has("--fail-fast");
+  batch_options.shard = cli::shard_of(a);
+  const std::size_t threads = cli::threads_of(a);
+  const std::optional<erp_range> range = cli::range_of(a);
+  const bool profile = a.has("--profile");
+  const std::string out_path = a.text("--out"), image_path = a.text("--image");
   try {
     std::vector<batch::frame> frames;
     if (batch_mode) {
-      const std::filesystem::path root = args.count("--images") ? std::filesystem::path(args["--images"])
-                                                                : std::filesystem::path(args["--list"]).parent_path();
-      const auto relative = args.count("--list") ? batch::images_listed(args["--list"]) : batch::images_under(root);
-      frames = batch::frames_of(relative, root, args["--out"]);
-    }
-    const std::size_t threads = args.count("--threads")
-                                    ? cli::threads_argument("sphereocc-run", usage_text, args["--threads"])
-                                    : default_thread_count();
-    std::optional<erp_range> range;
-    if (args.count("--range")) {
-      range = cli::parse_erp_range(args["--range"]);
-      if (!range) usage("--range needs full, spheriverse or MIN,MAX degrees, got '" + args["--range"] + "'");
+      const std::filesystem::path root = a.has("--images") ? std::filesystem::path(a.text("--images"))
+                                                           : std::filesystem::path(a.text("--list")).parent_path();
+      const auto relative = a.has("--list") ? batch::images_listed(a.text("--list")) : batch::images_under(root);
+      frames = batch::frames_of(relative, root, out_path);
     }
     thread_pool pool(threads);
     using clock = std::chrono::steady_clock;
     const auto t0 = clock::now();
-    rt::weight_store weights(args["--weights"]);
-    const auto config =
-        args.count("--config") ? model::config::load(args["--config"]) : model::network::config_of(weights);
+    rt::weight_store weights(a.text("--weights"));
+    const auto config = a.has("--config") ? model::config::load(a.text("--config")) : model::network::config_of(weights);
     model::network net(config, weights, {}, pool);
     const auto t1 = clock::now();
     const auto camera = erp_camera{config.image_width, config.image_height, config.phi_min, config.phi_max};
@@ -133,26 +121,26 @@ int main(int argc, char** argv) {
                                       [&net](const rt::tensor& input) { return net.run(input).labels; });
       return batch::exit_status(summary);
     }
-    const auto result = net.run(read_input(args["--image"]));
+    const auto result = net.run(read_input(image_path));
     const auto t2 = clock::now();
 
-    io::write_npy<std::uint8_t>(args["--out"], shape, result.labels);
-    if (args.count("--sparse")) {
+    io::write_npy<std::uint8_t>(out_path, shape, result.labels);
+    if (a.has("--sparse")) {
       const voxel_grid<> grid(
           out, grid_range{{config.point_cloud_range[0], config.point_cloud_range[1], config.point_cloud_range[2]},
                           {config.point_cloud_range[3], config.point_cloud_range[4], config.point_cloud_range[5]}});
       const auto rows = dense_to_sparse(grid, std::span<const std::uint8_t>(result.labels));
       const std::int64_t sparse_shape[] = {static_cast<std::int64_t>(rows.size() / 4), 4};
-      io::write_npy<std::int64_t>(args["--sparse"], sparse_shape, rows);
+      io::write_npy<std::int64_t>(a.text("--sparse"), sparse_shape, rows);
     }
-    if (args.count("--logits")) {
+    if (a.has("--logits")) {
       const auto& l = result.logits[3];
       const std::int64_t logits_shape[] = {l.shape()[0], l.shape()[1], l.shape()[2], l.shape()[3]};
-      io::write_npy<float>(args["--logits"], logits_shape, l.values<float>());
+      io::write_npy<float>(a.text("--logits"), logits_shape, l.values<float>());
     }
 
-    std::printf("sphereocc-run: %s -> %s (%lld x %lld x %lld voxels), %zu threads\n", args["--image"].c_str(),
-                args["--out"].c_str(), static_cast<long long>(out[0]), static_cast<long long>(out[1]),
+    std::printf("sphereocc-run: %s -> %s (%lld x %lld x %lld voxels), %zu threads\n", image_path.c_str(),
+                out_path.c_str(), static_cast<long long>(out[0]), static_cast<long long>(out[1]),
                 static_cast<long long>(out[2]), threads);
     std::printf("  image: %s\n", how.c_str());
     std::printf("  weights: %s%s\n", model::network::provenance_of(weights).c_str(),

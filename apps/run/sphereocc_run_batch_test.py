@@ -158,8 +158,8 @@ def main():
                 contains=f"{len(want)} frames: {len(want) - len(done)} written, {len(done)} skipped")
             check(outputs(killed) == want, f"after {sig.name} and resume every output equals the one-shot run")
 
-        run(*common, "--images", images, "--out", out, "--shard", "0/2", code=2, contains="--shard k/n")
-        run(*common, "--images", images, "--out", out, "--shard", "3/2", code=2, contains="--shard k/n")
+        run(*common, "--images", images, "--out", out, "--shard", "0/2", code=2, contains="--shard needs k/n")
+        run(*common, "--images", images, "--out", out, "--shard", "3/2", code=2, contains="--shard needs k/n")
         run(*common, "--image", os.path.join(images, good[0]), "--out", out, "--shard", "1/2", code=2,
             contains="--shard needs --images or --list")
         run(*common, "--image", os.path.join(images, good[0]), "--out", out, "--overwrite", code=2,
@@ -167,6 +167,9 @@ def main():
         run(*common, "--image", os.path.join(images, good[0]), "--images", images, "--out", out, code=2,
             contains="--image names one frame")
         run(*common, "--images", images, "--out", out, "--sparse", "s.npy", code=2, contains="one frame")
+        run(*common, "--images", images, "--out", out, "--progress", code=2, contains="exclude each other")
+        run(*common, "--images", images, "--out", out, "--overwrite", "--overwrite", code=2,
+            contains="--overwrite is given twice")
         run(*common, "--images", os.path.join(tmp, "none"), "--out", out, code=1, contains="none: not a directory")
     CHECKS.finish()
 

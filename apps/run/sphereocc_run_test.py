@@ -75,6 +75,12 @@ def main():
             run("--weights", weights, "--image", image, "--out", pred, "--threads", threads, code=2,
                 contains="--threads needs a whole number in [1, 1024]")
         run("--bogus", code=2, contains="unknown argument --bogus")
+        run("--weights", weights, "--image", image, "--out", pred, "--threads", "nan", code=2,
+            contains="--threads needs a whole number")
+        run("--weights", weights, "--image", image, "--out", code=2, contains="--out needs a value")
+        run("--weights", weights, "--out", pred, code=2, contains="--image (or --images, --list) is required")
+        CHECKS.help_and_version(options=("--weights W.safetensors", "--image PANO", "--images DIR", "--list FILE",
+                                         "--range", "--shard k/n", "--threads N"))
         # --config by preset name: the preset of the weights runs, another preset names the first misfit.
         r = run("--weights", weights, "--image", image, "--out", pred, "--config", "tiny", "--threads", "2")
         check(np.array_equal(np.load(pred), labels), "--config tiny gave other labels than the file's config")

@@ -1,5 +1,5 @@
 add_executable(sphereocc-sim sphereocc_sim.cpp)
-target_link_libraries(sphereocc-sim PRIVATE sphereocc_dev)
+target_link_libraries(sphereocc-sim PRIVATE sphereocc_app)
 install(TARGETS sphereocc-sim)
 
 # End to end: files written and read back with numpy, determinism, usage errors.

@@ -10,101 +10,77 @@
 // FoV, 128 beams over [−25°, +15°] at 0.2°, 120 m. Files in DIR: image.png,
 // classes.png, points.bin, points.label, gt.npy, scene.json (docs/sim.md).
 // Prints one line per stage with its time unless --quiet, then the files.
-// Usage errors print the problem and the usage and exit 2; a file that
-// cannot be written prints one line naming it and exits 1.
+// Usage errors print the problem and the usage and exit 2 (apps/cli.hpp);
+// a file that cannot be written prints one line naming it and exits 1.
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
+#include <limits>
 #include <string>
 
 #include <sphereocc/core/thread_pool.hpp>
 #include <sphereocc/sim/frame.hpp>
 
 #include "../cli.hpp"
+#include "../scene_category.hpp"
 
 namespace {
 
 using namespace sphereocc;
 
-constexpr const char* usage_text =
-    "usage: sphereocc-sim --out DIR [--seed N] [--category urban|expressway|functional|structural|rural]\n"
-    "                     [--width W] [--height H] [--fov H,V] [--beams B] [--azimuth-step DEG]\n"
-    "                     [--max-range M] [--threads N] [--quiet]\n";
-
-[[noreturn]] void usage(const std::string& problem) { cli::usage_exit("sphereocc-sim", usage_text, problem); }
+// The options, their defaults those of sim::frame_options.
+cli::tool sim_tool() {
+  const sim::frame_options d;
+  return {.name = "sphereocc-sim",
+          .summary = "Generates one synthetic frame: a procedural scene, its ERP image, a LiDAR sweep and the ground truth.",
+          .commands = {{.options = {cli::text("--out", "DIR", "the directory of the files").required(),
+             cli::whole("--seed", "N", "the scene's seed", 0, ULLONG_MAX, std::to_string(d.seed)),
+             cli::category_option(),
+             cli::whole("--width", "W", "image width in pixels", 1, 32768, std::to_string(d.camera.width)),
+             cli::whole("--height", "H", "image height in pixels", 1, 32768, std::to_string(d.camera.height)),
+             cli::text("--fov", "H,V", "the reduced field of view in degrees, 0 < H <= 360 and V > 0 (default: full)"),
+             cli::whole("--beams", "B", "LiDAR beams", 1, 4096, std::to_string(d.lidar.pattern.beams)),
+             cli::number("--azimuth-step", "DEG", "LiDAR azimuth step in degrees; must divide 360",
+                         cli::number_text(d.lidar.pattern.azimuth_step_deg), 0, 360, true),
+             cli::number("--max-range", "M", "LiDAR range in metres", cli::number_text(d.lidar.max_range), 0,
+                         std::numeric_limits<double>::infinity(), true),
+             cli::threads_option(), cli::flag("--quiet", "print nothing but errors")},
+            .notes = "Files in DIR: image.png, classes.png, points.bin, points.label, gt.npy, scene.json (docs/sim.md)."}}};
+}
 
 struct options {
   sim::frame_options frame;
   std::string out;
-  std::size_t threads = default_thread_count();
+  std::size_t threads = 1;
   bool quiet = false;
 };
 
-// Returns: text as an unsigned decimal integer in [lo, hi], else a usage error.
-unsigned long long parse_integer(const std::string& text, const std::string& what, unsigned long long lo,
-                                 unsigned long long hi) {
-  return cli::unsigned_argument("sphereocc-sim", usage_text, what, text, lo, hi);
-}
-
-double parse_real(const std::string& text, const std::string& what) {
-  if (const auto v = cli::parse_finite(text)) return *v;
-  usage(what + " needs a finite number, got '" + text + "'");
-}
-
 options parse_options(int argc, char** argv) {
+  static const cli::tool tool = sim_tool();
+  const cli::arguments a = cli::parse(tool, argc, argv);
   options o;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) usage(a + " needs a value");
-      return argv[++i];
-    };
-    if (a == "--help" || a == "-h") {
-      std::fputs(usage_text, stdout);
-      std::exit(0);
-    } else if (a == "--out") {
-      o.out = value();
-    } else if (a == "--seed") {
-      o.frame.seed = parse_integer(value(), a, 0, ~0ull);
-    } else if (a == "--category") {
-      const std::string name = value();
-      const auto kind = sim::scene_kind_by_name(name);
-      if (!kind) usage("unknown category '" + name + "' (urban, expressway, functional, structural, rural)");
-      o.frame.kind = *kind;
-    } else if (a == "--width") {
-      o.frame.camera.width = static_cast<std::int64_t>(parse_integer(value(), a, 1, 32768));
-    } else if (a == "--height") {
-      o.frame.camera.height = static_cast<std::int64_t>(parse_integer(value(), a, 1, 32768));
-    } else if (a == "--fov") {
-      const std::string s = value();
-      const auto comma = s.find(',');
-      if (comma == std::string::npos) usage("--fov needs H,V in degrees, got '" + s + "'");
-      const reduced_fov fov{parse_real(s.substr(0, comma), a), parse_real(s.substr(comma + 1), a)};
-      if (!(fov.horizontal_deg > 0 && fov.horizontal_deg <= 360 && fov.vertical_deg > 0))
-        usage("--fov needs 0 < H <= 360 and V > 0, got '" + s + "'");
-      o.frame.render.fov = fov;
-    } else if (a == "--beams") {
-      o.frame.lidar.pattern.beams = parse_integer(value(), a, 1, 4096);
-    } else if (a == "--azimuth-step") {
-      o.frame.lidar.pattern.azimuth_step_deg = parse_real(value(), a);
-    } else if (a == "--max-range") {
-      o.frame.lidar.max_range = parse_real(value(), a);
-      if (!(o.frame.lidar.max_range > 0)) usage("--max-range needs a positive number of metres");
-    } else if (a == "--threads") {
-      o.threads = cli::threads_argument("sphereocc-sim", usage_text, value());
-    } else if (a == "--quiet") {
-      o.quiet = true;
-    } else {
-      usage("unknown argument '" + a + "'");
-    }
+  o.out = a.text("--out");
+  o.frame.seed = a.whole("--seed");
+  o.frame.kind = cli::category_of(a);
+  o.frame.camera.width = static_cast<std::int64_t>(a.whole("--width"));
+  o.frame.camera.height = static_cast<std::int64_t>(a.whole("--height"));
+  const auto fov = a.convert("--fov", cli::parse_pair, "H,V in degrees");
+  if (fov) {
+    if (!((*fov)[0] > 0 && (*fov)[0] <= 360 && (*fov)[1] > 0))
+      a.fail("--fov needs 0 < H <= 360 and V > 0, got '" + a.text("--fov") + "'");
+    o.frame.render.fov = reduced_fov{(*fov)[0], (*fov)[1]};
   }
-  if (o.out.empty()) usage("--out DIR is required");
+  o.frame.lidar.pattern.beams = a.whole("--beams");
+  o.frame.lidar.pattern.azimuth_step_deg = a.number("--azimuth-step");
+  o.frame.lidar.max_range = a.number("--max-range");
+  o.threads = cli::threads_of(a);
+  o.quiet = a.has("--quiet");
   try {
     o.frame.lidar.pattern.validate();
   } catch (const std::invalid_argument& e) {
-    usage(std::string("--azimuth-step: ") + e.what());
+    a.fail(std::string("--azimuth-step: ") + e.what());
   }
   return o;
 }

@@ -1,6 +1,7 @@
 """End-to-end test of sphereocc-sim: files read with numpy (and PIL for the
 PNGs), LiDAR points projected with docs/spec.md §1's formulas in numpy land on pixels
-of their own class, same seed → same bytes, usage errors exit 2.
+of their own class, same seed → same bytes, usage errors exit 2, --help and
+--version exit 0.
 
 Usage: sphereocc_sim_test.py PATH/TO/sphereocc-sim
 """
@@ -12,6 +13,9 @@ import tempfile
 
 import numpy as np
 from PIL import Image
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+import cli_checks  # noqa: E402
 
 sim = sys.argv[1]
 failures = []
@@ -86,8 +90,8 @@ with tempfile.TemporaryDirectory() as tmp:
               f"{name}: same seed, same bytes")
 
     for args, needle in [
-        ([], "--out DIR is required"),
-        (["--out", out, "--category", "suburb"], "unknown category"),
+        ([], "--out is required"),
+        (["--out", out, "--category", "suburb"], "--category needs a major category"),
         (["--out", out, "--seed", "-1"], "--seed needs a whole number"),
         (["--out", out, "--width", "0"], "--width needs a whole number"),
         (["--out", out, "--height", "12x"], "--height needs a whole number"),
@@ -100,6 +104,9 @@ with tempfile.TemporaryDirectory() as tmp:
         (["--out", out, "--max-range", "nan"], "--max-range"),
         (["--out", out, "--frobnicate"], "unknown argument"),
         (["--out"], "--out needs a value"),
+        (["--out", out, "--seed", "1", "--seed", "2"], "--seed is given twice"),
+        (["--out", out, "--max-range", "inf"], "--max-range needs a number > 0, got 'inf'"),
+        (["--out", out, "--azimuth-step", "-0.2"], "--azimuth-step needs a number in (0, 360]"),
     ]:
         r = run(*args)
         check(r.returncode == 2 and needle in r.stderr and "usage:" in r.stderr,
@@ -111,5 +118,9 @@ with tempfile.TemporaryDirectory() as tmp:
     open(blocker, "w").write("x")
     r = run("--out", os.path.join(blocker, "sub"), "--width", "64", "--height", "16", "--beams", "4")
     check(r.returncode == 1 and blocker in r.stderr, f"unwritable output exits 1 naming it: {r.stderr.strip()}")
+
+    help_checks = cli_checks.Checks(sim)
+    help_checks.help_and_version(options=("--out DIR", "--seed N", "--category", "--fov H,V", "--threads N", "--quiet"))
+    failures += help_checks.failures
 
 sys.exit(1 if failures else 0)
