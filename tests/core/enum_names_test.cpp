@@ -7,8 +7,11 @@
 #include <string>
 
 #include "sphereocc/core/enum_names.hpp"
+#include "sphereocc/metrics/partitions.hpp"
 #include "sphereocc/metrics/protocol.hpp"
 #include "sphereocc/sim/synthetic_scene.hpp"
+#include "sphereocc/spherical_image/cubemap.hpp"
+#include "sphereocc/spherical_image/interpolation.hpp"
 
 namespace colour_test {
 enum class colour { red, green, blue };
@@ -51,6 +54,10 @@ TEST_CASE("name_of, enum_from_name and enum_name_list read one table", "[enum_na
 TEST_CASE("the library's named enums have unique names that read back", "[enum_names]") {
   check_table<sphereocc::sim::scene_kind>();
   check_table<sphereocc::protocol>();
+  check_table<sphereocc::image_interpolation>();
+  check_table<sphereocc::cube_layout>();
+  check_table<sphereocc::azimuth_origin>();
+  CHECK(sphereocc::enum_name_list<sphereocc::cube_layout>() == "horizon, dice, list or dict");
   CHECK(sphereocc::enum_name_list<sphereocc::protocol>() == "surroundocc or occ3d");
   CHECK_THROWS_WITH(sphereocc::protocol_by_name("OCC3D"), Catch::Contains("(surroundocc or occ3d)"));
 }

@@ -153,3 +153,26 @@ TEST_CASE("metrics files: size cap and missing files", "[serialize]") {
   CHECK(load_occupancy_json(good).counts() == acc.counts());
   std::filesystem::remove(good);
 }
+
+TEST_CASE("report_format: the format member at the head of a report, else empty", "[serialize]") {
+  const auto dir = std::filesystem::temp_directory_path();
+  const auto file = (dir / "sphereocc-format-probe.json").string();
+  const auto format_of = [&](const std::string& text) {
+    std::ofstream(file, std::ios::binary) << text;
+    return report_format(file);
+  };
+  CHECK(format_of(to_json(sample(surroundocc_protocol(), 3))) == occupancy_json_format);
+  CHECK(format_of(R"({"version": 1, "nested": {"format": "inner"}, "format": "x-metrics"})") == "x-metrics");
+  // Not a report, or not one within the head: empty, never an exception.
+  CHECK(format_of("").empty());
+  CHECK(format_of("[1, 2]").empty());
+  CHECK(format_of("{\"format\": 3}").empty());
+  CHECK(format_of("{\"format\": \"unterminated").empty());
+  CHECK(format_of(std::string("\x00\xff{\"format\": \"x\"}", 17)).empty());
+  CHECK(format_of("{\"pad\": \"" + std::string(report_format_head_bytes, 'a') + "\", \"format\": \"late\"}").empty());
+  CHECK(format_of("{\"format\": \"first\", \"pad\": \"" + std::string(2 * report_format_head_bytes, 'a')) ==
+        "first");
+  std::filesystem::remove(file);
+  CHECK(report_format(file).empty());
+  CHECK(report_format(dir.string()).empty());
+}

@@ -19,13 +19,17 @@
 //   from masked images; these regions are an extra view of the same numbers.
 #pragma once
 
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <string_view>
+#include <utility>
 #include <vector>
 
+#include "sphereocc/core/enum_names.hpp"
 #include "sphereocc/geometry/fov.hpp"
 #include "sphereocc/geometry/spherical.hpp"
 #include "sphereocc/grid/voxel_grid.hpp"
@@ -38,6 +42,12 @@ enum class azimuth_origin {
   heading,     // 0° = +x (ego heading, image centre), counter-clockwise
   image_left,  // 0° = the ERP image's left edge (θ = −180°)
 };
+
+constexpr auto enum_names(azimuth_origin) {
+  using namespace std::string_view_literals;
+  return std::array{std::pair{azimuth_origin::heading, "heading"sv},
+                    std::pair{azimuth_origin::image_left, "image_left"sv}};
+}
 
 // Layers first..last (inclusive) of voxel index k.
 struct layer_group {

@@ -31,6 +31,7 @@
 #include <vector>
 
 #include "sphereocc/detail/json.hpp"
+#include "sphereocc/detail/json_reader.hpp"
 #include "sphereocc/metrics/bev_accumulator.hpp"
 #include "sphereocc/metrics/occupancy_accumulator.hpp"
 
@@ -202,7 +203,7 @@ inline std::string to_json(const occupancy_accumulator& a) {
       {"grid", json_object{{"extents", json_array{grid.extent(0), grid.extent(1), grid.extent(2)}},
                            {"min", doubles_to_json(grid.range().min)},
                            {"max", doubles_to_json(grid.range().max)}}},
-      {"partitions", json_object{{"azimuth_origin", o.origin == azimuth_origin::heading ? "heading" : "image_left"},
+      {"partitions", json_object{{"azimuth_origin", std::string(name_of(o.origin))},
                                  {"layer_groups", std::move(groups)},
                                  {"fovs", std::move(fovs)},
                                  {"camera", json_object{{"width", o.camera.width},
@@ -245,8 +246,9 @@ inline occupancy_accumulator occupancy_from_json(std::string_view text, const st
     const auto& q = doc.at("partitions");
     partition_options o;
     const std::string& origin = q.at("azimuth_origin").string();
-    if (origin != "heading" && origin != "image_left") throw json_error("unknown azimuth_origin " + origin);
-    o.origin = origin == "heading" ? azimuth_origin::heading : azimuth_origin::image_left;
+    const auto named = enum_from_name<azimuth_origin>(origin);
+    if (!named) throw json_error("unknown azimuth_origin " + origin);
+    o.origin = *named;
     o.layer_groups.emplace();
     for (const auto& lg : q.at("layer_groups").array()) {
       const auto& pair = lg.array();
@@ -323,6 +325,36 @@ inline std::string read_metrics_file(const std::string& path, std::uintmax_t max
   in.seekg(0);
   if (!in.read(text.data(), size)) throw std::runtime_error(path + ": read failed");
   return text;
+}
+
+// How much of a file report_format reads: every report this library writes
+// has "format" as its first member.
+inline constexpr std::size_t report_format_head_bytes = 4096;
+
+// Returns: the "format" member of the report in `path` (occupancy_json_format,
+// rayiou_json_format, detection_json_format, ...), for choosing its loader;
+// read from the file's first report_format_head_bytes only. "" when the
+// file cannot be opened, is empty, does not begin with a JSON object, or has
+// no string "format" member within those bytes (the loader then reports the
+// problem in full). Never throws on the file's contents.
+inline std::string report_format(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::string head(report_format_head_bytes, '\0');
+  in.read(head.data(), static_cast<std::streamsize>(head.size()));
+  head.resize(static_cast<std::size_t>(in.gcount()));
+  detail::json_reader r(head);
+  std::string format;
+  struct found {};
+  try {
+    r.read_object(0, [&](const std::string& key) {
+      if (key != "format") return r.skip_value(1);
+      format = r.read_string();
+      throw found{};
+    });
+  } catch (const found&) {
+  } catch (const detail::json_error&) {
+  }
+  return format;
 }
 
 // Returns: the accumulator saved in a metrics file (occupancy_from_json).

@@ -30,7 +30,9 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <utility>
 
+#include "sphereocc/core/enum_names.hpp"
 #include "sphereocc/spherical_image/detail/remap.hpp"
 #include "sphereocc/spherical_image/erp_range.hpp"
 #include "sphereocc/spherical_image/perspective.hpp"
@@ -56,21 +58,22 @@ inline cube_face face_from_letter(char letter) {
 
 enum class cube_layout { horizon, dice, list, dict };
 
+constexpr auto enum_names(cube_layout) {
+  using namespace std::string_view_literals;
+  return std::array{std::pair{cube_layout::horizon, "horizon"sv}, std::pair{cube_layout::dice, "dice"sv},
+                    std::pair{cube_layout::list, "list"sv}, std::pair{cube_layout::dict, "dict"sv}};
+}
+
 inline std::string to_string(cube_layout l) {
-  switch (l) {
-    case cube_layout::horizon: return "horizon";
-    case cube_layout::dice: return "dice";
-    case cube_layout::list: return "list";
-    case cube_layout::dict: return "dict";
-  }
+  if (const auto name = name_of(l); !name.empty()) return std::string(name);
   return "cube_layout(" + std::to_string(static_cast<int>(l)) + ")";
 }
 
 // Throws std::invalid_argument for a name other than horizon, dice, list, dict.
 inline cube_layout cube_layout_from_string(std::string_view name) {
-  for (auto l : {cube_layout::horizon, cube_layout::dice, cube_layout::list, cube_layout::dict})
-    if (name == to_string(l)) return l;
-  throw std::invalid_argument("cube_layout: unknown name '" + std::string(name) + "' (horizon, dice, list, dict)");
+  if (const auto l = enum_from_name<cube_layout>(name)) return *l;
+  throw std::invalid_argument("cube_layout: unknown name '" + std::string(name) + "' (" +
+                              enum_name_list<cube_layout>() + ")");
 }
 
 // Returns: the perspective view of face f at n × n pixels (see the header).

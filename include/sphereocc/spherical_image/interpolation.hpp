@@ -19,6 +19,7 @@
 #pragma once
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -26,27 +27,33 @@
 #include <string>
 #include <string_view>
 #include <type_traits>
+#include <utility>
+
+#include "sphereocc/core/enum_names.hpp"
 
 namespace sphereocc {
 
 // (sampling/grid_sample.hpp has its own `interpolation` of PyTorch's two modes.)
 enum class image_interpolation { nearest, bilinear, bicubic };
 
+constexpr auto enum_names(image_interpolation) {
+  using namespace std::string_view_literals;
+  return std::array{std::pair{image_interpolation::nearest, "nearest"sv},
+                    std::pair{image_interpolation::bilinear, "bilinear"sv},
+                    std::pair{image_interpolation::bicubic, "bicubic"sv}};
+}
+
 inline std::string to_string(image_interpolation i) {
-  switch (i) {
-    case image_interpolation::nearest: return "nearest";
-    case image_interpolation::bilinear: return "bilinear";
-    case image_interpolation::bicubic: return "bicubic";
-  }
+  if (const auto name = name_of(i); !name.empty()) return std::string(name);
   return "interpolation(" + std::to_string(static_cast<int>(i)) + ")";
 }
 
 // Returns: the interpolation named `name` (nearest, bilinear, bicubic).
 // Throws std::invalid_argument for any other name.
 inline image_interpolation interpolation_from_string(std::string_view name) {
-  for (auto i : {image_interpolation::nearest, image_interpolation::bilinear, image_interpolation::bicubic})
-    if (name == to_string(i)) return i;
-  throw std::invalid_argument("interpolation: unknown name '" + std::string(name) + "' (nearest, bilinear or bicubic)");
+  if (const auto i = enum_from_name<image_interpolation>(name)) return *i;
+  throw std::invalid_argument("interpolation: unknown name '" + std::string(name) + "' (" +
+                              enum_name_list<image_interpolation>() + ")");
 }
 
 // Keys' cubic convolution parameter of the bicubic kernel.
