@@ -120,7 +120,7 @@ def test_hostile(root):
 
 def test_usage():
     run("--protocol", "detection", "--gt", "a", "--pred", "b", "--class-set", "kitti", code=2,
-        contains="--class-set is nuscenes or taxonomy")
+        contains="--class-set needs nuscenes or taxonomy")
 
 
 def main():

@@ -78,83 +78,71 @@ namespace {
 using namespace sphereocc;
 namespace fs = std::filesystem;
 
-constexpr const char* usage_text =
-    "usage: sphereocc-eval --protocol surroundocc|occ3d --gt DIR --pred DIR [--json FILE] [--shard k/n]\n"
-    "                      [--classes C] [--scenes FILE] [--fov H,V]... [--azimuth-origin heading|image_left]\n"
-    "                      [--threads N] [--progress | --quiet]\n"
-    "       sphereocc-eval --protocol detection --gt GT.json --pred RESULTS.json [--class-set nuscenes|taxonomy]\n"
-    "                      [--json FILE] [--shard k/n]\n"
-    "       sphereocc-eval --protocol rayiou --gt DIR --pred DIR --poses POSES.json [--labels occ3d|surroundocc]\n"
-    "                      [--classes C] [--json FILE] [--shard k/n] [--threads N] [--progress | --quiet]\n"
-    "       sphereocc-eval merge --json OUT SHARD.json...\n";
-
-[[noreturn]] void usage(const std::string& problem) { cli::usage_exit("sphereocc-eval", usage_text, problem); }
+cli::tool eval_tool() {
+  return {
+      .name = "sphereocc-eval",
+      .summary = "Semantic occupancy (surroundocc, occ3d), RayIoU (rayiou) or detection metrics of predictions "
+                 "against ground truth, shardable; `merge` adds shard reports into one.",
+      .commands =
+          {{.options = {cli::choice("--protocol", "the metrics", {"surroundocc", "occ3d", "detection", "rayiou"})
+                            .required(),
+                        cli::text("--gt", "DIR", "the ground truth (a file for detection)").required(),
+                        cli::text("--pred", "DIR", "the predictions (a results file for detection)").required(),
+                        cli::text("--json", "FILE", "where the JSON report goes"),
+                        cli::shard_option("the frames sorted by key (of the results file's samples for detection)"),
+                        cli::whole("--classes", "C", "surroundocc labels: classes 1..C", 1, 253,
+                                   std::to_string(num_unified_classes)),
+                        cli::text("--scenes", "FILE", "each frame's fine scene: lines '<key or directory> <scene>'"),
+                        cli::list("--fov", "H,V", "a reduced field of view partition, in degrees"),
+                        cli::choice<azimuth_origin>("--azimuth-origin", "where azimuth sector 0 starts",
+                                                    azimuth_origin::heading),
+                        cli::choice("--class-set", "detection: the classes", {"nuscenes", "taxonomy"}, "nuscenes"),
+                        cli::text("--poses", "POSES.json", "rayiou: the ego poses of every scene (required there)"),
+                        cli::choice<protocol>("--labels", "rayiou: the labels and grid", protocol::occ3d),
+                        cli::threads_option(),
+                        cli::flag("--progress", "draw the progress bar (default on a terminal)"),
+                        cli::flag("--quiet", "no progress bar")},
+            .notes = "Frames are matched by key: a file's name up to its first '.', or for Occ3D's labels.npz "
+                     "the name of its directory. Both directories are searched recursively."},
+           {.name = "merge",
+            .summary = "Adds shard reports of one evaluation into the report of a single run.",
+            .options = {cli::text("--json", "OUT", "where the merged report goes").required()},
+            .positional = "SHARD.json",
+            .positional_what = "shard report"}}};
+}
 
 struct options {
-  std::string protocol, gt, pred, json, scenes, class_set = "nuscenes", poses, labels = "occ3d";
+  std::string protocol, gt, pred, json, scenes, class_set, poses, labels;
   cli::shard_spec shard;
   int classes = num_unified_classes;
   std::vector<reduced_fov> fovs;
   azimuth_origin origin = azimuth_origin::heading;
-  std::size_t threads = default_thread_count();
-  bool progress = isatty(STDERR_FILENO) != 0;
+  std::size_t threads = 1;
+  bool progress = false;
 };
 
-int int_argument(const std::string& what, const std::string& text, int lo, int hi) {
-  return static_cast<int>(cli::unsigned_argument("sphereocc-eval", usage_text, what, text, static_cast<unsigned>(lo),
-                                                 static_cast<unsigned>(hi)));
-}
-
-options parse_options(int argc, char** argv) {
+options options_of(const cli::arguments& a) {
   options o;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) usage(a + " needs a value");
-      return argv[++i];
-    };
-    if (a == "--protocol") o.protocol = value();
-    else if (a == "--gt") o.gt = value();
-    else if (a == "--pred") o.pred = value();
-    else if (a == "--json") o.json = value();
-    else if (a == "--scenes") o.scenes = value();
-    else if (a == "--class-set") o.class_set = value();
-    else if (a == "--poses") o.poses = value();
-    else if (a == "--labels") o.labels = value();
-    else if (a == "--progress") o.progress = true;
-    else if (a == "--quiet") o.progress = false;
-    else if (a == "--classes") {
-      o.classes = int_argument(a, value(), 1, 253);
-    } else if (a == "--threads") {
-      o.threads = cli::threads_argument("sphereocc-eval", usage_text, value());
-    } else if (a == "--shard") {
-      const std::string s = value();
-      const auto shard = cli::parse_shard(s);
-      if (!shard) usage("--shard k/n needs 1 <= k <= n, got '" + s + "'");
-      o.shard = *shard;
-    } else if (a == "--fov") {
-      const std::string s = value();
-      const auto comma = s.find(',');
-      char* end = nullptr;
-      const double h = std::strtod(s.c_str(), &end);
-      if (comma == std::string::npos || end != s.c_str() + comma) usage("--fov needs H,V in degrees, got '" + s + "'");
-      const double v = std::strtod(s.c_str() + comma + 1, &end);
-      if (*end != '\0') usage("--fov needs H,V in degrees, got '" + s + "'");
-      o.fovs.push_back({h, v});
-    } else if (a == "--azimuth-origin") {
-      const std::string s = value();
-      if (s != "heading" && s != "image_left") usage("--azimuth-origin is heading or image_left");
-      o.origin = s == "heading" ? azimuth_origin::heading : azimuth_origin::image_left;
-    } else {
-      usage("unknown argument " + a);
-    }
+  o.protocol = a.text("--protocol");
+  o.gt = a.text("--gt");
+  o.pred = a.text("--pred");
+  o.json = a.text("--json");
+  o.scenes = a.text("--scenes");
+  o.class_set = a.text("--class-set");
+  o.poses = a.text("--poses");
+  o.labels = a.text("--labels");
+  o.shard = cli::shard_of(a);
+  o.classes = static_cast<int>(a.whole("--classes"));
+  for (const std::string& fov : a.all("--fov")) {
+    const auto hv = cli::parse_pair(fov);
+    if (!hv) a.fail("--fov needs H,V in degrees, got '" + fov + "'");
+    o.fovs.push_back({(*hv)[0], (*hv)[1]});
   }
-  if (o.protocol != "surroundocc" && o.protocol != "occ3d" && o.protocol != "detection" && o.protocol != "rayiou")
-    usage("--protocol is required: surroundocc, occ3d, detection or rayiou");
-  if (o.protocol == "rayiou" && o.poses.empty()) usage("--protocol rayiou needs --poses");
-  if (o.labels != "occ3d" && o.labels != "surroundocc") usage("--labels is occ3d or surroundocc");
-  if (o.class_set != "nuscenes" && o.class_set != "taxonomy") usage("--class-set is nuscenes or taxonomy");
-  if (o.gt.empty() || o.pred.empty()) usage("--gt and --pred are required");
+  o.origin = a.choice<azimuth_origin>("--azimuth-origin");
+  o.threads = cli::threads_of(a);
+  if (a.has("--progress") && a.has("--quiet")) a.fail("--progress and --quiet exclude each other");
+  o.progress = a.has("--progress") || (!a.has("--quiet") && isatty(STDERR_FILENO) != 0);
+  if (o.protocol == "rayiou" && o.poses.empty()) a.fail("--protocol rayiou needs --poses");
   return o;
 }
 
@@ -461,42 +449,9 @@ int evaluate(const options& o) {
   return 0;
 }
 
-// Returns: the "format" member of a report, read from the first 4 KiB
-// of the file (our reports write it first), or "" when there is none.
-std::string report_format(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::string head(4096, '\0');
-  in.read(head.data(), static_cast<std::streamsize>(head.size()));
-  head.resize(static_cast<std::size_t>(in.gcount()));
-  sphereocc::detail::json_reader r(head);
-  std::string format;
-  struct found {};
-  try {
-    r.read_object(0, [&](const std::string& key) {
-      if (key != "format") return r.skip_value(1);
-      format = r.read_string();
-      throw found{};
-    });
-  } catch (const found&) {
-  } catch (const sphereocc::detail::json_error&) {}
-  return format;
-}
-
-int merge(int argc, char** argv) {
-  std::string out;
-  std::vector<std::string> inputs;
-  for (int i = 2; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "--json") {
-      if (i + 1 >= argc) usage("--json needs a value");
-      out = argv[++i];
-    } else if (a.starts_with("--")) {
-      usage("unknown argument " + a + " of merge");
-    } else {
-      inputs.push_back(a);
-    }
-  }
-  if (out.empty() || inputs.empty()) usage("merge needs --json OUT and at least one shard report");
+int merge(const cli::arguments& a) {
+  const std::string out = a.text("--json");
+  const std::vector<std::string>& inputs = a.positionals();
   const std::string merged_title = "sphereocc-eval merge of " + std::to_string(inputs.size()) + " reports";
   const auto merge_all = [&](auto load) {
     auto total = load(inputs.front());
@@ -520,9 +475,10 @@ int merge(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  static const cli::tool tool = eval_tool();
+  const cli::arguments a = cli::parse(tool, argc, argv);
   try {
-    if (argc > 1 && std::string(argv[1]) == "merge") return merge(argc, argv);
-    return evaluate(parse_options(argc, argv));
+    return a.command_name() == "merge" ? merge(a) : evaluate(options_of(a));
   } catch (const std::exception& e) {
     std::fprintf(stderr, "sphereocc-eval: %s\n", e.what());
     return 1;

@@ -221,7 +221,7 @@ def test_occ3d(root):
 def test_usage():
     run(code=2, contains="--protocol is required")
     run("--protocol", "kitti", "--gt", "a", "--pred", "b", code=2)
-    run("--protocol", "occ3d", "--gt", "a", "--pred", "b", "--shard", "0/3", code=2, contains="--shard k/n needs 1 <= k <= n, got '0/3'")
+    run("--protocol", "occ3d", "--gt", "a", "--pred", "b", "--shard", "0/3", code=2, contains="--shard needs k/n with 1 <= k <= n, got '0/3'")
     run("--protocol", "occ3d", "--gt", "a", "--pred", "b", "--shard", "4/3", code=2, contains="1 <= k <= n")
     run("--protocol", "occ3d", "--gt", "a", "--pred", "b", "--shard", "1/4294967297", code=2, contains="got '1/4294967297'")
     # Numbers are parsed strictly: out of range is an error, never wrapped.
@@ -235,6 +235,13 @@ def test_usage():
     run("--protocol", "occ3d", "--gt", "a", "--pred", "b", "--fov", "180", code=2, contains="H,V")
     run("--protocol", "occ3d", "--gt", "a", "--pred", "b", "--bogus", code=2, contains="unknown argument --bogus")
     run("merge", "--json", "out.json", code=2, contains="at least one shard report")
+    run("merge", "a.json", code=2, contains="--json is required")
+    run("merge", "--json", "out.json", "--bogus", "a.json", code=2, contains="unknown argument --bogus of merge")
+    run("--protocol", "occ3d", "--gt", "a", "--pred", "b", "--gt", "c", code=2, contains="--gt is given twice")
+    run("--protocol", "occ3d", "--gt", "a", "--pred", "b", "--azimuth-origin", "north", code=2,
+        contains="--azimuth-origin needs heading or image_left, got 'north'")
+    CHECKS.help_and_version(options=("--protocol", "--gt DIR", "--pred DIR", "--shard k/n", "--fov H,V", "--threads N"))
+    CHECKS.help_and_version("merge", options=("--json OUT", "SHARD.json..."))
     run("--protocol", "occ3d", "--gt", "/nonexistent", "--pred", "/tmp", code=1, contains="/nonexistent: not a directory")
 
 
