@@ -18,6 +18,7 @@
 // wrapped or clamped.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cerrno>
 #include <climits>
@@ -195,16 +196,23 @@ struct usage_error : std::runtime_error {
 
 namespace text_layout {
 
-// Appends `words` to out, wrapped before `width` columns, continuation lines
-// indented by `indent` spaces; `column` is where out's last line ends.
-inline void wrap(std::string& out, std::size_t& column, const std::string& words, std::size_t indent,
+// Returns: text split at its spaces.
+inline std::vector<std::string> words_of(const std::string& text) {
+  std::vector<std::string> words;
+  for (std::size_t at = 0; at < text.size();) {
+    const auto end = std::min(text.find(' ', at), text.size());
+    if (end > at) words.push_back(text.substr(at, end - at));
+    at = end + 1;
+  }
+  return words;
+}
+
+// Appends the words to out, separated by spaces, wrapped before `width`
+// columns with continuation lines indented by `indent`; `column` is where
+// out's last line ends.
+inline void wrap(std::string& out, std::size_t& column, const std::vector<std::string>& words, std::size_t indent,
                  std::size_t width = 100) {
-  std::size_t at = 0;
-  while (at < words.size()) {
-    const auto end = words.find(' ', at);
-    const std::string word = words.substr(at, end == std::string::npos ? std::string::npos : end - at);
-    at = end == std::string::npos ? words.size() : end + 1;
-    if (word.empty()) continue;
+  for (const std::string& word : words) {
     if (column > indent && column + 1 + word.size() > width) {
       out += "\n" + std::string(indent, ' ');
       column = indent;
@@ -215,6 +223,14 @@ inline void wrap(std::string& out, std::size_t& column, const std::string& words
     out += word;
     column += word.size();
   }
+}
+
+// Returns: the paragraph wrapped at 100 columns, ending in a newline.
+inline std::string paragraph(const std::string& text) {
+  std::string out;
+  std::size_t column = 0;
+  wrap(out, column, words_of(text), 0);
+  return out + "\n";
 }
 
 }  // namespace text_layout
@@ -235,8 +251,10 @@ inline std::string usage_text(const tool& t, const command* only = nullptr) {
     const std::string head = (out.empty() ? "usage: " : "       ") + t.name + (c.name.empty() ? "" : " " + c.name);
     out += head;
     std::size_t column = head.size();
-    for (const option& o : c.options) text_layout::wrap(out, column, usage_item(o), head.size() + 1);
-    if (!c.positional.empty()) text_layout::wrap(out, column, c.positional + "...", head.size() + 1);
+    std::vector<std::string> items;
+    for (const option& o : c.options) items.push_back(usage_item(o));
+    if (!c.positional.empty()) items.push_back(c.positional + "...");
+    text_layout::wrap(out, column, items, head.size() + 1);
     out += "\n";
   }
   return out;
@@ -279,14 +297,14 @@ inline std::string accepted(const option& o) {
 // Returns: the --help text of the program (command == nullptr) or of one of
 // its commands.
 inline std::string help_text(const tool& t, const command* c = nullptr) {
-  std::string out = usage_text(t, c) + "\n" + (c && !c->summary.empty() ? c->summary : t.summary) + "\n";
+  std::string out = usage_text(t, c) + "\n" + text_layout::paragraph(c && !c->summary.empty() ? c->summary : t.summary);
   const auto describe = [&](const std::string& left, const std::string& help) {
     constexpr std::size_t indent = 26;
     std::string line = "  " + left;
     line += line.size() + 1 < indent ? std::string(indent - line.size(), ' ') : "\n" + std::string(indent, ' ');
     std::size_t column = indent;
     std::string body;
-    text_layout::wrap(body, column, help, indent);
+    text_layout::wrap(body, column, text_layout::words_of(help), indent);
     out += line + body + "\n";
   };
   const auto options = [&](const command& cmd) {
@@ -301,7 +319,7 @@ inline std::string help_text(const tool& t, const command* c = nullptr) {
       describe(o.name + (o.placeholder.empty() ? "" : " " + o.placeholder), help);
     }
     if (!cmd.positional.empty()) describe(cmd.positional + "...", "one or more, each a " + cmd.positional_what);
-    if (!cmd.notes.empty()) out += "\n" + cmd.notes + (cmd.notes.back() == '\n' ? "" : "\n");
+    if (!cmd.notes.empty()) out += "\n" + text_layout::paragraph(cmd.notes);
   };
   if (c) {
     options(*c);
@@ -311,7 +329,7 @@ inline std::string help_text(const tool& t, const command* c = nullptr) {
   out += "\ncommon:\n";
   describe("--help, -h", "print this help and exit");
   describe("--version", "print the version and exit");
-  if (!t.notes.empty()) out += "\n" + t.notes + (t.notes.back() == '\n' ? "" : "\n");
+  if (!t.notes.empty()) out += "\n" + text_layout::paragraph(t.notes);
   return out;
 }
 
@@ -349,6 +367,13 @@ class arguments {
   const command& form() const { return *command_; }
   // The subcommand, "" for none.
   const std::string& command_name() const { return command_->name; }
+
+  // Returns: whether the option is in this form's table.
+  bool takes(std::string_view name) const {
+    for (const option& o : command_->options)
+      if (o.name == name) return true;
+    return false;
+  }
 
   // Returns: whether the option was given. Precondition: it is in the table
   // (else std::logic_error), as for every accessor below.

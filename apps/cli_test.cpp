@@ -93,6 +93,8 @@ TEST_CASE("cli: every kind of option is read, defaults fill the rest", "[cli]") 
   const auto w = parse({"wash", "--hot", "east", "west"});
   CHECK(w.args.command_name() == "wash");
   CHECK(w.args.has("--hot"));
+  CHECK(w.args.takes("--hot"));
+  CHECK(!w.args.takes("--coats"));
   CHECK(w.args.positionals() == std::vector<std::string>{"east", "west"});
 }
 

@@ -9,7 +9,7 @@
 // The list and dict cube layouts are six files: B with _0 … _5 (list) or
 // _F _R _B _L _U _D (dict) before its extension.
 // Prints one line saying what it did. Usage errors print the problem and the
-// usage and exit 2; a file that cannot be read or written prints one line
+// usage and exit 2 (apps/cli.hpp); a file that cannot be read or written prints one line
 // naming it and exits 1.
 #include <array>
 #include <cmath>
@@ -33,95 +33,95 @@ namespace {
 
 using namespace sphereocc;
 
-constexpr const char* usage_text =
-    "usage: sphereocc-360 OPERATION --in A --out B [options]\n"
-    "  e2c       ERP to cubemap: [--face N (W/4)] [--layout horizon|dice|list|dict (horizon)]\n"
-    "  c2e       cubemap to ERP: [--layout horizon|dice|list|dict (horizon)] [--size W,H (4N,2N)]\n"
-    "  e2p       ERP to perspective: [--size W,H (1024,1024)] [--fov H,V (90,90)] [--yaw D] [--pitch D] [--roll D]\n"
-    "  p2e       perspective to ERP: as e2p for the view; [--size W,H (2048,1024)] [--mask M]\n"
-    "  rotate    ERP rotation: [--yaw D] [--pitch D] [--roll D]\n"
-    "  resample  ERP to another ERP camera: [--size W,H (2496,512)] [--out-range R (spheriverse)]\n"
-    "common: [--mode nearest|bilinear|bicubic (bilinear)] [--range R (full): the ERP's elevation range]\n"
-    "        [--threads N]; R is full, spheriverse or MIN,MAX in degrees\n";
-
-[[noreturn]] void usage(const std::string& problem) { cli::usage_exit("sphereocc-360", usage_text, problem); }
+cli::tool tool_360() {
+  const auto with_common = [](std::vector<cli::option> own) {
+    std::vector<cli::option> o{cli::text("--in", "A", "the input image (.png, .ppm)").required(),
+                               cli::text("--out", "B", "the output image (.png, .ppm)").required()};
+    o.insert(o.end(), own.begin(), own.end());
+    o.push_back(cli::choice<image_interpolation>("--mode", "the interpolation", image_interpolation::bilinear));
+    o.push_back(cli::range_option("--range", "the ERP's elevation range", "full"));
+    o.push_back(cli::threads_option());
+    return o;
+  };
+  const auto size = [](const std::string& fallback) {
+    return cli::text("--size", "W,H", "the output's size in pixels, each in [1, 32768] (default " + fallback + ")");
+  };
+  const auto layout = cli::choice<cube_layout>("--layout", "the cubemap's layout", cube_layout::horizon);
+  const std::vector<cli::option> angles{cli::number("--yaw", "D", "yaw in degrees", "0"),
+                                        cli::number("--pitch", "D", "pitch in degrees", "0"),
+                                        cli::number("--roll", "D", "roll in degrees", "0")};
+  const auto view = [&](std::vector<cli::option> own) {
+    own.push_back(cli::text("--fov", "H,V", "the view's field of view in degrees, each in (0, 180)", "90,90"));
+    own.insert(own.end(), angles.begin(), angles.end());
+    return with_common(own);
+  };
+  return {.name = "sphereocc-360",
+          .summary = "360-degree image operations on PNG/PPM files.",
+          .commands = {{.name = "e2c",
+                        .summary = "ERP to cubemap.",
+                        .options = with_common({cli::whole("--face", "N", "the face size (default: the ERP's width / 4)",
+                                                           1, 32768),
+                                                layout})},
+                       {.name = "c2e", .summary = "Cubemap to ERP.", .options = with_common({layout, size("4N,2N")})},
+                       {.name = "e2p", .summary = "ERP to a perspective view.", .options = view({size("1024,1024")})},
+                       {.name = "p2e",
+                        .summary = "A perspective view to ERP.",
+                        .options = view({size("2048,1024"),
+                                         cli::text("--mask", "M", "where the image of the covered pixels goes")})},
+                       {.name = "rotate", .summary = "ERP rotation.", .options = with_common(angles)},
+                       {.name = "resample",
+                        .summary = "ERP to another ERP camera.",
+                        .options = with_common({size("2496,512"),
+                                                cli::range_option("--out-range", "the output's elevation range",
+                                                                  "spheriverse")})}},
+          .command_word = "operation",
+          .notes = "Ranges R are full (the whole sphere), spheriverse ([-46.70, 90] degrees) or MIN,MAX in "
+                   "degrees. The list and dict cube layouts are six files: B with _0 ... _5 (list) or _F _R _B "
+                   "_L _U _D (dict) before its extension."};
+}
 
 struct options {
   std::string op, in, out, mask;
   image_interpolation mode = image_interpolation::bilinear;
   cube_layout layout = cube_layout::horizon;
-  std::size_t face = 0, width = 0, height = 0, threads = default_thread_count();
+  std::size_t face = 0, width = 0, height = 0, threads = 1;
   double h_fov = 90, v_fov = 90, yaw = 0, pitch = 0, roll = 0;
   erp_range range = erp_range::full_sphere(), out_range = erp_range::spheriverse();
 };
 
-double parse_real(const std::string& text, const std::string& what) {
-  if (const auto v = cli::parse_finite(text)) return *v;
-  usage(what + " needs a finite number, got '" + text + "'");
-}
-
-std::array<double, 2> parse_pair(const std::string& text, const std::string& what) {
-  const auto comma = text.find(',');
-  if (comma == std::string::npos) usage(what + " needs two numbers A,B, got '" + text + "'");
-  return {parse_real(text.substr(0, comma), what), parse_real(text.substr(comma + 1), what)};
-}
-
-std::size_t parse_size(const std::string& text, const std::string& what) {
-  if (const auto v = cli::parse_unsigned(text, 1, 32768)) return static_cast<std::size_t>(*v);
-  usage(what + " needs an integer in [1, 32768], got '" + text + "'");
-}
-
-erp_range parse_range(const std::string& text, const std::string& what) {
-  if (const auto r = cli::parse_erp_range(text)) return *r;
-  usage(what + " needs full, spheriverse or MIN,MAX degrees with -90 <= MIN < MAX <= 90, got '" + text + "'");
-}
-
 options parse_options(int argc, char** argv) {
-  if (argc < 2) usage("no operation");
+  static const cli::tool tool = tool_360();
+  const cli::arguments a = cli::parse(tool, argc, argv);
   options o;
-  o.op = argv[1];
-  if (o.op == "--help" || o.op == "-h") {
-    std::fputs(usage_text, stdout);
-    std::exit(0);
-  }
-  if (o.op != "e2c" && o.op != "c2e" && o.op != "e2p" && o.op != "p2e" && o.op != "rotate" && o.op != "resample")
-    usage("unknown operation '" + o.op + "'");
-  for (int i = 2; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) usage(a + " needs a value");
-      return argv[++i];
+  o.op = a.command_name();
+  o.in = a.text("--in");
+  o.out = a.text("--out");
+  o.mode = a.choice<image_interpolation>("--mode");
+  o.range = *cli::range_of(a);
+  o.threads = cli::threads_of(a);
+  if (a.takes("--layout")) o.layout = a.choice<cube_layout>("--layout");
+  if (a.takes("--face") && a.has("--face")) o.face = static_cast<std::size_t>(a.whole("--face"));
+  if (a.takes("--mask")) o.mask = a.text("--mask");
+  if (a.takes("--out-range")) o.out_range = *cli::range_of(a, "--out-range");
+  if (a.takes("--size") && a.has("--size")) {
+    const auto sizes = [](const std::string& text) -> std::optional<std::array<std::size_t, 2>> {
+      const auto comma = text.find(',');
+      if (comma == std::string::npos) return std::nullopt;
+      const auto w = cli::parse_unsigned(text.substr(0, comma), 1, 32768);
+      const auto h = cli::parse_unsigned(text.substr(comma + 1), 1, 32768);
+      if (!w || !h) return std::nullopt;
+      return std::array<std::size_t, 2>{static_cast<std::size_t>(*w), static_cast<std::size_t>(*h)};
     };
-    try {
-      if (a == "--in") o.in = value();
-      else if (a == "--out") o.out = value();
-      else if (a == "--mask") o.mask = value();
-      else if (a == "--mode") o.mode = interpolation_from_string(value());
-      else if (a == "--layout") o.layout = cube_layout_from_string(value());
-      else if (a == "--face") o.face = parse_size(value(), a);
-      else if (a == "--size") {
-        const std::string v = value();
-        const auto comma = v.find(',');
-        if (comma == std::string::npos) usage(a + " needs W,H, got '" + v + "'");
-        o.width = parse_size(v.substr(0, comma), a);
-        o.height = parse_size(v.substr(comma + 1), a);
-      } else if (a == "--fov") {
-        const auto [h, v] = parse_pair(value(), a);
-        o.h_fov = h, o.v_fov = v;
-      } else if (a == "--yaw") o.yaw = parse_real(value(), a);
-      else if (a == "--pitch") o.pitch = parse_real(value(), a);
-      else if (a == "--roll") o.roll = parse_real(value(), a);
-      else if (a == "--range") o.range = parse_range(value(), a);
-      else if (a == "--out-range") o.out_range = parse_range(value(), a);
-      else if (a == "--threads") o.threads = parse_size(value(), a);
-      else usage("unknown option '" + a + "'");
-    } catch (const std::invalid_argument& e) {
-      usage(e.what());
-    }
+    const auto wh = *a.convert("--size", sizes, "W,H, each a whole number in [1, 32768]");
+    o.width = wh[0], o.height = wh[1];
   }
-  if (o.in.empty() || o.out.empty()) usage("--in and --out are required");
-  for (double fov : {o.h_fov, o.v_fov})
-    if (!(fov > 0 && fov < 180)) usage("--fov needs angles in (0, 180) degrees");
+  if (a.takes("--fov")) {
+    const auto fov = *a.convert("--fov", cli::parse_pair, "H,V in degrees");
+    if (!(fov[0] > 0 && fov[0] < 180 && fov[1] > 0 && fov[1] < 180))
+      a.fail("--fov needs angles in (0, 180) degrees, got '" + a.text("--fov") + "'");
+    o.h_fov = fov[0], o.v_fov = fov[1];
+  }
+  if (a.takes("--yaw")) o.yaw = a.number("--yaw"), o.pitch = a.number("--pitch"), o.roll = a.number("--roll");
   return o;
 }
 

@@ -126,6 +126,16 @@ def main():
         run("resample", "--in", path("pano.ppm"), "--out", path("x.ppm"), "--range", "10,-10", code=2,
             contains="--range")
         run("rotate", "--in", path("pano.ppm"), code=2, contains="--out")
+        run(code=2, contains="needs an operation: e2c, c2e, e2p, p2e, rotate or resample")
+        run("rotate", "--in", path("pano.ppm"), "--out", path("x.ppm"), "--size", "8,8", code=2,
+            contains="unknown argument --size of rotate")
+        run("e2p", "--in", path("pano.ppm"), "--out", path("x.ppm"), "--yaw", "nan", code=2,
+            contains="--yaw needs a finite number, got 'nan'")
+        run("c2e", "--in", path("pano.ppm"), "--out", path("x.ppm"), "--size", "0,8", code=2, contains="--size needs")
+        CHECKS.help_and_version(options=("--in A", "--out B", "--face N", "--layout", "--size W,H", "--out-range"))
+        for op, own in [("e2c", "--face N"), ("c2e", "--layout"), ("e2p", "--fov H,V"), ("p2e", "--mask M"),
+                        ("rotate", "--yaw D"), ("resample", "--out-range")]:
+            CHECKS.help_and_version(op, options=("--in A", "--out B", "--mode", "--range", "--threads N", own))
     CHECKS.finish()
 
 
