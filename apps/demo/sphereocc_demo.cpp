@@ -28,8 +28,8 @@
 // Weights that are not known to be trained (model::network::trained) are
 // announced as such: their prediction and metrics show the pipeline, not
 // SphereOcc's accuracy.
-// Usage errors print the problem and the usage and exit 2; other errors print
-// one line and exit 1.
+// Usage errors print the problem and the usage and exit 2 (apps/cli.hpp);
+// other errors print one line and exit 1.
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -49,67 +49,54 @@
 
 #include "../cli.hpp"
 #include "../erp_input.hpp"
+#include "../scene_category.hpp"
 
 namespace {
 
 using namespace sphereocc;
 namespace fs = std::filesystem;
 
-constexpr const char* usage_text =
-    "usage: sphereocc-demo --weights W.safetensors --out DIR [--seed N] [--category C] [--threads N]\n"
-    "       sphereocc-demo --weights W.safetensors --out DIR --image pano.(png|ppm) [--range R]\n"
-    "                      [--points sweep.bin [--labels sweep.label]] [--threads N]\n"
-    "       either form takes --config PRESET|cfg.json (default: the weights file's configuration)\n"
-    "categories: urban, expressway, functional, structural, rural\n"
-    "R: full (the default), spheriverse or MIN,MAX degrees, the image's elevation range\n";
-
-[[noreturn]] void usage(const std::string& problem) { cli::usage_exit("sphereocc-demo", usage_text, problem); }
-
-struct options {
-  std::map<std::string, std::string> values;
-  std::uint64_t seed = 1;
-  sim::scene_kind category = sim::scene_kind::urban;
-  std::size_t threads = default_thread_count();
-
-  bool has(const char* key) const { return values.count(key) > 0; }
-  const std::string& operator[](const char* key) const { return values.at(key); }
-};
-
-std::uint64_t parse_unsigned(const std::string& text, const char* what) {
-  if (const auto v = cli::parse_unsigned(text)) return *v;
-  usage(std::string(what) + " needs a non-negative whole number, got '" + text + "'");
+cli::tool demo_tool() {
+  return {.name = "sphereocc-demo",
+          .summary = "The whole system on one 360-degree frame: a synthetic scene made on the spot (or a given "
+                     "image, with points and labels), SphereOcc's prediction, both metric protocols, the pictures.",
+          .commands = {{.options = {cli::text("--weights", "W.safetensors", "the network's weights").required(),
+                                    cli::text("--out", "DIR", "the directory of the files").required(),
+                                    cli::text("--config", "PRESET|cfg.json",
+                                              "the configuration (default: the weights file's)"),
+                                    cli::whole("--seed", "N", "synthetic scene: its seed", 0, ULLONG_MAX, "1"),
+                                    cli::category_option(),
+                                    cli::text("--image", "PANO", "a given ERP image instead (.png, .ppm)"),
+                                    cli::range_option("--range", "the given image's elevation range (default: full)"),
+                                    cli::text("--points", "FILE", "with --image: a KITTI .bin sweep in its frame"),
+                                    cli::text("--labels", "FILE", "with --points: their SemanticKITTI .label file"),
+                                    cli::threads_option()},
+                        .notes = "Files in DIR: scene/ (synthetic scenes), pred.npy, report.txt, overlay.png, "
+                                 "bev.png, csrr_gate.png (when the network has CSRR)."}}};
 }
 
+struct options {
+  cli::arguments args;
+  std::uint64_t seed = 1;
+  sim::scene_kind category = sim::scene_kind::urban;
+  std::size_t threads = 1;
+
+  bool has(const char* key) const { return args.has(key); }
+  const std::string& operator[](const char* key) const { return args.text(key); }
+};
+
 options parse_options(int argc, char** argv) {
-  options o;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "--help" || a == "-h") {
-      std::fputs(usage_text, stdout);
-      std::exit(0);
-    }
-    static const char* known[] = {"--weights", "--out",    "--seed",    "--category", "--image",
-                                  "--points",  "--labels", "--threads", "--config",   "--range"};
-    if (std::find(std::begin(known), std::end(known), a) == std::end(known)) usage("unknown argument " + a);
-    if (i + 1 >= argc) usage(a + " needs a value");
-    o.values[a] = argv[++i];
-  }
-  for (const char* required : {"--weights", "--out"})
-    if (!o.has(required)) usage(std::string(required) + " is required");
-  if (o.has("--points") && !o.has("--image")) usage("--points goes with --image");
-  if (o.has("--labels") && !o.has("--points")) usage("--labels goes with --points");
+  static const cli::tool tool = demo_tool();
+  options o{cli::parse(tool, argc, argv)};
+  if (o.has("--points") && !o.has("--image")) o.args.fail("--points goes with --image");
+  if (o.has("--labels") && !o.has("--points")) o.args.fail("--labels goes with --points");
   if (o.has("--image") && (o.has("--seed") || o.has("--category")))
-    usage("--seed and --category choose a synthetic scene; they do not go with --image");
-  if (o.has("--range") && !o.has("--image")) usage("--range goes with --image");
-  if (o.has("--range") && !cli::parse_erp_range(o["--range"]))
-    usage("--range needs full, spheriverse or MIN,MAX degrees, got '" + o["--range"] + "'");
-  if (o.has("--seed")) o.seed = parse_unsigned(o["--seed"], "--seed");
-  if (o.has("--category")) {
-    const auto kind = sim::scene_kind_by_name(o["--category"]);
-    if (!kind) usage("unknown category '" + o["--category"] + "'");
-    o.category = *kind;
-  }
-  if (o.has("--threads")) o.threads = cli::threads_argument("sphereocc-demo", usage_text, o["--threads"]);
+    o.args.fail("--seed and --category choose a synthetic scene; they do not go with --image");
+  if (o.has("--range") && !o.has("--image")) o.args.fail("--range goes with --image");
+  cli::range_of(o.args);
+  o.seed = o.args.whole("--seed");
+  o.category = cli::category_of(o.args);
+  o.threads = cli::threads_of(o.args);
   return o;
 }
 
@@ -157,8 +144,7 @@ inputs simulated(const options& o, const erp_camera& camera, thread_pool& pool, 
 
 inputs from_files(const options& o, const erp_camera& camera, thread_pool& pool) {
   inputs in;
-  auto [image, how] = cli::to_network_camera(
-      io::read_image(o["--image"]), o.has("--range") ? cli::parse_erp_range(o["--range"]) : std::nullopt, camera, pool);
+  auto [image, how] = cli::to_network_camera(io::read_image(o["--image"]), cli::range_of(o.args), camera, pool);
   in.image = std::move(image);
   in.image.pixels = io::rgb_samples(in.image, o["--image"]);
   in.image.channels = 3;

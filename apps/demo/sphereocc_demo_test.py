@@ -130,9 +130,13 @@ def main():
             contains="label 12 of point 0 is not a Spheriverse class")
         run("--weights", os.path.join(bad, "none.safetensors"), "--out", bad, code=1, contains="none.safetensors")
         run("--weights", weights, "--out", bad, "--labels", few, code=2, contains="--labels goes with --points")
-        run("--weights", weights, "--out", bad, "--category", "lunar", code=2, contains="unknown category 'lunar'")
+        run("--weights", weights, "--out", bad, "--category", "lunar", code=2, contains="--category needs a major category")
         run("--weights", weights, "--out", bad, "--seed", "-1", code=2, contains="--seed needs")
         run("--weights", weights, code=2, contains="--out is required")
+        run("--weights", weights, "--out", bad, "--seed", "1", "--seed", "2", code=2, contains="--seed is given twice")
+        run("--weights", weights, "--out", bad, "--threads", "inf", code=2, contains="--threads needs a whole number")
+        CHECKS.help_and_version(options=("--weights W.safetensors", "--out DIR", "--seed N", "--category C",
+                                         "--image PANO", "--range", "--points FILE", "--labels FILE", "--threads N"))
         # The InternImage backbone, its preset named by --config.
         ii = os.path.join(tmp, "tiny_sphereocc.safetensors")
         subprocess.run([sys.executable, os.path.join(ROOT, "tools/reference/sphereocc_ref/run.py"), "--config",
