@@ -29,19 +29,21 @@ cli::tool test_tool() {
   return {.name = "paint",
           .summary = "Paints a wall.",
           .commands = {{.options = {cli::text("--out", "FILE", "where the picture goes").required(),
-             cli::whole("--coats", "N", "coats of paint", 1, 9, "2"),
-             cli::number("--gloss", "G", "the gloss", "0.5", 0, 1),
-             cli::number("--width", "M", "the wall's width in metres", "", 0, std::numeric_limits<double>::infinity(),
-                         true),
-             cli::number("--tilt", "DEG", "any angle"), cli::choice<colour>("--colour", "the colour", colour::green),
-             cli::choice("--finish", "the finish", {"matt", "satin"}), cli::list("--mask", "M", "a masked area"),
-             cli::flag("--dry", "only say what would be done"), cli::threads_option()},
-            .notes = "Walls are painted from the top."},
-           {.name = "wash",
-            .summary = "Washes a wall.",
-            .options = {cli::flag("--hot", "use hot water")},
-            .positional = "WALL",
-            .positional_what = "wall to wash"}}};
+                                    cli::whole("--coats", "N", "coats of paint", 1, 9, "2"),
+                                    cli::number("--gloss", "G", "the gloss", "0.5", 0, 1),
+                                    cli::number("--width", "M", "the wall's width in metres", "", 0,
+                                                std::numeric_limits<double>::infinity(), true),
+                                    cli::number("--tilt", "DEG", "any angle"),
+                                    cli::choice<colour>("--colour", "the colour", colour::green),
+                                    cli::choice("--finish", "the finish", {"matt", "satin"}),
+                                    cli::list("--mask", "M", "a masked area"),
+                                    cli::flag("--dry", "only say what would be done"), cli::threads_option()},
+                        .notes = "Walls are painted from the top."},
+                       {.name = "wash",
+                        .summary = "Washes a wall.",
+                        .options = {cli::flag("--hot", "use hot water")},
+                        .positional = "WALL",
+                        .positional_what = "wall to wash"}}};
 }
 
 const cli::tool& tool() {
@@ -113,8 +115,8 @@ TEST_CASE("cli: every usage error names the option", "[cli]") {
   CHECK(problem({"wash", "--hot"}) == "wash needs at least one wall to wash");
   for (const char* v : {"0", "10", "-1", "+2", "2x", "", " 2", "1e0", "18446744073709551617"}) {
     INFO(v);
-    CHECK(problem(P{"--out", "a", "--coats", v}) == "--coats needs a whole number in [1, 9], got '" +
-                                                       std::string(v) + "'");
+    CHECK(problem(P{"--out", "a", "--coats", v}) ==
+          "--coats needs a whole number in [1, 9], got '" + std::string(v) + "'");
   }
   for (const char* v : {"nan", "NaN", "inf", "-inf", "1e999", "1.5", "-0.1", "0.5x", ""}) {
     INFO(v);

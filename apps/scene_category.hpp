@@ -18,7 +18,8 @@ inline option category_option() {
 
 // Returns: the --category value, or exits as a usage error.
 inline sim::scene_kind category_of(const arguments& a) {
-  return *a.convert("--category", sim::scene_kind_by_name, "a major category (" + enum_name_list<sim::scene_kind>() + ")");
+  return *a.convert("--category", sim::scene_kind_by_name,
+                    "a major category (" + enum_name_list<sim::scene_kind>() + ")");
 }
 
 }  // namespace sphereocc::cli

@@ -55,29 +55,30 @@ cli::tool tool_360() {
     own.insert(own.end(), angles.begin(), angles.end());
     return with_common(own);
   };
-  return {.name = "sphereocc-360",
-          .summary = "360-degree image operations on PNG/PPM files.",
-          .commands = {{.name = "e2c",
-                        .summary = "ERP to cubemap.",
-                        .options = with_common({cli::whole("--face", "N", "the face size (default: the ERP's width / 4)",
-                                                           1, 32768),
-                                                layout})},
-                       {.name = "c2e", .summary = "Cubemap to ERP.", .options = with_common({layout, size("4N,2N")})},
-                       {.name = "e2p", .summary = "ERP to a perspective view.", .options = view({size("1024,1024")})},
-                       {.name = "p2e",
-                        .summary = "A perspective view to ERP.",
-                        .options = view({size("2048,1024"),
-                                         cli::text("--mask", "M", "where the image of the covered pixels goes")})},
-                       {.name = "rotate", .summary = "ERP rotation.", .options = with_common(angles)},
-                       {.name = "resample",
-                        .summary = "ERP to another ERP camera.",
-                        .options = with_common({size("2496,512"),
-                                                cli::range_option("--out-range", "the output's elevation range",
-                                                                  "spheriverse")})}},
-          .command_word = "operation",
-          .notes = "Ranges R are full (the whole sphere), spheriverse ([-46.70, 90] degrees) or MIN,MAX in "
-                   "degrees. The list and dict cube layouts are six files: B with _0 ... _5 (list) or _F _R _B "
-                   "_L _U _D (dict) before its extension."};
+  return {
+      .name = "sphereocc-360",
+      .summary = "360-degree image operations on PNG/PPM files.",
+      .commands = {{.name = "e2c",
+                    .summary = "ERP to cubemap.",
+                    .options = with_common(
+                        {cli::whole("--face", "N", "the face size (default: the ERP's width / 4)", 1, 32768), layout})},
+                   {.name = "c2e", .summary = "Cubemap to ERP.", .options = with_common({layout, size("4N,2N")})},
+                   {.name = "e2p", .summary = "ERP to a perspective view.", .options = view({size("1024,1024")})},
+                   {.name = "p2e",
+                    .summary = "A perspective view to ERP.",
+                    .options = view(
+                        {size("2048,1024"), cli::text("--mask", "M", "where the image of the covered pixels goes")})},
+                   {.name = "rotate", .summary = "ERP rotation.", .options = with_common(angles)},
+                   {.name = "resample",
+                    .summary = "ERP to another ERP camera.",
+                    .options =
+                        with_common({size("2496,512"), cli::range_option("--out-range", "the output's elevation range",
+                                                                         "spheriverse")})}},
+      .command_word = "operation",
+      .notes =
+          "Ranges R are full (the whole sphere), spheriverse ([-46.70, 90] degrees) or MIN,MAX in "
+          "degrees. The list and dict cube layouts are six files: B with _0 ... _5 (list) or _F _R _B "
+          "_L _U _D (dict) before its extension."};
 }
 
 struct options {

@@ -57,22 +57,23 @@ using namespace sphereocc;
 namespace fs = std::filesystem;
 
 cli::tool demo_tool() {
-  return {.name = "sphereocc-demo",
-          .summary = "The whole system on one 360-degree frame: a synthetic scene made on the spot (or a given "
-                     "image, with points and labels), SphereOcc's prediction, both metric protocols, the pictures.",
-          .commands = {{.options = {cli::text("--weights", "W.safetensors", "the network's weights").required(),
-                                    cli::text("--out", "DIR", "the directory of the files").required(),
-                                    cli::text("--config", "PRESET|cfg.json",
-                                              "the configuration (default: the weights file's)"),
-                                    cli::whole("--seed", "N", "synthetic scene: its seed", 0, ULLONG_MAX, "1"),
-                                    cli::category_option(),
-                                    cli::text("--image", "PANO", "a given ERP image instead (.png, .ppm)"),
-                                    cli::range_option("--range", "the given image's elevation range (default: full)"),
-                                    cli::text("--points", "FILE", "with --image: a KITTI .bin sweep in its frame"),
-                                    cli::text("--labels", "FILE", "with --points: their SemanticKITTI .label file"),
-                                    cli::threads_option()},
-                        .notes = "Files in DIR: scene/ (synthetic scenes), pred.npy, report.txt, overlay.png, "
-                                 "bev.png, csrr_gate.png (when the network has CSRR)."}}};
+  return {
+      .name = "sphereocc-demo",
+      .summary =
+          "The whole system on one 360-degree frame: a synthetic scene made on the spot (or a given "
+          "image, with points and labels), SphereOcc's prediction, both metric protocols, the pictures.",
+      .commands = {
+          {.options = {cli::text("--weights", "W.safetensors", "the network's weights").required(),
+                       cli::text("--out", "DIR", "the directory of the files").required(),
+                       cli::text("--config", "PRESET|cfg.json", "the configuration (default: the weights file's)"),
+                       cli::whole("--seed", "N", "synthetic scene: its seed", 0, ULLONG_MAX, "1"),
+                       cli::category_option(), cli::text("--image", "PANO", "a given ERP image instead (.png, .ppm)"),
+                       cli::range_option("--range", "the given image's elevation range (default: full)"),
+                       cli::text("--points", "FILE", "with --image: a KITTI .bin sweep in its frame"),
+                       cli::text("--labels", "FILE", "with --points: their SemanticKITTI .label file"),
+                       cli::threads_option()},
+           .notes = "Files in DIR: scene/ (synthetic scenes), pred.npy, report.txt, overlay.png, "
+                    "bev.png, csrr_gate.png (when the network has CSRR)."}}};
 }
 
 struct options {

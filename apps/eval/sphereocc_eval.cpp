@@ -81,34 +81,34 @@ namespace fs = std::filesystem;
 cli::tool eval_tool() {
   return {
       .name = "sphereocc-eval",
-      .summary = "Semantic occupancy (surroundocc, occ3d), RayIoU (rayiou) or detection metrics of predictions "
-                 "against ground truth, shardable; `merge` adds shard reports into one.",
-      .commands =
-          {{.options = {cli::choice("--protocol", "the metrics", {"surroundocc", "occ3d", "detection", "rayiou"})
-                            .required(),
-                        cli::text("--gt", "DIR", "the ground truth (a file for detection)").required(),
-                        cli::text("--pred", "DIR", "the predictions (a results file for detection)").required(),
-                        cli::text("--json", "FILE", "where the JSON report goes"),
-                        cli::shard_option("the frames sorted by key (of the results file's samples for detection)"),
-                        cli::whole("--classes", "C", "surroundocc labels: classes 1..C", 1, 253,
-                                   std::to_string(num_unified_classes)),
-                        cli::text("--scenes", "FILE", "each frame's fine scene: lines '<key or directory> <scene>'"),
-                        cli::list("--fov", "H,V", "a reduced field of view partition, in degrees"),
-                        cli::choice<azimuth_origin>("--azimuth-origin", "where azimuth sector 0 starts",
-                                                    azimuth_origin::heading),
-                        cli::choice("--class-set", "detection: the classes", {"nuscenes", "taxonomy"}, "nuscenes"),
-                        cli::text("--poses", "POSES.json", "rayiou: the ego poses of every scene (required there)"),
-                        cli::choice<protocol>("--labels", "rayiou: the labels and grid", protocol::occ3d),
-                        cli::threads_option(),
-                        cli::flag("--progress", "draw the progress bar (default on a terminal)"),
-                        cli::flag("--quiet", "no progress bar")},
-            .notes = "Frames are matched by key: a file's name up to its first '.', or for Occ3D's labels.npz "
-                     "the name of its directory. Both directories are searched recursively."},
-           {.name = "merge",
-            .summary = "Adds shard reports of one evaluation into the report of a single run.",
-            .options = {cli::text("--json", "OUT", "where the merged report goes").required()},
-            .positional = "SHARD.json",
-            .positional_what = "shard report"}}};
+      .summary =
+          "Semantic occupancy (surroundocc, occ3d), RayIoU (rayiou) or detection metrics of predictions "
+          "against ground truth, shardable; `merge` adds shard reports into one.",
+      .commands = {
+          {.options =
+               {cli::choice("--protocol", "the metrics", {"surroundocc", "occ3d", "detection", "rayiou"}).required(),
+                cli::text("--gt", "DIR", "the ground truth (a file for detection)").required(),
+                cli::text("--pred", "DIR", "the predictions (a results file for detection)").required(),
+                cli::text("--json", "FILE", "where the JSON report goes"),
+                cli::shard_option("the frames sorted by key (of the results file's samples for detection)"),
+                cli::whole("--classes", "C", "surroundocc labels: classes 1..C", 1, 253,
+                           std::to_string(num_unified_classes)),
+                cli::text("--scenes", "FILE", "each frame's fine scene: lines '<key or directory> <scene>'"),
+                cli::list("--fov", "H,V", "a reduced field of view partition, in degrees"),
+                cli::choice<azimuth_origin>("--azimuth-origin", "where azimuth sector 0 starts",
+                                            azimuth_origin::heading),
+                cli::choice("--class-set", "detection: the classes", {"nuscenes", "taxonomy"}, "nuscenes"),
+                cli::text("--poses", "POSES.json", "rayiou: the ego poses of every scene (required there)"),
+                cli::choice<protocol>("--labels", "rayiou: the labels and grid", protocol::occ3d),
+                cli::threads_option(), cli::flag("--progress", "draw the progress bar (default on a terminal)"),
+                cli::flag("--quiet", "no progress bar")},
+           .notes = "Frames are matched by key: a file's name up to its first '.', or for Occ3D's labels.npz "
+                    "the name of its directory. Both directories are searched recursively."},
+          {.name = "merge",
+           .summary = "Adds shard reports of one evaluation into the report of a single run.",
+           .options = {cli::text("--json", "OUT", "where the merged report goes").required()},
+           .positional = "SHARD.json",
+           .positional_what = "shard report"}}};
 }
 
 struct options {

@@ -43,29 +43,28 @@ namespace {
 using namespace sphereocc;
 
 cli::tool run_tool() {
-  return {
-      .name = "sphereocc-run",
-      .summary = "SphereOcc on one ERP image (--image), or on many in one process (--images, --list: batch mode).",
-      .commands = {{.options = {cli::text("--weights", "W.safetensors", "the network's weights").required(),
-                                cli::text("--image", "PANO", "one ERP image (.png or .ppm)"),
-                                cli::text("--images", "DIR", "batch: every image under DIR, or the root of --list"),
-                                cli::text("--list", "FILE", "batch: the images FILE lists, one a line"),
-                                cli::text("--out", "OUT", "pred.npy of one image; the output directory in batch mode")
-                                    .required(),
-                                cli::text("--config", "PRESET|cfg.json",
-                                          "the configuration (default: the weights file's)"),
-                                cli::range_option(), cli::text("--sparse", "FILE", "one image: its sparse rows (.npy)"),
-                                cli::text("--logits", "FILE", "one image: its finest logits (.npy)"),
-                                cli::flag("--profile", "one image: print the runtime's per-node table"),
-                                cli::shard_option("the sorted frames (batch)"),
-                                cli::flag("--overwrite", "batch: run frames whose output exists"),
-                                cli::flag("--fail-fast", "batch: stop at the first failed frame"),
-                                cli::flag("--progress", "batch: draw the progress bar (default on a terminal)"),
-                                cli::flag("--quiet", "batch: no progress bar"), cli::threads_option()},
-                    .notes = "The configuration comes from the weights file's metadata, or from --config (a "
-                             "preset: sphereocc, baseline, tiny, tiny_sphereocc; or a JSON file). An image of "
-                             "exactly the network's size with no --range is taken as it is; any other is "
-                             "resampled to the network camera."}}};
+  return {.name = "sphereocc-run",
+          .summary = "SphereOcc on one ERP image (--image), or on many in one process (--images, --list: batch mode).",
+          .commands = {
+              {.options =
+                   {cli::text("--weights", "W.safetensors", "the network's weights").required(),
+                    cli::text("--image", "PANO", "one ERP image (.png or .ppm)"),
+                    cli::text("--images", "DIR", "batch: every image under DIR, or the root of --list"),
+                    cli::text("--list", "FILE", "batch: the images FILE lists, one a line"),
+                    cli::text("--out", "OUT", "pred.npy of one image; the output directory in batch mode").required(),
+                    cli::text("--config", "PRESET|cfg.json", "the configuration (default: the weights file's)"),
+                    cli::range_option(), cli::text("--sparse", "FILE", "one image: its sparse rows (.npy)"),
+                    cli::text("--logits", "FILE", "one image: its finest logits (.npy)"),
+                    cli::flag("--profile", "one image: print the runtime's per-node table"),
+                    cli::shard_option("the sorted frames (batch)"),
+                    cli::flag("--overwrite", "batch: run frames whose output exists"),
+                    cli::flag("--fail-fast", "batch: stop at the first failed frame"),
+                    cli::flag("--progress", "batch: draw the progress bar (default on a terminal)"),
+                    cli::flag("--quiet", "batch: no progress bar"), cli::threads_option()},
+               .notes = "The configuration comes from the weights file's metadata, or from --config (a "
+                        "preset: sphereocc, baseline, tiny, tiny_sphereocc; or a JSON file). An image of "
+                        "exactly the network's size with no --range is taken as it is; any other is "
+                        "resampled to the network camera."}}};
 }
 
 }  // namespace
@@ -103,7 +102,8 @@ int main(int argc, char** argv) {
     using clock = std::chrono::steady_clock;
     const auto t0 = clock::now();
     rt::weight_store weights(a.text("--weights"));
-    const auto config = a.has("--config") ? model::config::load(a.text("--config")) : model::network::config_of(weights);
+    const auto config =
+        a.has("--config") ? model::config::load(a.text("--config")) : model::network::config_of(weights);
     model::network net(config, weights, {}, pool);
     const auto t1 = clock::now();
     const auto camera = erp_camera{config.image_width, config.image_height, config.phi_min, config.phi_max};

@@ -33,21 +33,26 @@ using namespace sphereocc;
 // The options, their defaults those of sim::frame_options.
 cli::tool sim_tool() {
   const sim::frame_options d;
-  return {.name = "sphereocc-sim",
-          .summary = "Generates one synthetic frame: a procedural scene, its ERP image, a LiDAR sweep and the ground truth.",
-          .commands = {{.options = {cli::text("--out", "DIR", "the directory of the files").required(),
-             cli::whole("--seed", "N", "the scene's seed", 0, ULLONG_MAX, std::to_string(d.seed)),
-             cli::category_option(),
-             cli::whole("--width", "W", "image width in pixels", 1, 32768, std::to_string(d.camera.width)),
-             cli::whole("--height", "H", "image height in pixels", 1, 32768, std::to_string(d.camera.height)),
-             cli::text("--fov", "H,V", "the reduced field of view in degrees, 0 < H <= 360 and V > 0 (default: full)"),
-             cli::whole("--beams", "B", "LiDAR beams", 1, 4096, std::to_string(d.lidar.pattern.beams)),
-             cli::number("--azimuth-step", "DEG", "LiDAR azimuth step in degrees; must divide 360",
-                         cli::number_text(d.lidar.pattern.azimuth_step_deg), 0, 360, true),
-             cli::number("--max-range", "M", "LiDAR range in metres", cli::number_text(d.lidar.max_range), 0,
-                         std::numeric_limits<double>::infinity(), true),
-             cli::threads_option(), cli::flag("--quiet", "print nothing but errors")},
-            .notes = "Files in DIR: image.png, classes.png, points.bin, points.label, gt.npy, scene.json (docs/sim.md)."}}};
+  return {
+      .name = "sphereocc-sim",
+      .summary =
+          "Generates one synthetic frame: a procedural scene, its ERP image, a LiDAR sweep and the ground truth.",
+      .commands = {
+          {.options = {cli::text("--out", "DIR", "the directory of the files").required(),
+                       cli::whole("--seed", "N", "the scene's seed", 0, ULLONG_MAX, std::to_string(d.seed)),
+                       cli::category_option(),
+                       cli::whole("--width", "W", "image width in pixels", 1, 32768, std::to_string(d.camera.width)),
+                       cli::whole("--height", "H", "image height in pixels", 1, 32768, std::to_string(d.camera.height)),
+                       cli::text("--fov", "H,V",
+                                 "the reduced field of view in degrees, 0 < H <= 360 and V > 0 (default: full)"),
+                       cli::whole("--beams", "B", "LiDAR beams", 1, 4096, std::to_string(d.lidar.pattern.beams)),
+                       cli::number("--azimuth-step", "DEG", "LiDAR azimuth step in degrees; must divide 360",
+                                   cli::number_text(d.lidar.pattern.azimuth_step_deg), 0, 360, true),
+                       cli::number("--max-range", "M", "LiDAR range in metres", cli::number_text(d.lidar.max_range), 0,
+                                   std::numeric_limits<double>::infinity(), true),
+                       cli::threads_option(), cli::flag("--quiet", "print nothing but errors")},
+           .notes =
+               "Files in DIR: image.png, classes.png, points.bin, points.label, gt.npy, scene.json (docs/sim.md)."}}};
 }
 
 struct options {

@@ -170,8 +170,7 @@ TEST_CASE("report_format: the format member at the head of a report, else empty"
   CHECK(format_of("{\"format\": \"unterminated").empty());
   CHECK(format_of(std::string("\x00\xff{\"format\": \"x\"}", 17)).empty());
   CHECK(format_of("{\"pad\": \"" + std::string(report_format_head_bytes, 'a') + "\", \"format\": \"late\"}").empty());
-  CHECK(format_of("{\"format\": \"first\", \"pad\": \"" + std::string(2 * report_format_head_bytes, 'a')) ==
-        "first");
+  CHECK(format_of("{\"format\": \"first\", \"pad\": \"" + std::string(2 * report_format_head_bytes, 'a')) == "first");
   std::filesystem::remove(file);
   CHECK(report_format(file).empty());
   CHECK(report_format(dir.string()).empty());

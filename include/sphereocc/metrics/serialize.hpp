@@ -352,8 +352,7 @@ inline std::string report_format(const std::string& path) {
       throw found{};
     });
   } catch (const found&) {
-  } catch (const detail::json_error&) {
-  }
+  } catch (const detail::json_error&) {}
   return format;
 }
 
