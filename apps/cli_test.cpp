@@ -9,21 +9,13 @@
 #include <string>
 #include <vector>
 
-#include "cli.hpp"
+#include <sphereocc/metrics/protocol.hpp>
 
-namespace colour_test {
-enum class colour { red, green, blue };
-constexpr auto enum_names(colour) {
-  using namespace std::string_view_literals;
-  return std::array{std::pair{colour::red, "red"sv}, std::pair{colour::green, "green"sv},
-                    std::pair{colour::blue, "blue"sv}};
-}
-}  // namespace colour_test
+#include "cli.hpp"
 
 namespace {
 
 using namespace sphereocc;
-using colour_test::colour;
 
 cli::tool test_tool() {
   return {.name = "paint",
@@ -34,7 +26,7 @@ cli::tool test_tool() {
                                     cli::number("--width", "M", "the wall's width in metres", "", 0,
                                                 std::numeric_limits<double>::infinity(), true),
                                     cli::number("--tilt", "DEG", "any angle"),
-                                    cli::choice<colour>("--colour", "the colour", colour::green),
+                                    cli::choice<protocol>("--protocol", "the protocol", protocol::occ3d),
                                     cli::choice("--finish", "the finish", {"matt", "satin"}),
                                     cli::list("--mask", "M", "a masked area"),
                                     cli::flag("--dry", "only say what would be done"), cli::threads_option()},
@@ -67,7 +59,7 @@ std::string problem(std::vector<std::string> args) {
 }  // namespace
 
 TEST_CASE("cli: every kind of option is read, defaults fill the rest", "[cli]") {
-  const auto r = parse({"--out", "a.png", "--coats=3", "--colour", "blue", "--mask", "m1", "--dry", "--mask=m2",
+  const auto r = parse({"--out", "a.png", "--coats=3", "--protocol", "surroundocc", "--mask", "m1", "--dry", "--mask=m2",
                         "--tilt", "-12.5", "--width", "1e1"});
   REQUIRE(!r.reply);
   const cli::arguments& a = r.args;
@@ -77,7 +69,7 @@ TEST_CASE("cli: every kind of option is read, defaults fill the rest", "[cli]") 
   CHECK(a.number("--gloss") == 0.5);
   CHECK(a.number("--tilt") == -12.5);
   CHECK(a.number("--width") == 10);
-  CHECK(a.choice<colour>("--colour") == colour::blue);
+  CHECK(a.choice<protocol>("--protocol") == protocol::surroundocc);
   CHECK(a.all("--mask") == std::vector<std::string>{"m1", "m2"});
   CHECK(a.has("--dry"));
   CHECK(!a.has("--finish"));
@@ -88,7 +80,7 @@ TEST_CASE("cli: every kind of option is read, defaults fill the rest", "[cli]") 
 
   const auto d = parse({"--out", "b", "--threads", "3"});
   CHECK(d.args.whole("--coats") == 2);
-  CHECK(d.args.choice<colour>("--colour") == colour::green);
+  CHECK(d.args.choice<protocol>("--protocol") == protocol::occ3d);
   CHECK(d.args.all("--mask").empty());
   CHECK(cli::threads_of(d.args) == 3);
 
@@ -124,7 +116,7 @@ TEST_CASE("cli: every usage error names the option", "[cli]") {
   }
   CHECK(problem({"--out", "a", "--width", "0"}) == "--width needs a number > 0, got '0'");
   CHECK(problem({"--out", "a", "--tilt", "inf"}) == "--tilt needs a finite number, got 'inf'");
-  CHECK(problem({"--out", "a", "--colour", "Red"}) == "--colour needs red, green or blue, got 'Red'");
+  CHECK(problem({"--out", "a", "--protocol", "OCC3D"}) == "--protocol needs surroundocc or occ3d, got 'OCC3D'");
   CHECK(problem({"--out", "a", "--finish", "gloss"}) == "--finish needs matt or satin, got 'gloss'");
   CHECK(problem({"--out", "a", "--threads", "0"}) ==
         "--threads needs a whole number in [1, " + std::to_string(thread_pool::max_threads) + "], got '0'");
@@ -168,7 +160,7 @@ TEST_CASE("cli: --help is written from the table", "[cli]") {
   }
   CHECK(help.find("coats of paint; a whole number in [1, 9] (default 2)") != std::string::npos);
   CHECK(help.find("where the picture goes (required)") != std::string::npos);
-  CHECK(help.find("--colour red|green|blue") != std::string::npos);
+  CHECK(help.find("--protocol surroundocc|occ3d") != std::string::npos);
   CHECK(help.find("a masked area; repeatable") != std::string::npos);
   CHECK(help.find("Walls are painted from the top.") != std::string::npos);
   CHECK(help.find("--version") != std::string::npos);

@@ -2,12 +2,8 @@
 // scene of a major category, its ERP image, a LiDAR sweep and the
 // SurroundOcc-format ground truth, written as standard files.
 //
-//   sphereocc-sim --out DIR [--seed N] [--category urban|expressway|functional|structural|rural]
-//                 [--width W] [--height H] [--fov H,V] [--beams B] [--azimuth-step DEG]
-//                 [--max-range M] [--threads N] [--quiet]
-//
-// Defaults: seed 0, urban, 2496 × 512 (the network input of docs/spec.md §4), full
-// FoV, 128 beams over [−25°, +15°] at 0.2°, 120 m. Files in DIR: image.png,
+// Options: `sphereocc-sim --help`, written from the table below (the
+// defaults are sim::frame_options'). Files in DIR: image.png,
 // classes.png, points.bin, points.label, gt.npy, scene.json (docs/sim.md).
 // Prints one line per stage with its time unless --quiet, then the files.
 // Usage errors print the problem and the usage and exit 2 (apps/cli.hpp);
