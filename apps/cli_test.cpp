@@ -59,8 +59,8 @@ std::string problem(std::vector<std::string> args) {
 }  // namespace
 
 TEST_CASE("cli: every kind of option is read, defaults fill the rest", "[cli]") {
-  const auto r = parse({"--out", "a.png", "--coats=3", "--protocol", "surroundocc", "--mask", "m1", "--dry", "--mask=m2",
-                        "--tilt", "-12.5", "--width", "1e1"});
+  const auto r = parse({"--out", "a.png", "--coats=3", "--protocol", "surroundocc", "--mask", "m1", "--dry",
+                        "--mask=m2", "--tilt", "-12.5", "--width", "1e1"});
   REQUIRE(!r.reply);
   const cli::arguments& a = r.args;
   CHECK(a.command_name().empty());
