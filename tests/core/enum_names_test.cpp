@@ -8,8 +8,11 @@
 
 #include "sphereocc/core/dtype.hpp"
 #include "sphereocc/core/enum_names.hpp"
+#include "sphereocc/metrics/partitions.hpp"
 #include "sphereocc/metrics/protocol.hpp"
 #include "sphereocc/sim/synthetic_scene.hpp"
+#include "sphereocc/spherical_image/cubemap.hpp"
+#include "sphereocc/spherical_image/interpolation.hpp"
 
 namespace colour_test {
 enum class colour { red, green, blue };
@@ -53,6 +56,10 @@ TEST_CASE("the library's named enums have unique names that read back", "[enum_n
   check_table<sphereocc::sim::scene_kind>();
   check_table<sphereocc::protocol>();
   check_table<sphereocc::dtype>();
+  check_table<sphereocc::image_interpolation>();
+  check_table<sphereocc::cube_layout>();
+  check_table<sphereocc::azimuth_origin>();
+  CHECK(sphereocc::enum_name_list<sphereocc::cube_layout>() == "horizon, dice, list or dict");
   CHECK(sphereocc::enum_name_list<sphereocc::protocol>() == "surroundocc or occ3d");
   CHECK_THROWS_WITH(sphereocc::protocol_by_name("OCC3D"), Catch::Contains("(surroundocc or occ3d)"));
 }
