@@ -8,6 +8,7 @@
 // the decoder output is twice the finest level per axis; images are W × H.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -16,6 +17,10 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <string_view>
+#include <tuple>
+#include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "sphereocc/detail/json.hpp"
@@ -341,103 +346,162 @@ inline double config::estimated_bytes() const {
   return 4 * floats;
 }
 
+namespace detail {
+
+template <class T>
+struct is_optional : std::false_type {};
+template <class T>
+struct is_optional<std::optional<T>> : std::true_type {};
+
+// The plural noun of an array element in messages: "expected 3 numbers".
+template <class T>
+constexpr const char* json_plural() {
+  if constexpr (std::is_same_v<T, bool>) return "booleans";
+  else if constexpr (std::is_integral_v<T>) return "integers";
+  else if constexpr (std::is_floating_point_v<T>) return "numbers";
+  else return "values";
+}
+
+// Reads a configuration member of type T from JSON: booleans, integers
+// (checked against T's range), numbers (null reads as NaN), strings, lists,
+// fixed-size lists (exactly N entries) and optionals (null is absent).
+// Throws sphereocc::detail::json_error for a value of another form.
+template <class T>
+void read_member(const sphereocc::detail::json_value& v, T& out) {
+  if constexpr (is_optional<T>::value) {
+    if (v.is_null()) out.reset();
+    else read_member(v, out.emplace());
+  } else if constexpr (std::is_same_v<T, bool>) {
+    out = v.as<bool>("a boolean");
+  } else if constexpr (std::is_integral_v<T>) {
+    out = v.integer<T>();
+  } else if constexpr (std::is_floating_point_v<T>) {
+    out = v.real();
+  } else if constexpr (std::is_same_v<T, std::string>) {
+    out = v.string();
+  } else if constexpr (requires { std::tuple_size<T>::value; }) {
+    const auto& a = v.array();
+    if (a.size() != out.size())
+      throw sphereocc::detail::json_error("expected " + std::to_string(out.size()) + " " +
+                                          json_plural<typename T::value_type>());
+    for (std::size_t i = 0; i < a.size(); ++i) read_member(a[i], out[i]);
+  } else {
+    T values;
+    for (const auto& x : v.array()) read_member(x, values.emplace_back());
+    out = std::move(values);
+  }
+}
+
+// Returns: the JSON form of a configuration member, the inverse of read_member
+// (an absent optional is null, lists are arrays).
+template <class T>
+sphereocc::detail::json_value member_json(const T& value) {
+  if constexpr (is_optional<T>::value) {
+    return value ? member_json(*value) : sphereocc::detail::json_value();
+  } else if constexpr (std::is_arithmetic_v<T> || std::is_same_v<T, std::string>) {
+    return sphereocc::detail::json_value(value);
+  } else {
+    sphereocc::detail::json_array a;
+    for (const auto& x : value) a.push_back(member_json(x));
+    return sphereocc::detail::json_value(std::move(a));
+  }
+}
+
+// A JSON key and the member it names.
+template <class T>
+struct config_key {
+  std::string_view name;
+  T config::*member;
+};
+template <class T>
+config_key(std::string_view, T config::*) -> config_key<T>;
+
+}  // namespace detail
+
+// The configuration's JSON keys, one per member, declared once: from_json
+// reads them and to_json writes them in this order, the reference's
+// (json.dumps with sort_keys).
+inline constexpr std::tuple config_keys{
+    detail::config_key{"backbone", &config::backbone},
+    detail::config_key{"base_channels", &config::base_channels},
+    detail::config_key{"content_size", &config::content_size},
+    detail::config_key{"conv_input", &config::conv_input},
+    detail::config_key{"conv_output", &config::conv_output},
+    detail::config_key{"csrr", &config::csrr},
+    detail::config_key{"csrr_dims", &config::csrr_dims},
+    detail::config_key{"csrr_kernel", &config::csrr_kernel},
+    detail::config_key{"csrr_regions", &config::csrr_regions},
+    detail::config_key{"depth", &config::depth},
+    detail::config_key{"embed_dims", &config::embed_dims},
+    detail::config_key{"ffn_dims", &config::ffn_dims},
+    detail::config_key{"fpn_channels", &config::fpn_channels},
+    detail::config_key{"gn_groups", &config::gn_groups},
+    detail::config_key{"grid_levels", &config::grid_levels},
+    detail::config_key{"image_height", &config::image_height},
+    detail::config_key{"image_width", &config::image_width},
+    detail::config_key{"internimage_channels", &config::internimage_channels},
+    detail::config_key{"internimage_depths", &config::internimage_depths},
+    detail::config_key{"internimage_groups", &config::internimage_groups},
+    detail::config_key{"internimage_layer_scale", &config::internimage_layer_scale},
+    detail::config_key{"internimage_mlp_ratio", &config::internimage_mlp_ratio},
+    detail::config_key{"internimage_offset_scale", &config::internimage_offset_scale},
+    detail::config_key{"internimage_out_indices", &config::internimage_out_indices},
+    detail::config_key{"internimage_post_norm", &config::internimage_post_norm},
+    detail::config_key{"num_cams", &config::num_cams},
+    detail::config_key{"num_classes", &config::num_classes},
+    detail::config_key{"num_feature_levels", &config::num_feature_levels},
+    detail::config_key{"num_heads", &config::num_heads},
+    detail::config_key{"num_layers", &config::num_layers},
+    detail::config_key{"num_points", &config::num_points},
+    detail::config_key{"out_indices", &config::out_indices},
+    detail::config_key{"padding", &config::padding},
+    detail::config_key{"phi_max", &config::phi_max},
+    detail::config_key{"phi_min", &config::phi_min},
+    detail::config_key{"pixel_mean", &config::pixel_mean},
+    detail::config_key{"pixel_order", &config::pixel_order},
+    detail::config_key{"pixel_std", &config::pixel_std},
+    detail::config_key{"point_cloud_range", &config::point_cloud_range},
+    detail::config_key{"ser", &config::ser},
+    detail::config_key{"ser_descriptor", &config::ser_descriptor},
+    detail::config_key{"stage_with_dcn", &config::stage_with_dcn},
+    detail::config_key{"stem_channels", &config::stem_channels},
+    detail::config_key{"upsample_strides", &config::upsample_strides},
+    detail::config_key{"upstream_normalisation", &config::upstream_normalisation},
+};
+static_assert(std::apply(
+                  [](const auto&... key) {
+                    const std::array names{key.name...};
+                    return std::ranges::adjacent_find(names, std::ranges::greater_equal{}) == names.end();
+                  },
+                  config_keys),
+              "config_keys must be sorted and unique, as the reference writes them");
+
 inline config config::from_json(std::string_view text) {
-  using sphereocc::detail::json_value;
-  config c;
-  json_value doc;
+  using sphereocc::detail::json_error;
+  sphereocc::detail::json_value doc;
   try {
     doc = sphereocc::detail::parse_json(text);
-  } catch (const sphereocc::detail::json_error& e) {
+  } catch (const json_error& e) {
     throw config_error(std::string("config: malformed JSON: ") + e.what());
   }
-  const auto integers = [](const json_value& v) {
-    std::vector<std::int64_t> out;
-    for (const auto& x : v.array()) out.push_back(x.integer<std::int64_t>());
-    return out;
-  };
-  const auto triples = [&](const json_value& v) {
-    std::vector<level3> out;
-    for (const auto& x : v.array()) {
-      const auto t = integers(x);
-      if (t.size() != 3) throw sphereocc::detail::json_error("expected [X, Y, Z]");
-      out.push_back({t[0], t[1], t[2]});
-    }
-    return out;
-  };
   const sphereocc::detail::json_object* members = nullptr;
   try {
     members = &doc.as<sphereocc::detail::json_object>("an object");
-  } catch (const sphereocc::detail::json_error& e) {
+  } catch (const json_error& e) {
     throw config_error(std::string("config: ") + e.what());
   }
+  config c;
   for (const auto& [key, v] : *members) {
-    try {
-      if (key == "depth") c.depth = v.integer<int>();
-      else if (key == "backbone") c.backbone = v.string();
-      else if (key == "pixel_order") c.pixel_order = v.string();
-      else if (key == "pixel_mean" || key == "pixel_std") {
-        const auto& a = v.array();
-        if (a.size() != 3) throw sphereocc::detail::json_error("expected 3 numbers");
-        auto& dst = key == "pixel_mean" ? c.pixel_mean : c.pixel_std;
-        for (std::size_t i = 0; i < 3; ++i) dst[i] = a[i].real();
-      } else if (key == "internimage_channels") c.internimage_channels = v.integer<std::int64_t>();
-      else if (key == "internimage_depths") c.internimage_depths = integers(v);
-      else if (key == "internimage_groups") c.internimage_groups = integers(v);
-      else if (key == "internimage_mlp_ratio") c.internimage_mlp_ratio = v.real();
-      else if (key == "internimage_layer_scale") {
-        if (v.is_null()) c.internimage_layer_scale.reset();
-        else c.internimage_layer_scale = v.real();
-      } else if (key == "internimage_post_norm") c.internimage_post_norm = v.as<bool>("a boolean");
-      else if (key == "internimage_offset_scale") c.internimage_offset_scale = v.real();
-      else if (key == "internimage_out_indices") c.internimage_out_indices = integers(v);
-      else if (key == "stem_channels") c.stem_channels = v.integer<std::int64_t>();
-      else if (key == "base_channels") c.base_channels = v.integer<std::int64_t>();
-      else if (key == "stage_with_dcn") {
-        const auto& a = v.array();
-        if (a.size() != 4) throw sphereocc::detail::json_error("expected 4 flags");
-        for (std::size_t i = 0; i < 4; ++i) c.stage_with_dcn[i] = a[i].as<bool>("a boolean");
-      } else if (key == "image_width") c.image_width = v.integer<std::int64_t>();
-      else if (key == "image_height") c.image_height = v.integer<std::int64_t>();
-      else if (key == "phi_min") c.phi_min = v.real();
-      else if (key == "phi_max") c.phi_max = v.real();
-      else if (key == "content_size") {
-        if (v.is_null()) c.content_size.reset();
-        else {
-          const auto t = integers(v);
-          if (t.size() != 2) throw sphereocc::detail::json_error("expected [W, H]");
-          c.content_size = std::array<std::int64_t, 2>{t[0], t[1]};
-        }
-      } else if (key == "upstream_normalisation") c.upstream_normalisation = v.as<bool>("a boolean");
-      else if (key == "point_cloud_range") {
-        const auto& a = v.array();
-        if (a.size() != 6) throw sphereocc::detail::json_error("expected 6 numbers");
-        for (std::size_t i = 0; i < 6; ++i) c.point_cloud_range[i] = a[i].real();
-      } else if (key == "grid_levels") c.grid_levels = triples(v);
-      else if (key == "fpn_channels") c.fpn_channels = v.integer<std::int64_t>();
-      else if (key == "embed_dims") c.embed_dims = integers(v);
-      else if (key == "ffn_dims") c.ffn_dims = integers(v);
-      else if (key == "num_layers") c.num_layers = integers(v);
-      else if (key == "num_points") c.num_points = integers(v);
-      else if (key == "num_heads") c.num_heads = v.integer<std::int64_t>();
-      else if (key == "num_cams") c.num_cams = v.integer<std::int64_t>();
-      else if (key == "num_feature_levels") c.num_feature_levels = v.integer<std::int64_t>();
-      else if (key == "gn_groups") c.gn_groups = v.integer<std::int64_t>();
-      else if (key == "csrr") c.csrr = v.as<bool>("a boolean");
-      else if (key == "csrr_dims") c.csrr_dims = v.integer<std::int64_t>();
-      else if (key == "csrr_kernel") c.csrr_kernel = v.integer<std::int64_t>();
-      else if (key == "csrr_regions") c.csrr_regions = triples(v);
-      else if (key == "ser") c.ser = v.as<bool>("a boolean");
-      else if (key == "ser_descriptor") c.ser_descriptor = v.string();
-      else if (key == "padding") c.padding = v.string();
-      else if (key == "conv_input") c.conv_input = integers(v);
-      else if (key == "conv_output") c.conv_output = integers(v);
-      else if (key == "upsample_strides") c.upsample_strides = integers(v);
-      else if (key == "out_indices") c.out_indices = integers(v);
-      else if (key == "num_classes") c.num_classes = v.integer<std::int64_t>();
-      else throw config_error("config: unknown key \"" + key + "\"");
-    } catch (const sphereocc::detail::json_error& e) {
-      throw config_error("config: key \"" + key + "\": " + e.what());
-    }
+    const bool known = std::apply(
+        [&](const auto&... k) {
+          try {
+            return ((k.name == key && (detail::read_member(v, c.*k.member), true)) || ...);
+          } catch (const json_error& e) {
+            throw config_error("config: key \"" + key + "\": " + e.what());
+          }
+        },
+        config_keys);
+    if (!known) throw config_error("config: unknown key \"" + key + "\"");
   }
   c.validate();
   return c;
@@ -462,68 +526,11 @@ inline config config::load(const std::string& name_or_path) {
 }
 
 inline std::string config::to_json() const {
-  using sphereocc::detail::json_array;
-  using sphereocc::detail::json_object;
-  using sphereocc::detail::json_value;
-  auto list = [](const auto& values) {
-    json_array a;
-    for (const auto& v : values) a.emplace_back(v);
-    return json_value(std::move(a));
-  };
-  auto triples = [&](const std::vector<level3>& values) {
-    json_array a;
-    for (const auto& t : values) a.push_back(list(t));
-    return json_value(std::move(a));
-  };
-  json_object o{
-      {"backbone", backbone},
-      {"base_channels", base_channels},
-      {"content_size", content_size ? list(*content_size) : json_value()},
-      {"conv_input", list(conv_input)},
-      {"conv_output", list(conv_output)},
-      {"csrr", csrr},
-      {"csrr_dims", csrr_dims},
-      {"csrr_kernel", csrr_kernel},
-      {"csrr_regions", triples(csrr_regions)},
-      {"depth", depth},
-      {"embed_dims", list(embed_dims)},
-      {"ffn_dims", list(ffn_dims)},
-      {"fpn_channels", fpn_channels},
-      {"gn_groups", gn_groups},
-      {"grid_levels", triples(grid_levels)},
-      {"image_height", image_height},
-      {"image_width", image_width},
-      {"internimage_channels", internimage_channels},
-      {"internimage_depths", list(internimage_depths)},
-      {"internimage_groups", list(internimage_groups)},
-      {"internimage_layer_scale", internimage_layer_scale ? json_value(*internimage_layer_scale) : json_value()},
-      {"internimage_mlp_ratio", internimage_mlp_ratio},
-      {"internimage_offset_scale", internimage_offset_scale},
-      {"internimage_out_indices", list(internimage_out_indices)},
-      {"internimage_post_norm", internimage_post_norm},
-      {"num_cams", num_cams},
-      {"num_classes", num_classes},
-      {"num_feature_levels", num_feature_levels},
-      {"num_heads", num_heads},
-      {"num_layers", list(num_layers)},
-      {"num_points", list(num_points)},
-      {"out_indices", list(out_indices)},
-      {"padding", padding},
-      {"phi_max", phi_max},
-      {"phi_min", phi_min},
-      {"pixel_mean", list(pixel_mean)},
-      {"pixel_order", pixel_order},
-      {"pixel_std", list(pixel_std)},
-      {"point_cloud_range", list(point_cloud_range)},
-      {"ser", ser},
-      {"ser_descriptor", ser_descriptor},
-      {"stage_with_dcn", list(stage_with_dcn)},
-      {"stem_channels", stem_channels},
-      {"upsample_strides", list(upsample_strides)},
-      {"upstream_normalisation", upstream_normalisation},
-  };
+  sphereocc::detail::json_object o;
+  std::apply([&](const auto&... k) { (o.emplace_back(k.name, detail::member_json(this->*k.member)), ...); },
+             config_keys);
   std::string out;
-  sphereocc::detail::write_json(json_value(std::move(o)), out);
+  sphereocc::detail::write_json(sphereocc::detail::json_value(std::move(o)), out);
   return out;
 }
 
