@@ -150,7 +150,7 @@ inline json_value parse_json(std::string_view text) {
 inline void write_json(const json_value& v, std::string& out, int indent = 0) {
   auto newline = [&](int level) {
     out += '\n';
-    out.append(static_cast<std::size_t>(2 * level), ' ');
+    out.append(2 * static_cast<std::size_t>(level), ' ');
   };
   struct visitor {
     std::string& out;

@@ -53,9 +53,10 @@ inline std::vector<std::uint8_t> fov_mask(const erp_camera& camera, const reduce
   std::vector<std::uint8_t> column(w), mask(w * h);
   std::vector<std::uint8_t> row(h);
   for (std::size_t j = 0; j < w; ++j)
-    column[j] = fov_keeps(camera, fov, erp_to_spherical(camera, j + 0.5, 0.5).azimuth, camera.phi_min);
+    column[j] =
+        fov_keeps(camera, fov, erp_to_spherical(camera, static_cast<double>(j) + 0.5, 0.5).azimuth, camera.phi_min);
   for (std::size_t i = 0; i < h; ++i)
-    row[i] = fov_keeps(camera, fov, 0.0, erp_to_spherical(camera, 0.5, i + 0.5).elevation);
+    row[i] = fov_keeps(camera, fov, 0.0, erp_to_spherical(camera, 0.5, static_cast<double>(i) + 0.5).elevation);
   for (std::size_t i = 0; i < h; ++i)
     for (std::size_t j = 0; j < w; ++j) mask[i * w + j] = row[i] & column[j];
   return mask;

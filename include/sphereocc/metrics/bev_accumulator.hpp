@@ -37,6 +37,7 @@ struct bev_class_counts {
 // The paper's 7 BEV class names, in id order.
 inline std::vector<std::string> bev_class_names() {
   std::vector<std::string> names;
+  names.reserve(bev_classes.size());
   for (const auto& c : bev_classes) names.emplace_back(c.name);
   return names;
 }

@@ -35,7 +35,7 @@ class confusion_matrix {
   explicit confusion_matrix(int num_labels) : labels_(num_labels) {
     if (num_labels < 1 || num_labels > 255)
       throw std::invalid_argument("confusion_matrix: " + std::to_string(num_labels) + " labels is outside [1, 255]");
-    counts_.assign(static_cast<std::size_t>(side() * side()), 0);
+    counts_.assign(static_cast<std::size_t>(side()) * static_cast<std::size_t>(side()), 0);
   }
 
   int num_labels() const { return labels_; }
@@ -74,7 +74,9 @@ class confusion_matrix {
   friend bool operator==(const confusion_matrix&, const confusion_matrix&) = default;
 
  private:
-  std::size_t index(int gt, int pred) const { return static_cast<std::size_t>(gt * side() + pred); }
+  std::size_t index(int gt, int pred) const {
+    return static_cast<std::size_t>(gt) * static_cast<std::size_t>(side()) + static_cast<std::size_t>(pred);
+  }
 
   int labels_;
   std::vector<std::uint64_t> counts_;

@@ -397,6 +397,7 @@ class detection_accumulator {
     double score_sum = 0;
     for (int e = 0; e < num_tp_errors; ++e) {
       std::vector<double> per_class;
+      per_class.reserve(f.classes.size());
       for (const auto& cf : f.classes) per_class.push_back(cf.tp_errors[e]);
       f.tp_errors[e] = detail::nanmean(per_class);
       const double score = 1.0 - f.tp_errors[e];

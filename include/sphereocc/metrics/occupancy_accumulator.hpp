@@ -114,7 +114,8 @@ class occupancy_accumulator {
       }
       segment_begin_.push_back(static_cast<std::uint32_t>(mixed_segments_.size()));
     }
-    side2_ = static_cast<std::size_t>((protocol_.num_labels + 1) * (protocol_.num_labels + 1));
+    const auto side = static_cast<std::size_t>(protocol_.num_labels) + 1;
+    side2_ = side * side;
     // The scan's shortcut for the table of a voxel: when blocks hold whole
     // columns, the voxels of a block in one sector differ by layer group only.
     if (64 % z == 0) {
@@ -140,12 +141,15 @@ class occupancy_accumulator {
   const voxel_grid<>& grid() const { return grid_; }
   // The options with the layer groups in use filled in.
   const partition_options& options() const { return options_; }
+  // Returns: the layer groups in use (options().layer_groups, or the paper's).
+  const std::vector<layer_group>& layer_groups() const { return groups_; }
   const occupancy_counts& counts() const { return counts_; }
   std::int64_t frames() const { return counts_.frames; }
 
   // Returns: the 5 major scene categories, summed from the fine scenes.
   std::vector<named_matrix> scene_categories() const {
     std::vector<named_matrix> out;
+    out.reserve(sphereocc::scene_categories.size());
     for (const auto& c : sphereocc::scene_categories)
       out.push_back({std::string(c.short_name), 0, confusion_matrix(protocol_.num_labels)});
     for (std::size_t s = 0; s < counts_.scenes.size(); ++s) {
@@ -386,7 +390,7 @@ class occupancy_accumulator {
   void add_background(std::uint64_t* m, std::uint64_t visible) const {
     std::uint64_t counted = 0;
     for (std::size_t i = 0; i < side2_; ++i) counted += m[i];
-    const auto side = static_cast<std::size_t>(protocol_.num_labels + 1);
+    const auto side = static_cast<std::size_t>(protocol_.num_labels) + 1;
     m[protocol_.free_label * side + protocol_.free_label] += visible - counted;
   }
 

@@ -53,7 +53,7 @@ namespace sphereocc {
 // Upstream's MAX_STEP: the traversal visits at most max_ray_steps + 1 voxels.
 inline constexpr int max_ray_steps = 1000;
 // Upstream's number of ray directions (39 pitch angles × 360 azimuths).
-inline constexpr std::size_t lidar_ray_count = 39 * 360;
+inline constexpr std::size_t lidar_ray_count = std::size_t{39} * 360;
 
 using ray_direction = std::array<float, 3>;
 
@@ -62,11 +62,13 @@ using ray_direction = std::array<float, 3>;
 inline const std::vector<ray_direction>& lidar_rays() {
   static const std::vector<ray_direction> rays = [] {
     std::vector<double> pitch;
+    pitch.reserve(lidar_ray_count / 360);
     for (int k = 0; k < 10; ++k) pitch.push_back(-(std::numbers::pi / 2 - std::atan(static_cast<double>(k + 1))));
     // The nuScenes LiDAR's field of view ends at 0.2108 rad; upstream extends
     // to the first angle at or above 0.21.
     while (pitch.back() < 0.21) pitch.push_back(pitch.back() + (pitch.back() - pitch[pitch.size() - 2]));
     std::vector<ray_direction> out;
+    out.reserve(lidar_ray_count);
     for (const double p : pitch) {
       for (int degrees = 0; degrees < 360; ++degrees) {
         const double azimuth = degrees * (std::numbers::pi / 180.0);  // numpy's deg2rad

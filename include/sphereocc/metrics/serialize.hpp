@@ -165,7 +165,7 @@ inline void check_consistent(const occupancy_counts& c) {
 // The protocol of a report ("protocol", "num_labels", "class_names"), checked for consistency.
 inline protocol_spec protocol_from_json(const json_value& doc) {
   const int num_labels = doc.at("num_labels").integer<int>(1, 255);
-  const protocol_spec p = protocol_by_name(doc.at("protocol").string(), num_labels - 1);
+  protocol_spec p = protocol_by_name(doc.at("protocol").string(), num_labels - 1);
   if (p.num_labels != num_labels) throw json_error("num_labels does not fit the protocol");
   if (strings_from_json(doc.at("class_names")) != p.class_names)
     throw json_error("class_names differ from the protocol's");
@@ -189,7 +189,7 @@ inline std::string to_json(const occupancy_accumulator& a) {
   const partition_options& o = a.options();
   json_array names, groups, fovs;
   for (const auto& n : p.class_names) names.emplace_back(n);
-  for (const auto& g : *o.layer_groups) groups.push_back(json_array{g.first, g.last});
+  for (const auto& g : a.layer_groups()) groups.push_back(json_array{g.first, g.last});
   for (const auto& f : o.fovs)
     fovs.push_back(json_object{{"horizontal_deg", f.horizontal_deg}, {"vertical_deg", f.vertical_deg}});
   const auto& grid = a.grid();

@@ -85,10 +85,10 @@ inline std::vector<std::array<double, 3>> temporal_origins(std::span<const io::e
     std::array<double, 3> o{0, 0, 0};
     if (f != ref) {
       const matrix4 rel = multiply(ref_from_global, multiply(scene[f].ego_to_global, scene[f].lidar_to_ego));
-      for (int a = 0; a < 3; ++a) o[a] = static_cast<float>(rel[4 * a + 3]);
+      for (std::size_t a = 0; a < 3; ++a) o[a] = static_cast<float>(rel[4 * a + 3]);
     }
     std::array<double, 3> origin{};
-    for (int a = 0; a < 3; ++a)
+    for (std::size_t a = 0; a < 3; ++a)
       origin[a] = lidar[4 * a] * o[0] + lidar[4 * a + 1] * o[1] + lidar[4 * a + 2] * o[2] + lidar[4 * a + 3];
     if (origin[0] > range.min[0] + options.margin && origin[0] < range.max[0] - options.margin &&
         origin[1] > range.min[1] + options.margin && origin[1] < range.max[1] - options.margin)
