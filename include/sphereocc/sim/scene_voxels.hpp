@@ -160,6 +160,7 @@ std::vector<std::uint8_t> voxelize_scene(const synthetic_scene& scene, const vox
   const auto& size = grid.voxel_size();
   const std::int64_t nx = grid.extent(0), ny = grid.extent(1), nz = grid.extent(2);
   std::vector<detail::solid> solids;
+  solids.reserve(scene.primitives.size());
   for (const auto& p : scene.primitives) solids.push_back(detail::solid_of(p));
   // The primitives whose bounds reach each column (i, j), in index order.
   std::vector<std::vector<std::uint32_t>> columns(static_cast<std::size_t>(nx * ny));

@@ -41,7 +41,9 @@ namespace sphereocc::sim {
 namespace classes {
 namespace detail {
 constexpr std::uint8_t id(std::string_view name) {
-  return static_cast<std::uint8_t>(unified_class_by_name(name).value());
+  const auto id = unified_class_by_name(name);
+  if (!id) throw std::invalid_argument("sim::classes: no unified class is named " + std::string(name));
+  return static_cast<std::uint8_t>(*id);
 }
 }  // namespace detail
 inline constexpr std::uint8_t pedestrian = detail::id("Pedestrian");
@@ -72,7 +74,9 @@ constexpr auto enum_names(scene_kind) {
 // Returns: the id of the kind's major category in taxonomy/scene_taxonomy.hpp.
 constexpr int scene_kind_category(scene_kind k) {
   constexpr std::array<std::string_view, 5> short_names{"Urban", "Expre.", "Funct.", "Struc.", "Rural"};
-  return scene_category_by_name(short_names[static_cast<std::size_t>(k)]).value();
+  const auto category = scene_category_by_name(short_names[static_cast<std::size_t>(k)]);
+  if (!category) throw std::invalid_argument("scene_kind_category: the taxonomy has no such category");
+  return *category;
 }
 
 // Returns: the kind named by our name ("urban", ...), or by the taxonomy's

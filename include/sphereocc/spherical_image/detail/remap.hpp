@@ -68,7 +68,8 @@ struct rotation3 {
   static rotation3 from(const Eigen::Matrix3d& r) {
     rotation3 out;
     for (int i = 0; i < 3; ++i)
-      for (int j = 0; j < 3; ++j) out.m[static_cast<std::size_t>(3 * i + j)] = static_cast<float>(r(i, j));
+      for (int j = 0; j < 3; ++j)
+        out.m[3 * static_cast<std::size_t>(i) + static_cast<std::size_t>(j)] = static_cast<float>(r(i, j));
     return out;
   }
 
