@@ -102,9 +102,10 @@ inline T to_sample(float v) {
     return static_cast<T>(v);
   } else {
     constexpr float top = static_cast<float>(std::numeric_limits<T>::max());
-    // NaN cannot arise from integer samples. min/max rather than std::clamp:
-    // they compile to branch-free vminss/vmaxss in the per-pixel loop.
-    return static_cast<T>(std::min(std::max(v + 0.5f, 0.0f), top));
+    // NaN cannot arise from integer samples. min/max rather than std::clamp,
+    // and through int32 (T is 8 or 16 bits): branch-free vminss/vmaxss and
+    // one signed conversion, where a direct float → unsigned cast branches.
+    return static_cast<T>(static_cast<std::int32_t>(std::min(std::max(v + 0.5f, 0.0f), top)));
   }
 }
 

@@ -18,6 +18,7 @@
 #pragma once
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -31,11 +32,27 @@ namespace sphereocc {
 
 namespace detail {
 
-// line[k] += w · row[k] for k < n (restrict: T may be a char type, which may
-// alias anything, and the loop must still vectorise).
+// line[k] = w · row[k] (first) or line[k] += w · row[k] for k < n
+// (restrict: T may be a char type, which may alias anything, and the loop
+// must still vectorise).
 template <class T>
-inline void accumulate(float* __restrict line, const T* __restrict row, float w, std::size_t n) {
-  for (std::size_t k = 0; k < n; ++k) line[k] += w * static_cast<float>(row[k]);
+inline void accumulate(float* __restrict line, const T* __restrict row, float w, std::size_t n, bool first) {
+  if (first)
+    for (std::size_t k = 0; k < n; ++k) line[k] = w * static_cast<float>(row[k]);
+  else
+    for (std::size_t k = 0; k < n; ++k) line[k] += w * static_cast<float>(row[k]);
+}
+
+// acc[ch] = Σ_t w[t] · line[offset[t] + ch] for t < count, ch < n: one
+// output pixel of the horizontal pass. restrict and a compile-time C (0: n
+// at run time) let the sums stay in registers.
+template <std::size_t C>
+inline void filter_pixel(const float* __restrict line, const float* __restrict w, const std::size_t* __restrict offset,
+                         int count, std::size_t n, float* __restrict acc) {
+  const std::size_t m = C ? C : n;
+  for (std::size_t ch = 0; ch < m; ++ch) acc[ch] = 0;
+  for (int t = 0; t < count; ++t)
+    for (std::size_t ch = 0; ch < m; ++ch) acc[ch] += w[t] * line[offset[t] + ch];
 }
 
 // The taps of every output index on one axis: output o reads input indices
@@ -119,7 +136,9 @@ void resample_erp(image_view<const T> in, erp_range in_range, image_view<T> out,
   detail::dispatch_channels(nc, [&](auto channels) {
     constexpr std::size_t C = decltype(channels)::value;
     pool.parallel_for(out.height, [&](std::size_t begin, std::size_t end) {
-      std::vector<float> line(in.width * nc), acc(nc);
+      std::vector<float> line(in.width * nc), spill(C ? 0 : nc);
+      std::array<float, C ? C : 1> sums{};
+      float* acc = C ? sums.data() : spill.data();
       for (std::size_t o = begin; o < end; ++o) {
         T* dst = out.pixel(o, 0);
         const double centre = v0 + static_cast<double>(o) * sv;
@@ -127,8 +146,7 @@ void resample_erp(image_view<const T> in, erp_range in_range, image_view<T> out,
           for (std::size_t j = 0; j < out.width; ++j) std::fill_n(dst + j * nc, nc, T(0));
           continue;
         }
-        // Vertical pass into one input-wide line of floats.
-        std::fill(line.begin(), line.end(), 0.0f);
+        // Vertical pass into one input-wide line of floats (every filter has a tap).
         for (int t = 0; t < rows.count[o]; ++t) {
           const float wt = rows.weight[o * static_cast<std::size_t>(rows.stride) + static_cast<std::size_t>(t)];
           std::int64_t r = rows.first[o] + t, shift = 0;
@@ -138,19 +156,14 @@ void resample_erp(image_view<const T> in, erp_range in_range, image_view<T> out,
           const T* src = in.pixel(static_cast<std::size_t>(r), 0);
           // Output column c reads input column (c + shift) mod W: two runs.
           const auto split = static_cast<std::size_t>(w - shift) * nc;
-          detail::accumulate(line.data(), src + static_cast<std::size_t>(shift) * nc, wt, split);
-          detail::accumulate(line.data() + split, src, wt, line.size() - split);
+          detail::accumulate(line.data(), src + static_cast<std::size_t>(shift) * nc, wt, split, t == 0);
+          detail::accumulate(line.data() + split, src, wt, line.size() - split, t == 0);
         }
         // Horizontal pass, wrapping.
         const std::size_t n = C ? C : nc;
         for (std::size_t j = 0; j < out.width; ++j) {
-          for (std::size_t ch = 0; ch < n; ++ch) acc[ch] = 0;
-          const float* wj = &columns.weight[j * static_cast<std::size_t>(columns.stride)];
-          const std::size_t* oj = &column_offset[j * static_cast<std::size_t>(columns.stride)];
-          for (int t = 0; t < columns.count[j]; ++t) {
-            const float* p = &line[oj[t]];
-            for (std::size_t ch = 0; ch < n; ++ch) acc[ch] += wj[t] * p[ch];
-          }
+          const std::size_t k = j * static_cast<std::size_t>(columns.stride);
+          detail::filter_pixel<C>(line.data(), &columns.weight[k], &column_offset[k], columns.count[j], n, acc);
           for (std::size_t ch = 0; ch < n; ++ch) dst[j * n + ch] = detail::to_sample<T>(acc[ch]);
         }
       }
