@@ -251,6 +251,7 @@ inline std::vector<std::byte> encode_png(const image& im, const std::string& nam
   const auto compressed = detail::deflate_zlib(std::as_bytes(std::span(filtered)), 6);
 
   std::vector<std::byte> png;
+  png.reserve(detail::png_signature.size() + compressed.size() + 64);
   for (const auto c : detail::png_signature) png.push_back(std::byte{c});
   std::vector<std::byte> header;
   detail::append_be(header, static_cast<std::uint32_t>(im.width));

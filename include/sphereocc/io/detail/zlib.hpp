@@ -34,10 +34,13 @@ inline std::string inflate_exact(std::span<const std::span<const std::byte>> pie
   if (inflateInit2(&z, format == deflate_format::raw ? -MAX_WBITS : MAX_WBITS) != Z_OK) return "zlib cannot start";
   struct ender {
     z_stream& z;
+    explicit ender(z_stream& stream) : z(stream) {}
+    ender(const ender&) = delete;
+    ender& operator=(const ender&) = delete;
     ~ender() { inflateEnd(&z); }
   } end_on_exit{z};
   Bytef spare;  // one byte past `out`: receiving anything there means the stream is too long
-  const auto too_long = "inflates to more than " + std::to_string(out.size()) + " bytes";
+  std::string too_long = "inflates to more than " + std::to_string(out.size()) + " bytes";
   std::size_t total = 0;
   for (const auto piece : pieces) total += piece.size();
   std::size_t piece = 0, offset = 0;  // where the next input starts
