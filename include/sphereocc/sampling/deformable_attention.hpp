@@ -143,6 +143,32 @@ bool attention_fast_path_applies(std::span<const attention_level> levels, const 
   }
 }
 
+// Returns: the fast path's slot constants, `entries` long and periodic in a
+// query's M · L · P slots (long enough for a block starting at any slot of a
+// query): each slot's level size and half size, row step and base offset.
+template <std::floating_point T>
+attention_slots<T> make_attention_slots(std::span<const attention_level> levels, const deformable_attention_shape& s,
+                                        std::size_t entries) {
+  using offset_t = tap_offset_t<T>;
+  const auto L = static_cast<std::int64_t>(levels.size());
+  const std::int64_t P = s.points, D = s.head_dim, rs = s.heads * D, per_head = L * P, slots = s.heads * per_head;
+  attention_slots<T> table;
+  for (auto* v : {&table.half_width, &table.half_height, &table.width, &table.height}) v->resize(entries);
+  table.row_step.resize(entries);
+  table.base.resize(entries);
+  for (std::size_t i = 0; i < entries; ++i) {
+    const auto k = static_cast<std::int64_t>(i) % slots;
+    const auto& level = levels[static_cast<std::size_t>((k / P) % L)];
+    table.width[i] = static_cast<T>(level.width);
+    table.height[i] = static_cast<T>(level.height);
+    table.half_width[i] = table.width[i] / 2;
+    table.half_height[i] = table.height[i] / 2;
+    table.row_step[i] = static_cast<offset_t>(level.width * rs);
+    table.base[i] = static_cast<offset_t>(level.start * rs + (k / per_head) * D);
+  }
+  return table;
+}
+
 // The fast path. Blocks of whole heads' samples (consecutive in memory over
 // heads and queries alike) get their taps from attention_taps into stack
 // arrays; then each head sums its taps into register tiles, one per tap
@@ -159,23 +185,7 @@ void deformable_attention_fast(const T* value, std::span<const attention_level> 
   const auto L = static_cast<std::int64_t>(levels.size());
   const std::int64_t M = s.heads, P = s.points, D = s.head_dim, rs = M * D, per_head = L * P;
   const std::int64_t slots = M * per_head, heads_per_block = block / per_head;
-  // Slot constants, periodic in the query's slots, long enough for a block
-  // starting at any slot of a query.
-  attention_slots<T> table;
-  const auto entries = static_cast<std::size_t>(slots + block + width);
-  for (auto* v : {&table.half_width, &table.half_height, &table.width, &table.height}) v->resize(entries);
-  table.row_step.resize(entries);
-  table.base.resize(entries);
-  for (std::size_t i = 0; i < entries; ++i) {
-    const auto k = static_cast<std::int64_t>(i) % slots;
-    const auto& level = levels[static_cast<std::size_t>((k / P) % L)];
-    table.width[i] = static_cast<T>(level.width);
-    table.height[i] = static_cast<T>(level.height);
-    table.half_width[i] = table.width[i] / 2;
-    table.half_height[i] = table.height[i] / 2;
-    table.row_step[i] = static_cast<offset_t>(level.width * rs);
-    table.base[i] = static_cast<offset_t>(level.start * rs + (k / per_head) * D);
-  }
+  const attention_slots<T> table = make_attention_slots<T>(levels, s, static_cast<std::size_t>(slots + block + width));
   constexpr auto stride = static_cast<std::size_t>(block + width);
   struct scratch {
     alignas(64) T x[stride], y[stride], a[stride], weight[4 * stride];
