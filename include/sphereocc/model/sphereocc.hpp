@@ -103,6 +103,7 @@ class network {
   // Hold networks by std::unique_ptr to move them.
   network(const network&) = delete;
   network& operator=(const network&) = delete;
+  ~network() = default;
 
   // Returns: the configuration stored in a weights file's metadata
   // ("sphereocc_config", written by the reference).

@@ -72,6 +72,7 @@ class executor {
   // arena is its own (a copy would share it).
   executor(const executor&) = delete;
   executor& operator=(const executor&) = delete;
+  ~executor() = default;
 
   const rt::plan& plan() const { return plan_; }
 

@@ -16,6 +16,7 @@
 
 #include <algorithm>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "sphereocc/runtime/graph.hpp"
@@ -90,7 +91,8 @@ inline node_id deformable_attention(graph& g, node_id value, node_id locations, 
   op.kind = "deformable_attention";
   // Per sample and channel: 4 bilinear taps (multiply, add) and the weighting.
   op.flops = s.queries * heads * L * s.points * s.head_dim * 10;
-  op.run = [s, levels, padding](std::span<const tensor* const> in, tensor& out, thread_pool& pool, std::span<float>) {
+  op.run = [s, levels = std::move(levels), padding](std::span<const tensor* const> in, tensor& out, thread_pool& pool,
+                                                    std::span<float>) {
     multi_scale_deformable_attention<float>(in[0]->values<float>(), levels, in[1]->values<float>(),
                                             in[2]->values<float>(), out.values<float>(), s, padding, pool);
   };

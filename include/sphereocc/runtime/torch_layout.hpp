@@ -24,6 +24,7 @@ inline tensor permuted(const tensor& t, std::vector<std::size_t> perm, const cha
   if (perm.size() != t.shape().rank())
     throw std::invalid_argument(std::string(what) + ": tensor '" + t.name() + "' has shape " + t.shape().str());
   std::vector<std::int64_t> dims;
+  dims.reserve(perm.size());
   for (auto p : perm) dims.push_back(t.shape()[p]);
   tensor out = tensor::empty(t.type(), shape(dims), t.name());
   thread_pool serial(1);
