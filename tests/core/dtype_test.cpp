@@ -55,12 +55,14 @@ TEST_CASE("the npy and safetensors tables name each dtype once", "[dtype]") {
   }
   CHECK(sphereocc::io::npy_code(dtype::bf16).empty());
   CHECK(sphereocc::io::npy_code(dtype::i64) == "i8");
-  for (const auto& [value, name] : enum_names(dtype{})) {
+  for (const auto& [type, name] : sphereocc::io::safetensors_dtypes) {
     INFO(name);
-    CHECK(safetensors.insert(value).second);
-    CHECK(sphereocc::io::safetensors_dtype_from_name(sphereocc::io::safetensors_name(value)) == value);
+    CHECK(safetensors.insert(type).second);
+    CHECK(sphereocc::io::safetensors_name(type) == name);
+    CHECK(sphereocc::io::safetensors_dtype_from_name(name) == type);
+    CHECK(sphereocc::dtype_bits(type) > 0);
   }
-  CHECK(safetensors.size() == sphereocc::io::safetensors_dtypes.size());  // safetensors knows every dtype
+  CHECK(safetensors.size() == enum_names(dtype{}).size());  // safetensors knows every dtype
   CHECK(sphereocc::io::safetensors_name(dtype::f4_e2m1) == "F4");
   CHECK_FALSE(sphereocc::io::safetensors_dtype_from_name("f32"));
 }
