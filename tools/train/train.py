@@ -93,7 +93,7 @@ def main():
     p.add_argument("--sim", required=True)
     p.add_argument("--out", required=True)
     p.add_argument("--config", default=os.path.join(HERE, "train_config.json"))
-    p.add_argument("--iterations", type=int, default=800)
+    p.add_argument("--iterations", type=int, default=1500)
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--threads", type=int, default=1)
     p.add_argument("--frames", type=int, default=0, help="cycle over the first K training frames (0: no repeat)")
