@@ -1,7 +1,6 @@
 // sphereocc-demo: the whole system on one 360° frame made on the spot (or
-// given): a synthetic scene's ERP image and LiDAR sweep, the ground truth
-// voxelised from the sweep, SphereOcc's prediction, both metric protocols,
-// and the pictures.
+// given): a synthetic scene's ERP image and LiDAR sweep, its ground truth,
+// SphereOcc's prediction, both metric protocols, and the pictures.
 //
 //   sphereocc-demo --weights W.safetensors --out DIR [--seed N] [--category C] [--threads N]
 //   sphereocc-demo --weights W.safetensors --out DIR --image pano.png [--range R]
@@ -18,12 +17,14 @@
 // uint32s holding Spheriverse classes (0 unlabelled, 1..9, 255 ignore).
 // Without labels there is no ground truth and no evaluation.
 //
-// Ground truth: the labelled points voxelised on the network's output grid
+// Ground truth on the network's output grid: for a synthetic scene every
+// voxel its geometry occupies (sim::voxelize_scene, what the shipped weights
+// were trained to predict); for given inputs the labelled points voxelised
 // (majority vote, unlabelled points ignored). Evaluation: the surroundocc
 // protocol, and the occ3d protocol through unified_to_occ3d with the voxels
 // in the camera's field of view as the camera mask (docs/metrics.md).
 // Files in DIR: scene/ (sim/frame.hpp's files, synthetic scenes only),
-// pred.npy (dense uint8 labels), report.txt, overlay.png, bev.png,
+// gt.npy and pred.npy (dense uint8 labels), report.txt, overlay.png, bev.png,
 // csrr_gate.png (when the network has CSRR).
 // Weights that are not known to be trained (model::network::trained) are
 // announced as such: their prediction and metrics show the pipeline, not
@@ -126,17 +127,20 @@ struct inputs {
   io::image image;
   std::vector<float> points;         // 4 floats per point
   std::vector<std::uint8_t> labels;  // one per point, or empty
+  std::vector<std::uint8_t> scene;   // the scene's dense labels on the output grid, synthetic scenes only
   std::string description;
 };
 
-inputs simulated(const options& o, const erp_camera& camera, thread_pool& pool, const fs::path& dir) {
+inputs simulated(const options& o, const erp_camera& camera, const voxel_grid<>& grid, thread_pool& pool,
+                 const fs::path& dir) {
   sim::frame_options fo;
   fo.seed = o.seed;
   fo.kind = o.category;
   fo.camera = camera;
   sim::frame f = sim::simulate_frame(fo, pool);
   sim::write_frame(dir, f, fo);
-  inputs in{std::move(f.view.image), std::move(f.sweep.points), std::move(f.sweep.labels), {}};
+  inputs in{std::move(f.view.image), std::move(f.sweep.points), std::move(f.sweep.labels),
+            sim::voxelize_scene(f.scene, grid, fo.complete, pool), {}};
   in.description = std::string(name_of(o.category)) + " scene, seed " + std::to_string(o.seed) + ": " +
                    std::to_string(f.scene.primitives.size()) + " objects, " + std::to_string(in.labels.size()) +
                    " LiDAR points; files in " + dir.string() + "/";
@@ -199,7 +203,7 @@ int run(const options& o) {
 
   const erp_camera camera{config.image_width, config.image_height, config.phi_min, config.phi_max};
   step.start(o.has("--image") ? "reading the inputs" : "generating a synthetic scene, its ERP image and LiDAR sweep");
-  const inputs in = o.has("--image") ? from_files(o, camera, pool) : simulated(o, camera, pool, out / "scene");
+  const inputs in = o.has("--image") ? from_files(o, camera, pool) : simulated(o, camera, grid, pool, out / "scene");
   step.done(in.description);
 
   step.start("running SphereOcc");
@@ -213,13 +217,16 @@ int run(const options& o) {
     stages += (stages.empty() ? "" : ", ") + stage + " " + std::to_string(static_cast<int>(seconds * 1e3)) + " ms";
   step.done(stages + "; labels in " + (out / "pred.npy").string());
 
-  std::vector<std::uint8_t> gt;
-  step.start("evaluating against the ground truth voxelised from the LiDAR labels");
-  if (in.labels.empty()) {
-    step.done("no labelled points: no ground truth, no evaluation");
-  } else {
+  std::vector<std::uint8_t> gt = in.scene;
+  step.start(gt.empty() ? "evaluating against the ground truth voxelised from the LiDAR labels"
+                        : "evaluating against the scene's complete ground truth (every voxel its geometry occupies)");
+  if (gt.empty() && !in.labels.empty())
     gt =
         voxelize(grid, std::span<const float>(in.points), 4, std::span<const std::uint8_t>(in.labels), {}, pool).labels;
+  if (gt.empty()) {
+    step.done("no labelled points: no ground truth, no evaluation");
+  } else {
+    io::write_npy<std::uint8_t>(out / "gt.npy", shape, gt);
     occupancy_accumulator surroundocc(surroundocc_protocol(), grid);
     surroundocc.add({gt, result.labels});
     std::vector<std::uint8_t> gt3(gt.size()), pred3(gt.size());

@@ -3,13 +3,15 @@
 Writes the reference's tiny weights (untrained, seeded), runs the demo on a
 synthetic scene and checks:
   - its progress lines, its untrained-weights notice and its files;
-  - the reported mIoU and GeoIoU of both protocols against numpy
-    re-implementations (tools/metrics_oracle.py) applied to a ground truth
-    voxelised here (tools/grid_oracle.py) from the demo's own points.bin and
-    points.label, with an independently typed unified-to-Occ3D table and
-    camera mask;
+  - that a synthetic scene is scored against its complete ground truth
+    (gt.npy: a superset of the sweep's voxels, here voxelised independently
+    by tools/grid_oracle.py from the demo's points.bin and points.label),
+    and the reported mIoU and GeoIoU of both protocols against numpy
+    re-implementations (tools/metrics_oracle.py) with an independently typed
+    unified-to-Occ3D table and camera mask;
   - that feeding the scene's files back through --image/--points/--labels
-    gives the same prediction and report byte for byte;
+    gives the same prediction byte for byte, scored against the sweep's
+    voxelised points;
   - that an image of another size is resampled to the network camera, and
     the demo says so;
   - that bad inputs exit 1 naming the problem and bad usage exits 2.
@@ -37,6 +39,10 @@ check, run = CHECKS.check, CHECKS.run
 # Occ3D ids of empty and unified classes 1..9 (pedestrian, car, bicycle, manmade,
 # vegetation, barrier, driveable_surface, sidewalk, others), typed from Occ3D's list.
 OCC3D_OF_UNIFIED = np.array([17, 7, 4, 2, 15, 16, 1, 11, 13, 0], dtype=np.uint8)
+# The tiny configuration's output grid (extents, lower and upper corner) and
+# camera elevation range (tools/reference config.py tiny()).
+TINY_GRID = (40, 40, 8), [-20.0, -20.0, -5.0], [20.0, 20.0, 3.0]
+TINY_PHI = -0.5, np.pi / 2
 
 
 def figures(report, protocol):
@@ -58,6 +64,33 @@ def write_ppm(path, width, height):
         f.write(b"P6\n%d %d\n255\n" % (width, height) + bytes(width * height * 3))
 
 
+def check_report(out, r, gt):
+    """The demo's report in `out` (and its stdout) against numpy's figures for its pred.npy and `gt`."""
+    extents, lo, hi = TINY_GRID
+    pred = np.load(os.path.join(out, "pred.npy"))
+    check(pred.shape == extents and pred.dtype == np.uint8, f"pred.npy is {pred.dtype}{pred.shape}")
+    pred = pred.reshape(-1)
+    report = open(os.path.join(out, "report.txt")).read()
+    check(report.strip() in r.stdout, "the printed report differs from report.txt")
+
+    scores = metrics_oracle.surroundocc_scores(pred, gt, 10)
+    _, _, miou, geo = metrics_oracle.surroundocc_figures([scores])
+    got = figures(report, "surroundocc")
+    print(f"surroundocc: report {got}, numpy {100 * miou:.4f}, {100 * geo:.4f}")
+    check(near(got[0], miou) and near(got[1], geo), f"surroundocc: report {got}, numpy {100 * miou}, {100 * geo}")
+
+    voxel = (np.asarray(hi) - np.asarray(lo)) / np.asarray(extents)
+    axes = [lo[a] + (np.arange(extents[a]) + 0.5) * voxel[a] for a in range(3)]
+    x, y, z = np.meshgrid(*axes, indexing="ij")
+    elevation = np.arctan2(z, np.hypot(x, y)).reshape(-1)
+    mask = (elevation >= TINY_PHI[0]) & (elevation <= TINY_PHI[1])
+    hist = metrics_oracle.occ3d_hist(OCC3D_OF_UNIFIED[pred], OCC3D_OF_UNIFIED[gt], mask)
+    _, miou3, _, geo3 = metrics_oracle.occ3d_figures(hist)
+    got = figures(report, "occ3d")
+    print(f"occ3d: report {got}, numpy {100 * miou3:.4f}, {100 * geo3:.4f}")
+    check(near(got[0], miou3) and near(got[1], geo3), f"occ3d: report {got}, numpy {100 * miou3}, {100 * geo3}")
+
+
 def main():
     with tempfile.TemporaryDirectory() as tmp:
         weights = os.path.join(tmp, "tiny.safetensors")
@@ -71,44 +104,32 @@ def main():
         scene = os.path.join(first, "scene")
         for name in ("image.png", "classes.png", "points.bin", "points.label", "gt.npy", "scene.json"):
             check(os.path.isfile(os.path.join(scene, name)), f"scene/{name} missing")
-        for name in ("pred.npy", "report.txt", "overlay.png", "bev.png", "csrr_gate.png"):
+        for name in ("gt.npy", "pred.npy", "report.txt", "overlay.png", "bev.png", "csrr_gate.png"):
             check(os.path.isfile(os.path.join(first, name)), f"{name} missing")
 
-        # The tiny configuration's output grid and camera (tools/reference config.py tiny()).
-        extents, lo, hi = (40, 40, 8), [-20.0, -20.0, -5.0], [20.0, 20.0, 3.0]
-        phi_min, phi_max = -0.5, np.pi / 2
+        extents, lo, hi = TINY_GRID
         points = np.fromfile(os.path.join(scene, "points.bin"), dtype="<f4").reshape(-1, 4)
         labels = np.fromfile(os.path.join(scene, "points.label"), dtype="<u4").astype(np.uint8)
-        gt = grid_oracle.voxelize(points[:, :3], labels, extents, lo, hi)[0].reshape(-1)
-        pred = np.load(os.path.join(first, "pred.npy"))
-        check(pred.shape == extents and pred.dtype == np.uint8, f"pred.npy is {pred.dtype}{pred.shape}")
-        pred = pred.reshape(-1)
-        report = open(os.path.join(first, "report.txt")).read()
-        check(report.strip() in r.stdout, "the printed report differs from report.txt")
-
-        scores = metrics_oracle.surroundocc_scores(pred, gt, 10)
-        _, _, miou, geo = metrics_oracle.surroundocc_figures([scores])
-        got = figures(report, "surroundocc")
-        print(f"surroundocc: report {got}, numpy {100 * miou:.4f}, {100 * geo:.4f}")
-        check(near(got[0], miou) and near(got[1], geo), f"surroundocc: report {got}, numpy {100 * miou}, {100 * geo}")
-
-        voxel = (np.asarray(hi) - np.asarray(lo)) / np.asarray(extents)
-        axes = [lo[a] + (np.arange(extents[a]) + 0.5) * voxel[a] for a in range(3)]
-        x, y, z = np.meshgrid(*axes, indexing="ij")
-        elevation = np.arctan2(z, np.hypot(x, y)).reshape(-1)
-        mask = (elevation >= phi_min) & (elevation <= phi_max)
-        hist = metrics_oracle.occ3d_hist(OCC3D_OF_UNIFIED[pred], OCC3D_OF_UNIFIED[gt], mask)
-        _, miou3, _, geo3 = metrics_oracle.occ3d_figures(hist)
-        got = figures(report, "occ3d")
-        print(f"occ3d: report {got}, numpy {100 * miou3:.4f}, {100 * geo3:.4f}")
-        check(near(got[0], miou3) and near(got[1], geo3), f"occ3d: report {got}, numpy {100 * miou3}, {100 * geo3}")
+        sweep_gt = grid_oracle.voxelize(points[:, :3], labels, extents, lo, hi)[0].reshape(-1)
+        scene_gt = np.load(os.path.join(first, "gt.npy"))
+        check(scene_gt.shape == extents and scene_gt.dtype == np.uint8, f"gt.npy is {scene_gt.dtype}{scene_gt.shape}")
+        scene_gt = scene_gt.reshape(-1)
+        # The complete ground truth holds the sweep's voxels (all but those of
+        # hits on a voxel face, docs/sim.md) and the volumes behind them.
+        swept = sweep_gt != 0
+        held = np.count_nonzero(scene_gt[swept] != 0)
+        print(f"ground truth: {np.count_nonzero(scene_gt)} occupied, {held} of the sweep's {np.count_nonzero(swept)}")
+        check(held >= 0.99 * np.count_nonzero(swept) and np.count_nonzero(scene_gt) > np.count_nonzero(swept),
+              "gt.npy is not the scene's complete ground truth")
+        check_report(first, r, scene_gt)
 
         second = os.path.join(tmp, "second")
-        run("--weights", weights, "--out", second, "--image", os.path.join(scene, "image.png"),
-            "--points", os.path.join(scene, "points.bin"), "--labels", os.path.join(scene, "points.label"))
-        for name in ("pred.npy", "report.txt"):
-            same = open(os.path.join(first, name), "rb").read() == open(os.path.join(second, name), "rb").read()
-            check(same, f"{name} differs between the synthetic run and the same scene read from its files")
+        r = run("--weights", weights, "--out", second, "--image", os.path.join(scene, "image.png"),
+                "--points", os.path.join(scene, "points.bin"), "--labels", os.path.join(scene, "points.label"))
+        same = open(os.path.join(first, "pred.npy"), "rb").read() == open(os.path.join(second, "pred.npy"), "rb").read()
+        check(same, "pred.npy differs between the synthetic run and the same scene read from its files")
+        check("voxelised from the LiDAR labels" in r.stdout, "given inputs are not scored against their points")
+        check_report(second, r, sweep_gt)
 
         bad = os.path.join(tmp, "bad")
         os.makedirs(bad)
