@@ -571,6 +571,19 @@ inline std::size_t threads_of(const arguments& a) {
   return a.has("--threads") ? static_cast<std::size_t>(a.whole("--threads")) : default_thread_count();
 }
 
+// --max-memory GIB: the memory a program may plan for, in GiB (2^30 bytes),
+// a number in (0, 10^6]; the library refuses work above it before the large
+// allocations (model::options::max_bytes, sim::frame_options::max_bytes).
+inline option memory_option(std::uint64_t default_bytes) {
+  return number("--max-memory", "GIB", "the memory limit in GiB (the estimate is checked before allocating)",
+                number_text(static_cast<double>(default_bytes) / double(1 << 30)), 0, 1e6, true);
+}
+
+// Returns: the --max-memory value (its fallback when absent) in bytes.
+inline std::uint64_t max_memory_of(const arguments& a) {
+  return static_cast<std::uint64_t>(a.number("--max-memory") * double(1 << 30));
+}
+
 // A slice of a data set for one of n processes: --shard k/n.
 struct shard_spec {
   std::size_t k = 1, n = 1;  // 1 ≤ k ≤ n

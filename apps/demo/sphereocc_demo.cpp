@@ -72,8 +72,8 @@ cli::tool demo_tool() {
                        cli::range_option("--range", "the given image's elevation range (default: full)"),
                        cli::text("--points", "FILE", "with --image: a KITTI .bin sweep in its frame"),
                        cli::text("--labels", "FILE", "with --points: their SemanticKITTI .label file"),
-                       cli::threads_option()},
-           .notes = "Files in DIR: scene/ (synthetic scenes), pred.npy, report.txt, overlay.png, "
+                       cli::threads_option(), cli::memory_option(model::options::default_max_bytes)},
+           .notes = "Files in DIR: scene/ (synthetic scenes), gt.npy, pred.npy, report.txt, overlay.png, "
                     "bev.png, csrr_gate.png (when the network has CSRR)."}}};
 }
 
@@ -137,10 +137,14 @@ inputs simulated(const options& o, const erp_camera& camera, const voxel_grid<>&
   fo.seed = o.seed;
   fo.kind = o.category;
   fo.camera = camera;
+  fo.max_bytes = cli::max_memory_of(o.args);
   sim::frame f = sim::simulate_frame(fo, pool);
   sim::write_frame(dir, f, fo);
-  inputs in{std::move(f.view.image), std::move(f.sweep.points), std::move(f.sweep.labels),
-            sim::voxelize_scene(f.scene, grid, fo.complete, pool), {}};
+  inputs in{std::move(f.view.image),
+            std::move(f.sweep.points),
+            std::move(f.sweep.labels),
+            sim::voxelize_scene(f.scene, grid, fo.complete, pool),
+            {}};
   in.description = std::string(name_of(o.category)) + " scene, seed " + std::to_string(o.seed) + ": " +
                    std::to_string(f.scene.primitives.size()) + " objects, " + std::to_string(in.labels.size()) +
                    " LiDAR points; files in " + dir.string() + "/";
@@ -189,7 +193,7 @@ int run(const options& o) {
   rt::weight_store weights(o["--weights"]);
   const model::config config =
       o.has("--config") ? model::config::load(o["--config"]) : model::network::config_of(weights);
-  model::network net(config, weights, {.keep_gates = config.csrr}, pool);
+  model::network net(config, weights, {.keep_gates = config.csrr, .max_bytes = cli::max_memory_of(o.args)}, pool);
   const bool trained = model::network::trained(weights);
   const auto grid = output_grid(config);
   step.done(config.backbone_name() + ", input " + std::to_string(config.image_width) + "x" +

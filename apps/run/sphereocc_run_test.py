@@ -79,8 +79,14 @@ def main():
             contains="--threads needs a whole number")
         run("--weights", weights, "--image", image, "--out", code=2, contains="--out needs a value")
         run("--weights", weights, "--out", pred, code=2, contains="--image (or --images, --list) is required")
+        # The memory limit: a network estimated above it is refused before it is built.
+        run("--weights", weights, "--image", image, "--out", pred, "--max-memory", "0.0001", code=1,
+            contains="more than the limit of 0.000100 GiB")
+        for limit in ("0", "-1", "nan", "1e7"):
+            run("--weights", weights, "--image", image, "--out", pred, "--max-memory", limit, code=2,
+                contains="--max-memory needs a number in (0, 1e+06]")
         CHECKS.help_and_version(options=("--weights W.safetensors", "--image PANO", "--images DIR", "--list FILE",
-                                         "--range", "--shard k/n", "--threads N"))
+                                         "--range", "--shard k/n", "--threads N", "--max-memory GIB"))
         # --config by preset name: the preset of the weights runs, another preset names the first misfit.
         r = run("--weights", weights, "--image", image, "--out", pred, "--config", "tiny", "--threads", "2")
         check(np.array_equal(np.load(pred), labels), "--config tiny gave other labels than the file's config")

@@ -46,7 +46,8 @@ cli::tool sim_tool() {
                                    cli::number_text(d.lidar.pattern.azimuth_step_deg), 0, 360, true),
                        cli::number("--max-range", "M", "LiDAR range in metres", cli::number_text(d.lidar.max_range), 0,
                                    std::numeric_limits<double>::infinity(), true),
-                       cli::threads_option(), cli::flag("--quiet", "print nothing but errors")},
+                       cli::threads_option(), cli::memory_option(d.max_bytes),
+                       cli::flag("--quiet", "print nothing but errors")},
            .notes =
                "Files in DIR: image.png, classes.png, points.bin, points.label, gt.npy, scene.json (docs/sim.md)."}}};
 }
@@ -77,6 +78,7 @@ options parse_options(int argc, char** argv) {
   o.frame.lidar.pattern.azimuth_step_deg = a.number("--azimuth-step");
   o.frame.lidar.max_range = a.number("--max-range");
   o.threads = cli::threads_of(a);
+  o.frame.max_bytes = cli::max_memory_of(a);
   o.quiet = a.has("--quiet");
   try {
     o.frame.lidar.pattern.validate();

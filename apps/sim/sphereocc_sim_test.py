@@ -107,6 +107,7 @@ with tempfile.TemporaryDirectory() as tmp:
         (["--out", out, "--seed", "1", "--seed", "2"], "--seed is given twice"),
         (["--out", out, "--max-range", "inf"], "--max-range needs a number > 0, got 'inf'"),
         (["--out", out, "--azimuth-step", "-0.2"], "--azimuth-step needs a number in (0, 360]"),
+        (["--out", out, "--max-memory", "0"], "--max-memory needs a number in (0, 1e+06]"),
     ]:
         r = run(*args)
         check(r.returncode == 2 and needle in r.stderr and "usage:" in r.stderr,
@@ -114,13 +115,16 @@ with tempfile.TemporaryDirectory() as tmp:
     # Sizes past the memory limit fail before anything is allocated.
     r = run("--out", out, "--width", "32768", "--height", "32768", "--beams", "4096", "--azimuth-step", "0.001")
     check(r.returncode == 1 and "more than the limit" in r.stderr, f"absurd sizes: exit 1, got {r.returncode}: {r.stderr}")
+    r = run("--out", out, "--width", "64", "--height", "16", "--beams", "4", "--max-memory", "0.00001")
+    check(r.returncode == 1 and "more than the limit of 0.000010 GiB" in r.stderr,
+          f"--max-memory: exit 1, got {r.returncode}: {r.stderr}")
     blocker = os.path.join(tmp, "file")
     open(blocker, "w").write("x")
     r = run("--out", os.path.join(blocker, "sub"), "--width", "64", "--height", "16", "--beams", "4")
     check(r.returncode == 1 and blocker in r.stderr, f"unwritable output exits 1 naming it: {r.stderr.strip()}")
 
     help_checks = cli_checks.Checks(sim)
-    help_checks.help_and_version(options=("--out DIR", "--seed N", "--category", "--fov H,V", "--threads N", "--quiet"))
+    help_checks.help_and_version(options=("--out DIR", "--seed N", "--category", "--fov H,V", "--threads N", "--max-memory GIB", "--quiet"))
     failures += help_checks.failures
 
 sys.exit(1 if failures else 0)
