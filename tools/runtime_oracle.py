@@ -34,6 +34,7 @@ OPS = {
     13: "avg_pool3d: n c d0 d1 d2 k0 k1 k2 s0 s1 s2",
     14: "deform_conv2d (torchvision, mmcv layout): n c_in c_out h w k stride padding dilation groups deform_groups bias",
     15: "dcnv3 core (InternImage's dcnv3_core_pytorch, tools/sampling_dcnv3.py; channels-last in and out): n h w c groups",
+    16: "permute: rank shape.. perm..",
 }
 
 
@@ -76,6 +77,10 @@ def cases(full):
         (9, [0, 3, 4, 5, 6, 1, 6]),
         (9, [2, 4, 7, 8, 1, 2, 4, 7, 1, 3, 2]),
         (9, [1, 2, 3, 1, 3, 2, 1, 1]),
+        (9, [0, 5, 5000, 8, 1, 2, 2, 5, 5000, 1, 1, 1, 2]),  # the attention's locations: 10 blocks of runs of 2
+        (9, [2, 2, 1, 5, 2, 4, 1]),                           # both operands stretched
+        (9, [1, 3, 9, 70, 65, 3, 9, 70, 65]),                 # one axis after coalescing, over several blocks
+        (9, [2, 1, 1, 2, 300, 7]),                            # a one-element operand
         (10, [1, 3, 17, 15, 3, 2, 1]),
         (10, [2, 4, 8, 9, 2, 2, 0]),
         (11, [1, 5, 2, 6, 7]),
@@ -88,6 +93,12 @@ def cases(full):
         (14, [1, 6, 4, 10, 9, 3, 1, 2, 2, 1, 3, 1]),
         (15, [1, 9, 13, 64, 4]),
         (15, [2, 5, 7, 48, 3]),
+        (16, [5, 1, 6, 70, 5, 10, 0, 4, 1, 2, 3]),   # channels-last to first: a transpose of [2100][10]
+        (16, [4, 3, 1, 40, 5, 3, 1, 0, 2]),          # an extent-1 axis; tiles with tails
+        (16, [5, 2, 3, 4, 5, 6, 4, 2, 0, 3, 1]),     # no axes merge
+        (16, [3, 50, 40, 33, 1, 0, 2]),              # contiguous rows
+        (16, [2, 70, 45, 1, 0]),
+        (16, [3, 3, 4, 5, 0, 1, 2]),                 # the identity
     ]
     if full:
         c += [
@@ -197,6 +208,10 @@ def run_case(code, p, g):
         offset = randn(g, n, h, w, groups * 18, scale=2.0)
         mask = torch.softmax(randn(g, n, h, w, groups, 9), -1).reshape(n, h, w, -1)
         return [x, offset, mask], dcnv3_core(x, offset, mask, (3, 3), (1, 1), (1, 1), (1, 1), groups, 1.0, 0)
+    if code == 16:
+        rank = p[0]
+        x = randn(g, *p[1:1 + rank])
+        return [x], x.permute(*p[1 + rank:]).contiguous()
     raise ValueError(code)
 
 

@@ -153,6 +153,12 @@ built build_case(const test::oracle_result& r, int k) {
       b.channels_first_output = false;
       break;
     }
+    case 16: {
+      const auto rank = static_cast<std::size_t>(p[1]);
+      g.output(g.permute(feed(in(0)), {p.begin() + 2 + static_cast<std::ptrdiff_t>(rank), p.end()}, "permute"), "out");
+      b.channels_first_output = false;
+      break;
+    }
     default: FAIL("unknown op code " << p[0]);
   }
   return b;

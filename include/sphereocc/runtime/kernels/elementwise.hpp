@@ -7,9 +7,11 @@
 // binary operations are IEEE arithmetic.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <functional>
 #include <span>
 #include <stdexcept>
 #include <string>
@@ -106,6 +108,86 @@ inline std::array<std::int64_t, max_rank> broadcast_strides(const shape& t, cons
   }
   return s;
 }
+
+// The broadcast as few axes as it needs, innermost last: extent-1 axes
+// dropped, and an axis merged into the next inner one wherever both
+// operands step through the pair as through one axis (both contiguous
+// there, or both stretched), so [M, 8, 1, 2, 2] + [M, 1, 1, 1, 2] walks
+// [M, 16, 2] and a same-shape operation one axis.
+struct broadcast_walk {
+  std::array<std::int64_t, max_rank> dims{}, sa{}, sb{};
+  std::size_t rank = 0;
+};
+
+inline broadcast_walk coalesce(const shape& out, const std::array<std::int64_t, max_rank>& stra,
+                               const std::array<std::int64_t, max_rank>& strb) {
+  broadcast_walk w;
+  for (std::size_t i = max_rank - out.rank(); i < max_rank; ++i) {
+    const std::int64_t d = out.back(max_rank - 1 - i);
+    if (d == 1) continue;
+    const std::size_t k = w.rank;
+    if (k > 0 && w.sa[k - 1] == stra[i] * d && w.sb[k - 1] == strb[i] * d) {
+      w.dims[k - 1] *= d;
+      w.sa[k - 1] = stra[i];
+      w.sb[k - 1] = strb[i];
+      continue;
+    }
+    w.dims[k] = d;
+    w.sa[k] = stra[i];
+    w.sb[k] = strb[i];
+    ++w.rank;
+  }
+  if (w.rank == 0) w = {{1}, {0}, {0}, 1};
+  return w;
+}
+
+// y[0, n) = a[i · ia] op b[i · ib]: contiguous and stretched operands as
+// loops the compiler vectorises.
+template <class Op>
+void binary_run(Op op, const float* a, std::int64_t ia, const float* b, std::int64_t ib, float* y, std::int64_t n) {
+  if (ia == 1 && ib == 1) {
+    for (std::int64_t i = 0; i < n; ++i) y[i] = op(a[i], b[i]);
+  } else if (ia == 1 && ib == 0) {
+    const float v = *b;
+    for (std::int64_t i = 0; i < n; ++i) y[i] = op(a[i], v);
+  } else if (ia == 0 && ib == 1) {
+    const float v = *a;
+    for (std::int64_t i = 0; i < n; ++i) y[i] = op(v, b[i]);
+  } else {
+    for (std::int64_t i = 0; i < n; ++i) y[i] = op(a[i * ia], b[i * ib]);
+  }
+}
+
+// y[e0, e1) of the walk: the multi-index of e0 once, then an odometer over
+// runs of the innermost axis.
+template <class Op>
+void binary_range(Op op, const broadcast_walk& w, const float* a, const float* b, float* y, std::int64_t e0,
+                  std::int64_t e1) {
+  const std::size_t last = w.rank - 1;
+  std::array<std::int64_t, max_rank> idx{};
+  std::int64_t oa = 0, ob = 0;
+  std::int64_t rest = e0;
+  for (std::size_t k = w.rank; k-- > 0;) {
+    idx[k] = rest % w.dims[k];
+    rest /= w.dims[k];
+    oa += idx[k] * w.sa[k];
+    ob += idx[k] * w.sb[k];
+  }
+  for (std::int64_t e = e0; e < e1;) {
+    const std::int64_t run = std::min(w.dims[last] - idx[last], e1 - e);
+    binary_run(op, a + oa, w.sa[last], b + ob, w.sb[last], y + e, run);
+    e += run;
+    idx[last] += run;
+    oa += run * w.sa[last];
+    ob += run * w.sb[last];
+    for (std::size_t k = last; k > 0 && idx[k] == w.dims[k]; --k) {
+      idx[k] = 0;
+      oa += w.sa[k - 1] - w.dims[k] * w.sa[k];
+      ob += w.sb[k - 1] - w.dims[k] * w.sb[k];
+      ++idx[k - 1];
+    }
+  }
+}
 }  // namespace detail
 
 // y = a op b with broadcasting; y has the broadcast shape and may alias a
@@ -113,36 +195,18 @@ inline std::array<std::int64_t, max_rank> broadcast_strides(const shape& t, cons
 inline void binary(binary_op op, const shape& sa, const float* a, const shape& sb, const float* b, float* y,
                    thread_pool& pool) {
   const shape out = broadcast_shape(sa, sb, op_name(op));
-  std::array<std::int64_t, max_rank> dims{};
-  for (std::size_t i = 0; i < out.rank(); ++i) dims[max_rank - 1 - i] = out.back(i);
-  for (std::size_t i = out.rank(); i < max_rank; ++i) dims[max_rank - 1 - i] = 1;
-  const auto stra = detail::broadcast_strides(sa, out), strb = detail::broadcast_strides(sb, out);
-  const std::int64_t inner = dims[max_rank - 1], outer = out.numel() / std::max<std::int64_t>(inner, 1);
-  if (out.numel() == 0) return;
-  const std::int64_t ia = stra[max_rank - 1], ib = strb[max_rank - 1];
-  pool.parallel_for(static_cast<std::size_t>(outer), [&](std::size_t r0, std::size_t r1) {
-    for (auto r = static_cast<std::int64_t>(r0); r < static_cast<std::int64_t>(r1); ++r) {
-      std::int64_t rest = r, oa = 0, ob = 0;
-      for (std::size_t d = max_rank - 1; d-- > 0;) {
-        const std::int64_t idx = rest % dims[d];
-        rest /= dims[d];
-        oa += idx * stra[d];
-        ob += idx * strb[d];
-      }
-      const float* pa = a + oa;
-      const float* pb = b + ob;
-      float* py = y + r * inner;
-      switch (op) {
-        case binary_op::add:
-          for (std::int64_t i = 0; i < inner; ++i) py[i] = pa[i * ia] + pb[i * ib];
-          break;
-        case binary_op::sub:
-          for (std::int64_t i = 0; i < inner; ++i) py[i] = pa[i * ia] - pb[i * ib];
-          break;
-        case binary_op::mul:
-          for (std::int64_t i = 0; i < inner; ++i) py[i] = pa[i * ia] * pb[i * ib];
-          break;
-      }
+  const std::int64_t n = out.numel();
+  if (n == 0) return;
+  const auto walk = detail::coalesce(out, detail::broadcast_strides(sa, out), detail::broadcast_strides(sb, out));
+  // Blocks of 16 Ki elements: enough work per task to hide its dispatch.
+  constexpr std::int64_t block = 1 << 14;
+  pool.parallel_for(static_cast<std::size_t>((n + block - 1) / block), [&](std::size_t t0, std::size_t t1) {
+    const auto e0 = static_cast<std::int64_t>(t0) * block;
+    const auto e1 = std::min(n, static_cast<std::int64_t>(t1) * block);
+    switch (op) {
+      case binary_op::add: detail::binary_range(std::plus<>{}, walk, a, b, y, e0, e1); break;
+      case binary_op::sub: detail::binary_range(std::minus<>{}, walk, a, b, y, e0, e1); break;
+      case binary_op::mul: detail::binary_range(std::multiplies<>{}, walk, a, b, y, e0, e1); break;
     }
   });
 }
