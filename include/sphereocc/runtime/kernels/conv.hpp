@@ -25,6 +25,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <span>
 #include <stdexcept>
 #include <string>
@@ -240,14 +241,23 @@ void conv(const conv_problem<R>& p, const float* x, const packed_weights& w, con
   detail::tiled_gemm(
       p.out_pixels(), ch, w, bias, cog,
       [&](std::int64_t row0, std::int64_t n, std::int64_t g, const detail::chunking::chunk& c, const float** table) {
-        // The chunk's taps: offsets along each axis (dilation applied).
+        // The chunk's taps: offsets along each axis (dilation applied), their
+        // offset in the input, and their range along each axis.
         std::array<std::array<std::int64_t, R>, detail::max_segments> reach;
+        std::array<std::int64_t, detail::max_segments> tap_offset{};
+        std::array<std::int64_t, R> reach_lo, reach_hi;
+        reach_lo.fill(std::numeric_limits<std::int64_t>::max());
+        reach_hi.fill(std::numeric_limits<std::int64_t>::min());
         for (std::int64_t s = 0; s < c.count; ++s) {
           std::int64_t k = c.first + s;
           for (std::size_t d = 0; d < R; ++d) {
             const std::int64_t kd = k / tap_count[d];
             k -= kd * tap_count[d];
-            reach[static_cast<std::size_t>(s)][d] = kd * p.dilation[d];
+            const std::int64_t reach_d = kd * p.dilation[d];
+            reach[static_cast<std::size_t>(s)][d] = reach_d;
+            tap_offset[static_cast<std::size_t>(s)] += reach_d * in_stride[d];
+            reach_lo[d] = std::min(reach_lo[d], reach_d);
+            reach_hi[d] = std::max(reach_hi[d], reach_d);
           }
         }
         // Output coordinates of row0, then stepped row by row.
@@ -261,8 +271,16 @@ void conv(const conv_problem<R>& p, const float* x, const packed_weights& w, con
         for (std::int64_t r = 0; r < n; ++r) {
           const float* pixel = x + batch * image + g * cig + c.offset;
           std::array<std::int64_t, R> corner{};
-          for (std::size_t d = 0; d < R; ++d) corner[d] = at[d] * p.stride[d] - p.padding[d];
-          for (std::int64_t s = 0; s < c.count; ++s) {
+          std::int64_t corner_offset = 0;
+          bool interior = true;  // every tap of the chunk inside the input
+          for (std::size_t d = 0; d < R; ++d) {
+            corner[d] = at[d] * p.stride[d] - p.padding[d];
+            corner_offset += corner[d] * in_stride[d];
+            interior = interior && corner[d] + reach_lo[d] >= 0 && corner[d] + reach_hi[d] < p.in[d];
+          }
+          for (std::int64_t s = 0; interior && s < c.count; ++s)
+            table[s * detail::mr + r] = pixel + corner_offset + tap_offset[static_cast<std::size_t>(s)];
+          for (std::int64_t s = 0; !interior && s < c.count; ++s) {
             std::int64_t offset = 0;
             bool inside = true;
             for (std::size_t d = 0; d < R; ++d) {
