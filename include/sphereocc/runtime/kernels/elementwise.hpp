@@ -159,10 +159,12 @@ void binary_run(Op op, const float* a, std::int64_t ia, const float* b, std::int
 }
 
 // y[e0, e1) of the walk: the multi-index of e0 once, then an odometer over
-// runs of the innermost axis.
+// runs of the innermost axis, or, when that axis is short (the attention's
+// [M][heads][points][2] locations), over whole rows of the next axis.
 template <class Op>
 void binary_range(Op op, const broadcast_walk& w, const float* a, const float* b, float* y, std::int64_t e0,
                   std::int64_t e1) {
+  constexpr std::int64_t short_row = 16;
   const std::size_t last = w.rank - 1;
   std::array<std::int64_t, max_rank> idx{};
   std::int64_t oa = 0, ob = 0;
@@ -173,19 +175,36 @@ void binary_range(Op op, const broadcast_walk& w, const float* a, const float* b
     oa += idx[k] * w.sa[k];
     ob += idx[k] * w.sb[k];
   }
-  for (std::int64_t e = e0; e < e1;) {
-    const std::int64_t run = std::min(w.dims[last] - idx[last], e1 - e);
-    binary_run(op, a + oa, w.sa[last], b + ob, w.sb[last], y + e, run);
-    e += run;
-    idx[last] += run;
-    oa += run * w.sa[last];
-    ob += run * w.sb[last];
-    for (std::size_t k = last; k > 0 && idx[k] == w.dims[k]; --k) {
+  // Steps idx[k] by `count` and carries into the outer axes.
+  const auto advance = [&](std::size_t k, std::int64_t count) {
+    idx[k] += count;
+    oa += count * w.sa[k];
+    ob += count * w.sb[k];
+    for (; k > 0 && idx[k] == w.dims[k]; --k) {
       idx[k] = 0;
       oa += w.sa[k - 1] - w.dims[k] * w.sa[k];
       ob += w.sb[k - 1] - w.dims[k] * w.sb[k];
       ++idx[k - 1];
     }
+  };
+  const std::int64_t n0 = w.dims[last];
+  for (std::int64_t e = e0; e < e1;) {
+    if (last > 0 && n0 < short_row && idx[last] == 0) {
+      const std::int64_t rows = std::min(w.dims[last - 1] - idx[last - 1], (e1 - e) / n0);
+      if (rows > 0) {
+        const std::int64_t ra = w.sa[last - 1], rb = w.sb[last - 1], ia = w.sa[last], ib = w.sb[last];
+        for (std::int64_t r = 0; r < rows; ++r)
+          for (std::int64_t i = 0; i < n0; ++i)
+            y[e + r * n0 + i] = op(a[oa + r * ra + i * ia], b[ob + r * rb + i * ib]);
+        e += rows * n0;
+        advance(last - 1, rows);
+        continue;
+      }
+    }
+    const std::int64_t run = std::min(n0 - idx[last], e1 - e);
+    binary_run(op, a + oa, w.sa[last], b + ob, w.sb[last], y + e, run);
+    e += run;
+    advance(last, run);
   }
 }
 }  // namespace detail
