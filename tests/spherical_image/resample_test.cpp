@@ -40,6 +40,14 @@ TEST_CASE("resample_erp agrees with the numpy reference", "[spherical_image][res
         "out_min=-1.5707963267948966 out_max=1.5707963267948966",
         net, sphere, 160, 96, image_interpolation::bicubic);
   }
+  SECTION("full sphere to the network camera, area filter, 8-bit RGBA") {
+    run(std::uint8_t{}, "w=330 h=170 c=4 ow=150 oh=40 mode=bilinear seed=35 " + full + net_out, sphere, net, 150, 40,
+        image_interpolation::bilinear);
+  }
+  SECTION("full sphere to the network camera, area filter, float of 5 channels") {
+    run(float{}, "w=250 h=130 c=5 ow=101 oh=28 mode=bicubic seed=36 " + full + net_out, sphere, net, 101, 28,
+        image_interpolation::bicubic);
+  }
   SECTION("downsampling one axis, upsampling the other, 8-bit grey") {
     run(std::uint8_t{}, "w=96 h=48 c=1 ow=40 oh=100 mode=bilinear seed=34 " + full + net_out, sphere, net, 40, 100,
         image_interpolation::bilinear);
