@@ -26,8 +26,9 @@
 // --shard k/n (1 ≤ k ≤ n) evaluates the k-th of n contiguous slices of the
 // frames sorted by key; `merge` adds shard reports into one, identical to a
 // single run over all frames. --scenes names each frame's fine scene: lines
-// "<frame key or directory name> <scene id 1..13 or name>", '#' comments; a
-// frame takes the entry of its key, else of its nearest directory.
+// "<frame key or directory name> <scene id 1..13 or name>", '#' comments
+// (metrics/scene_file.hpp); a frame takes the entry of its key, else of its
+// nearest directory.
 // Output: the paper-style table on stdout, the JSON report (metrics/
 // serialize.hpp) in --json. A progress bar goes to stderr when it is a
 // terminal (--progress forces it, --quiet silences it). Errors print one line
@@ -50,7 +51,6 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
 #include <map>
 #include <mutex>
 #include <optional>
@@ -68,6 +68,7 @@
 #include <sphereocc/metrics/rayiou_report.hpp>
 #include <sphereocc/metrics/rayiou_serialize.hpp>
 #include <sphereocc/metrics/report.hpp>
+#include <sphereocc/metrics/scene_file.hpp>
 #include <sphereocc/metrics/serialize.hpp>
 #include <sphereocc/metrics/temporal_origins.hpp>
 
@@ -248,35 +249,8 @@ std::vector<std::uint8_t> read_pred(const fs::path& p, const voxel_grid<>& grid)
   return labels_of(io::read_npy(p), grid, false);
 }
 
-// Returns: name → fine scene id, from the --scenes file.
-std::map<std::string, int> read_scenes(const std::string& path) {
-  constexpr std::uintmax_t max_bytes = std::uintmax_t{64} << 20;
-  std::error_code ec;
-  const auto size = fs::file_size(path, ec);
-  if (ec) throw std::runtime_error(path + ": cannot read (" + ec.message() + ")");
-  if (size > max_bytes) throw std::runtime_error(path + ": larger than 64 MiB");
-  std::ifstream in(path);
-  std::map<std::string, int> out;
-  std::string line;
-  for (int n = 1; std::getline(in, line); ++n) {
-    const auto first = line.find_first_not_of(" \t\r");
-    if (first == std::string::npos || line[first] == '#') continue;
-    const auto gap = line.find_first_of(" \t", first);
-    const auto rest = gap == std::string::npos ? gap : line.find_first_not_of(" \t", gap);
-    auto where = [&] { return path + ":" + std::to_string(n) + ": "; };
-    if (rest == std::string::npos) throw std::runtime_error(where() + "expected '<name> <scene>'");
-    std::string scene = line.substr(rest);
-    scene.erase(scene.find_last_not_of(" \t\r") + 1);
-    const auto id = cli::parse_unsigned(scene, 1, num_scenes);
-    const std::optional<int> found = id ? std::optional<int>(static_cast<int>(*id)) : scene_by_name(scene);
-    if (!found) throw std::runtime_error(where() + "'" + scene + "' is not a scene id 1..13 or name");
-    out[line.substr(first, gap - first)] = *found;
-  }
-  return out;
-}
-
 // Returns: the scene of a frame: its key's entry, else its nearest directory's.
-std::optional<int> scene_of(const std::map<std::string, int>& scenes, const std::string& key, const fs::path& file,
+std::optional<int> scene_of(const scene_map& scenes, const std::string& key, const fs::path& file,
                             const fs::path& root) {
   if (const auto it = scenes.find(key); it != scenes.end()) return it->second;
   for (fs::path dir = fs::relative(file, root).parent_path(); !dir.empty(); dir = dir.parent_path())
@@ -425,7 +399,7 @@ int evaluate(const options& o) {
   partition_options partitions;
   partitions.origin = o.origin;
   partitions.fovs = o.fovs;
-  const auto scenes = o.scenes.empty() ? std::map<std::string, int>{} : read_scenes(o.scenes);
+  const auto scenes = o.scenes.empty() ? scene_map{} : read_scene_file(o.scenes);
 
   const matched_frames matched = shard_frames(o, occ3d);
   const auto& frames = matched.frames;

@@ -159,7 +159,7 @@ def test_surroundocc(root):
         with open(bad_scenes, "w") as f:
             f.write(line + "\n")
         run("--protocol", "surroundocc", "--gt", gt_dir, "--pred", pred_dir, "--scenes", bad_scenes, code=1,
-            contains=f"bad_scenes.txt:1: {shown} is not a scene")
+            contains=f"bad_scenes.txt: line 1: {shown} is not a scene")
     # Merging reports of different protocols fails, naming the file.
     occ = os.path.join(root, "occ3d_empty.json")
     empty_gt, empty_pred = os.path.join(root, "e_gt"), os.path.join(root, "e_pred")

@@ -1,6 +1,6 @@
 // Occupancy and BEV mapping metrics: protocols, confusion matrices,
 // partitions, accumulators and their JSON form; RayIoU; nuScenes 3D detection
-// metrics.
+// metrics; the scenes file of an evaluation.
 #pragma once
 
 #include "sphereocc/metrics/bev_accumulator.hpp"
@@ -17,5 +17,6 @@
 #include "sphereocc/metrics/rayiou_report.hpp"
 #include "sphereocc/metrics/rayiou_serialize.hpp"
 #include "sphereocc/metrics/report.hpp"
+#include "sphereocc/metrics/scene_file.hpp"
 #include "sphereocc/metrics/serialize.hpp"
 #include "sphereocc/metrics/temporal_origins.hpp"
