@@ -85,8 +85,9 @@ class network {
   // Throws config_error for an invalid config, model_error when the
   // configuration's estimated memory exceeds o.max_bytes (before any
   // allocation it sizes), rt::weights_error naming the tensor for a missing,
-  // mis-shaped or unexpected weight, and std::length_error when the
-  // executor's plan exceeds o.max_bytes.
+  // mis-shaped or unexpected weight or a BatchNorm variance below 0 or NaN,
+  // and std::length_error when the executor's plan exceeds o.max_bytes.
+  // Other weight values (NaN, ±Inf, huge) are used as they are.
   network(const config& c, rt::weight_store& weights, options o = {}, thread_pool& pool = default_pool())
       : config_(c), options_(o) {
     config_.validate();
@@ -222,13 +223,19 @@ class network {
 
   // A frozen BatchNorm's parameters, checked and folded into conv weight w
   // (runtime layout); returns the bias.
+  // Throws rt::weights_error naming the file and the BatchNorm for a
+  // negative or NaN running_var.
   std::vector<float> fold_bn(rt::tensor& w, const std::string& bn) {
     const std::int64_t c = w.shape().back();
     std::vector<float> bias;
     auto get = [&](const char* n) { return w_->get(bn + "." + n, {c}); };
     const rt::tensor gamma = get("weight"), beta = get("bias"), mean = get("running_mean"), var = get("running_var");
-    rt::fold_batch_norm(w, bias, gamma.values<float>(), beta.values<float>(), mean.values<float>(), var.values<float>(),
-                        1e-5f);
+    try {
+      rt::fold_batch_norm(w, bias, gamma.values<float>(), beta.values<float>(), mean.values<float>(),
+                          var.values<float>(), 1e-5f);
+    } catch (const std::invalid_argument& e) {  // sizes were checked by get(): a variance below 0 or NaN
+      throw rt::weights_error(w_->file_name() + ": weight '" + bn + ".running_var': " + e.what());
+    }
     return bias;
   }
 
