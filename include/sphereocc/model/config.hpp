@@ -491,7 +491,10 @@ inline config config::from_json(std::string_view text) {
     throw config_error(std::string("config: ") + e.what());
   }
   config c;
-  for (const auto& [key, v] : *members) {
+  for (const auto& member : *members) {
+    // Not a structured binding: clang before 16 cannot capture one in a lambda.
+    const std::string& key = member.first;
+    const sphereocc::detail::json_value& v = member.second;
     const bool known = std::apply(
         [&](const auto&... k) {
           try {
