@@ -1,10 +1,12 @@
-"""Writes the seed corpora of the fuzz targets fuzz/{npy,npz,image}_fuzz.cpp
+"""Writes the seed corpora of the fuzz targets fuzz/{npy,npz,image,scenes}_fuzz.cpp
 (the safetensors corpus comes from io_safetensors_oracle.py --corpus).
 
   python3 tools/io_fuzz_corpus.py fuzz/corpus
 
-Valid files from numpy and Pillow, plus a few cut or altered copies so that
-the fuzzer starts next to the error paths. Deterministic (fixed seed).
+Valid files from numpy and Pillow (scenes files: written here, in the format
+of include/sphereocc/metrics/scene_file.hpp), plus a few cut or altered
+copies so that the fuzzer starts next to the error paths. Deterministic
+(fixed seed).
 """
 import io
 import os
@@ -91,10 +93,31 @@ def image_corpus(rng):
     return files
 
 
+def scenes_corpus():
+    good = b"# sequence or frame, fine scene\nseq_a 3\nseq_b forest tracks\n\n  seq_b_0003\t12  \n"
+    return {
+        "good": good,
+        "crlf_bom": b"\xef\xbb\xbf" + good.replace(b"\n", b"\r\n"),
+        "names": b"".join(b"n%d  %s\n" % (i, name) for i, name in enumerate(
+            [b"Central Functional Zone", b"mixed residential-commercial districts", b"rural roads",
+             b"VILLAGE ACCESS LANES", b"farm field tracks"])),
+        "utf8_name": "s\u00e9quence_\u6771 07\n".encode(),
+        "no_end": b"last 13",
+        "duplicate": b"a 1\nb 2\na 1\n",
+        "unknown": b"a 14\nb urban\n",
+        "nul": b"a 1\n\0 2\n",
+        "lone_cr": b"a 1\rb 2\n",
+        "overlong": b"x" * 4095 + b" 1\n",
+        "bad_utf8": b"a\xff\xfe 1\n",
+        "comments_only": b"# nothing\n\n",
+    }
+
+
 def main():
     root = sys.argv[1]
     rng = np.random.default_rng(5)
-    for target, files in [("npy", npy_corpus(rng)), ("npz", npz_corpus(rng)), ("image", image_corpus(rng))]:
+    for target, files in [("npy", npy_corpus(rng)), ("npz", npz_corpus(rng)), ("image", image_corpus(rng)),
+                          ("scenes", scenes_corpus())]:
         os.makedirs(os.path.join(root, target), exist_ok=True)
         for name, data in files.items():
             with open(os.path.join(root, target, name), "wb") as f:
