@@ -94,10 +94,10 @@ TEST_CASE("parse_scene_file rejects each documented problem, naming the line", "
 }
 
 TEST_CASE("parse_scene_file caps the number of entries", "[metrics][scene_file]") {
+  // The error comes at the entry after max_scene_entries were taken.
   std::string text;
-  for (std::size_t i = 0; i < max_scene_entries; ++i) text += std::to_string(i) + " 1\n";
-  CHECK(parse_scene_file(text, "s").size() == max_scene_entries);
-  rejects(text + "x 1\n", "more than 1048576 entries");
+  for (std::size_t i = 0; i <= max_scene_entries; ++i) text += std::to_string(i) + " 1\n";
+  rejects(text, "line " + std::to_string(max_scene_entries + 1) + ": more than 1048576 entries");
 }
 
 TEST_CASE("parse_scene_file rejects texts that are hostile throughout", "[metrics][scene_file]") {

@@ -21,10 +21,10 @@
 //   byte below 0x20 but tab, DEL); a byte order mark after the start (as
 //   files joined with cat leave); a line longer than max_scene_line_bytes;
 //   a name without scene; a scene that is neither an id 1..13 nor a name; a
-//   name given twice (even with the same scene). A
-//   text larger than max_scene_file_bytes or with more than
-//   max_scene_entries entries, and one without any entry (empty, or only
-//   blanks and comments), is an io_error "<file>: <problem>".
+//   name given twice (even with the same scene); an entry past
+//   max_scene_entries. A text larger than max_scene_file_bytes, and one
+//   without any entry (empty, or only blanks and comments), is an io_error
+//   "<file>: <problem>".
 #pragma once
 
 #include <algorithm>
@@ -110,8 +110,7 @@ inline scene_map parse_scene_file(std::string_view text, const std::string& sour
     const auto id = detail::scene_of_text(scene);
     if (!id) fail("'" + std::string(scene) + "' is not a scene id 1..13 or name");
     if (out.contains(name)) fail("'" + std::string(name) + "' is given a second time");
-    if (out.size() == max_scene_entries)
-      throw io::io_error(source, "more than " + std::to_string(max_scene_entries) + " entries");
+    if (out.size() == max_scene_entries) fail("more than " + std::to_string(max_scene_entries) + " entries");
     out.emplace(name, *id);
   }
   if (out.empty()) throw io::io_error(source, "no entries (lines '<name> <scene>')");
