@@ -9,14 +9,15 @@
 #pragma once
 
 #include <algorithm>
+#include <charconv>
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <string_view>
+#include <system_error>
 #include <vector>
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size);
@@ -32,9 +33,10 @@ int main(int argc, char** argv) {
   unsigned mutations = 0;
   for (int k = 1; k < argc; ++k) {
     if (const std::string_view flag = argv[k]; flag.starts_with("-mutations=")) {
-      mutations = static_cast<unsigned>(std::strtoul(argv[k] + flag.find('=') + 1, nullptr, 10));
-      if (!LLVMFuzzerCustomMutator) {
-        std::fprintf(stderr, "-mutations needs a target with a custom mutator\n");
+      const std::string_view count = flag.substr(flag.find('=') + 1);
+      const auto [end, error] = std::from_chars(count.data(), count.data() + count.size(), mutations);
+      if (error != std::errc() || end != count.data() + count.size() || !LLVMFuzzerCustomMutator) {
+        std::fprintf(stderr, "-mutations needs a whole number and a target with a custom mutator\n");
         return 1;
       }
       continue;
