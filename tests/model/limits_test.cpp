@@ -30,15 +30,19 @@ TEST_CASE("configurations declaring absurd sizes are rejected before they are bu
   huge_image.image_height = 1024;  // 10^9 pixels
   auto huge_grid = model::config::baseline();
   huge_grid.grid_levels = {{1000000, 1000000, 1000000}, {500000, 500000, 500000}, {250000, 250000, 250000}};
-  auto many_classes = model::config::baseline();
-  many_classes.num_classes = 100000;
-  for (const auto* c : {&huge_image, &huge_grid, &many_classes}) {
+  for (const auto* c : {&huge_image, &huge_grid}) {
     REQUIRE_NOTHROW(c->validate());
     CHECK(c->estimated_bytes() > static_cast<double>(model::options::default_max_bytes));
     auto weights = empty_weights();
     CHECK_THROWS_AS(model::network(*c, weights), model::model_error);
     CHECK_THROWS_WITH(model::network(*c, weights), Catch::Contains("GiB, more than the limit"));
   }
+  // 10^5 classes cannot be labelled in uint8: invalid before any estimate.
+  auto many_classes = model::config::baseline();
+  many_classes.num_classes = 100000;
+  CHECK_THROWS_WITH(many_classes.validate(), Catch::Contains("num_classes must be at most 255"));
+  auto weights_of_many = empty_weights();
+  CHECK_THROWS_AS(model::network(many_classes, weights_of_many), model::config_error);
   // The paper's configuration fits the default; the limit is the caller's to set.
   CHECK(model::config::baseline().estimated_bytes() < static_cast<double>(model::options::default_max_bytes));
   auto weights = empty_weights();

@@ -310,6 +310,8 @@ inline void config::validate() const {
   }
   need(doubling == 3, "upsample_strides must hold three 2s");
   need(num_classes >= 2, "num_classes must be at least 2");
+  // The labels are uint8 and 255 is the protocols' ignore label.
+  need(num_classes <= 255, "num_classes must be at most 255 (the labels are uint8, 255 means ignore)");
   // Sizes the reference's rules leave unchecked: negative ones would give
   // negative shapes and a meaningless memory estimate.
   need(fpn_channels > 0 && csrr_dims > 0 && num_cams > 0 && num_feature_levels > 0, "channel counts must be positive");
