@@ -84,33 +84,34 @@ inline scene_map parse_scene_file(std::string_view text, const std::string& sour
     std::string_view line = text.substr(0, end);
     text.remove_prefix(end == std::string_view::npos ? text.size() : end + 1);
     if (line.ends_with('\r')) line.remove_suffix(1);
-    const auto fail = [&](const std::string& problem) {
-      throw io::io_error(source, "line " + std::to_string(n) + ": " + problem);
+    const auto error = [&](const std::string& problem) {
+      return io::io_error(source, "line " + std::to_string(n) + ": " + problem);
     };
-    if (line.size() > max_scene_line_bytes) fail("longer than " + std::to_string(max_scene_line_bytes) + " bytes");
+    if (line.size() > max_scene_line_bytes)
+      throw error("longer than " + std::to_string(max_scene_line_bytes) + " bytes");
     if (const auto bad = sphereocc::detail::find_invalid_utf8(line))
-      fail("invalid UTF-8 at column " + std::to_string(*bad + 1));
+      throw error("invalid UTF-8 at column " + std::to_string(*bad + 1));
     for (std::size_t i = 0; i < line.size(); ++i) {
       const auto c = static_cast<unsigned char>(line[i]);
       if ((c < 0x20 && c != '\t') || c == 0x7f) {
         char hex[8];
         std::snprintf(hex, sizeof hex, "0x%02X", c);
-        fail(std::string("control character ") + hex + " at column " + std::to_string(i + 1));
+        throw error(std::string("control character ") + hex + " at column " + std::to_string(i + 1));
       }
     }
     if (const auto bom = line.find("\xEF\xBB\xBF"); bom != std::string_view::npos)
-      fail("byte order mark at column " + std::to_string(bom + 1));
+      throw error("byte order mark at column " + std::to_string(bom + 1));
     const auto first = line.find_first_not_of(" \t");
     if (first == std::string_view::npos || line[first] == '#') continue;
     const auto gap = line.find_first_of(" \t", first);
     const auto rest = gap == std::string_view::npos ? gap : line.find_first_not_of(" \t", gap);
-    if (rest == std::string_view::npos) fail("expected '<name> <scene>'");
+    if (rest == std::string_view::npos) throw error("expected '<name> <scene>'");
     const std::string_view name = line.substr(first, gap - first);
     const std::string_view scene = line.substr(rest, line.find_last_not_of(" \t") + 1 - rest);
     const auto id = detail::scene_of_text(scene);
-    if (!id) fail("'" + std::string(scene) + "' is not a scene id 1..13 or name");
-    if (out.contains(name)) fail("'" + std::string(name) + "' is given a second time");
-    if (out.size() == max_scene_entries) fail("more than " + std::to_string(max_scene_entries) + " entries");
+    if (!id) throw error("'" + std::string(scene) + "' is not a scene id 1..13 or name");
+    if (out.contains(name)) throw error("'" + std::string(name) + "' is given a second time");
+    if (out.size() == max_scene_entries) throw error("more than " + std::to_string(max_scene_entries) + " entries");
     out.emplace(name, *id);
   }
   if (out.empty()) throw io::io_error(source, "no entries (lines '<name> <scene>')");
