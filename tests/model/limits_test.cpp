@@ -30,7 +30,11 @@ TEST_CASE("configurations declaring absurd sizes are rejected before they are bu
   huge_image.image_height = 1024;  // 10^9 pixels
   auto huge_grid = model::config::baseline();
   huge_grid.grid_levels = {{1000000, 1000000, 1000000}, {500000, 500000, 500000}, {250000, 250000, 250000}};
-  for (const auto* c : {&huge_image, &huge_grid}) {
+  // Found by network_fuzz: a count that sizes only a weight (the camera
+  // embeddings) overflowed the shape of that weight.
+  auto many_cameras = model::config::tiny();
+  many_cameras.num_cams = std::numeric_limits<std::int64_t>::max();
+  for (const auto* c : {&huge_image, &huge_grid, &many_cameras}) {
     REQUIRE_NOTHROW(c->validate());
     CHECK(c->estimated_bytes() > static_cast<double>(model::options::default_max_bytes));
     auto weights = empty_weights();

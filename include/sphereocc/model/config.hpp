@@ -128,8 +128,9 @@ struct config {
   // Returns: an estimate of the bytes of float32 activations a forward pass
   // of this configuration holds: the backbone's and FPN's maps (three maps
   // per stage live at once), each level's volumes with their sampling
-  // offsets, weights and geometry, and the decoder's volumes stage by stage
-  // with their heads. Computed in double, so absurd sizes give a huge number,
+  // offsets, weights and geometry, the decoder's volumes stage by stage
+  // with their heads, and the levels' camera and feature-level embeddings
+  // (num_cams and num_feature_levels size nothing else). Computed in double, so absurd sizes give a huge number,
   // never an overflow; within a small factor of the executor's plan, which
   // is checked exactly afterwards (model::network, docs/model.md).
   // Precondition: validate() passed.
@@ -338,6 +339,9 @@ inline double config::estimated_bytes() const {
     const double samples = static_cast<double>(num_heads) * static_cast<double>(num_points[l]);
     floats += voxels(grid_levels[l]) *
               (6 * d + f + 3 * samples + 3 * static_cast<double>(num_points[l]) + static_cast<double>(num_classes));
+    // The level's camera and feature-level embeddings, whose counts no
+    // activation reflects.
+    floats += (static_cast<double>(num_cams) + static_cast<double>(num_feature_levels)) * d;
   }
   // Decoder: from the coarsest level, each stride-2 deblock doubling every axis.
   double at = voxels(grid_levels.back());
