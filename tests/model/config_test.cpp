@@ -81,6 +81,16 @@ TEST_CASE("invalid InternImage and preprocessing knobs name themselves", "[model
   t = c;
   t.internimage_mlp_ratio = nan;
   expect(t, "internimage_mlp_ratio");
+  // Found by network_fuzz: a ratio of 4e300 overflowed the hidden width's
+  // conversion to an integer (undefined behaviour) before any check.
+  for (double ratio : {4e300, 1e30, 1e-3, -4.0}) {
+    t = c;
+    t.internimage_mlp_ratio = ratio;
+    expect(t, "internimage_mlp_ratio");
+  }
+  t = c;
+  t.internimage_channels = std::int64_t{1} << 40;
+  expect(t, "internimage_channels");
   t = c;
   t.internimage_layer_scale = inf;
   expect(t, "internimage_layer_scale");

@@ -225,17 +225,24 @@ inline void config::validate_internimage() const {
   };
   const auto& d = internimage_depths;
   const auto& g = internimage_groups;
-  need(internimage_channels > 0 && internimage_channels % 2 == 0, "internimage_channels must be positive and even");
+  // The widest level has channels · 2^(levels − 1) channels, its MLP that
+  // times mlp_ratio: at most 2^40 each, so that no product of them
+  // overflows before the memory estimate refuses the size.
+  constexpr double widest = 0x1p40;
+  need(internimage_channels > 0 && internimage_channels % 2 == 0 && internimage_channels <= (std::int64_t{1} << 24),
+       "internimage_channels must be positive, even and at most 2^24");
   need(d.size() >= 3 && g.size() == d.size() && d.size() < 16,
        "internimage_depths and internimage_groups need one entry per level");
+  const double top = std::ldexp(static_cast<double>(internimage_channels), static_cast<int>(d.size()) - 1);
   for (const auto n : d) need(n >= 1, "internimage_depths must be positive");
   for (std::size_t i = 0; i < g.size(); ++i)
     need(g[i] >= 1 && (internimage_channels << i) % g[i] == 0, "internimage_groups[" + std::to_string(i) +
                                                                    "] = " + std::to_string(g[i]) +
                                                                    " does not divide the level's channels");
   need(std::isfinite(internimage_mlp_ratio) && internimage_mlp_ratio > 0 &&
-           static_cast<std::int64_t>(static_cast<double>(internimage_channels) * internimage_mlp_ratio) > 0,
-       "internimage_mlp_ratio must be positive");
+           static_cast<double>(internimage_channels) * internimage_mlp_ratio >= 1 &&
+           top * internimage_mlp_ratio <= widest,
+       "internimage_mlp_ratio must be positive and give 1 to 2^40 hidden channels");
   need(!internimage_layer_scale || std::isfinite(*internimage_layer_scale),
        "internimage_layer_scale must be finite or null");
   need(std::isfinite(internimage_offset_scale), "internimage_offset_scale must be finite");
