@@ -58,6 +58,8 @@ def cases(full):
         (2, [1, 6, 10, 4, 5, 3, 1, 0, 1]),
         (2, [2, 3, 4, 3, 3, 3, 3, 1, 1]),
         (2, [1, 20, 37, 5, 6, 7, 3, 1, 1]),           # 37 output channels: a panel and a tail
+        (1, [2, 48, 40, 13, 10, 3, 1, 1, 1, 1, 1]),   # Winograd: partial tiles, batch 2, channel tails
+        (1, [1, 33, 64, 6, 9, 3, 1, 0, 1, 1, 0]),     # Winograd without padding or bias
         (3, [1, 8, 4, 3, 4, 5, 1]),
         (3, [2, 5, 6, 2, 3, 1, 0]),
         (3, [1, 70, 37, 3, 4, 5, 1]),                 # output taps' panels with tails

@@ -66,6 +66,12 @@ BENCHMARKS = {
     "BM_conv3d/dec_64to32_200x200x16": (conv3d, (64, 32, 200, 200, 16), (2,)),
     "BM_conv_transpose3d/dec_64ch_100x100x8": (conv_transpose3d, (64, 100, 100, 8), (1, 2)),
     "BM_conv2d/fpn_512ch_64x312": (conv2d, (512, 64, 312), (1, 2)),
+    "BM_conv2d/fpn_512ch_32x156": (conv2d, (512, 32, 156), (1, 2)),
+    "BM_conv2d/fpn_512ch_16x78": (conv2d, (512, 16, 78), (1, 2)),
+    "BM_conv2d/resnet_s1_64ch_128x624": (conv2d, (64, 128, 624), (1, 2)),
+    "BM_conv2d/resnet_s2_128ch_64x312": (conv2d, (128, 64, 312), (1, 2)),
+    "BM_conv2d/demo_s2_32ch_32x156": (conv2d, (32, 32, 156), (1, 2)),
+    "BM_conv2d/demo_fpn_64ch_32x156": (conv2d, (64, 32, 156), (1, 2)),
     "BM_linear/lift_80000x64": (linear, (80000, 64, 64), (1, 2)),
     "BM_layer_norm/lift_80000x64": (layer_norm, (80000, 64), (1, 2)),
 }

@@ -72,6 +72,31 @@ void BM_conv2d(benchmark::State& state, std::int64_t c, std::int64_t h, std::int
   run(state, op);
 }
 
+// The same convolution run direct (kernels::conv on its packed weight), as
+// the executor runs 3×3 convolutions too narrow for Winograd: the
+// comparison of the "Winograd" table in bench/README.md.
+void BM_conv2d_direct(benchmark::State& state, std::int64_t c, std::int64_t h, std::int64_t w) {
+  kernels::conv_problem<2> p;
+  p.in = {h, w};
+  p.kernel = {3, 3};
+  p.stride = {1, 1};
+  p.padding = {1, 1};
+  p.dilation = {1, 1};
+  p.c_in = p.c_out = c;
+  const tensor x = random_tensor({1, h, w, c}, 1), weight = random_tensor({3, 3, c, c}, 2), bias = random_tensor({c}, 3);
+  std::vector<float> packed(static_cast<std::size_t>(kernels::conv_weight_layout(p).floats()));
+  std::vector<float> y(static_cast<std::size_t>(h * w * c));
+  const auto pw = kernels::pack_conv_weights(p, weight.data<float>(), packed.data());
+  thread_pool pool(static_cast<std::size_t>(state.range(0)));
+  for (auto _ : state) {
+    kernels::conv(p, x.data<float>(), pw, bias.data<float>(), y.data(), pool);
+    benchmark::DoNotOptimize(y.data());
+  }
+  state.counters["GFLOPS"] = benchmark::Counter(2e-9 * 9 * static_cast<double>(c * c * h * w),
+                                                benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["threads"] = static_cast<double>(state.range(0));
+}
+
 void BM_linear(benchmark::State& state, std::int64_t rows, std::int64_t k, std::int64_t n) {
   one_op op;
   op.x = random_tensor({rows, k}, 1);
@@ -117,11 +142,19 @@ BENCHMARK_CAPTURE(BM_conv_transpose3d, dec_64ch_100x100x8, 64, 100, 100, 8)
     ->Arg(2)
     ->UseRealTime()
     ->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_conv2d, fpn_512ch_64x312, 512, 64, 312)
-    ->Arg(1)
-    ->Arg(2)
-    ->UseRealTime()
-    ->Unit(benchmark::kMillisecond);
+// 3×3 stride-1 convolutions, Winograd through the executor and direct: the
+// FPN's output convs at strides 8, 16 and 32 of 2496 × 512, ResNet's stages
+// 1 and 2, the demo's (1248 × 256, 16 base channels) stage 2 and FPN.
+#define SPHEREOCC_CONV2D_SHAPE(name, c, h, w)                                                            \
+  BENCHMARK_CAPTURE(BM_conv2d, name, c, h, w)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond); \
+  BENCHMARK_CAPTURE(BM_conv2d_direct, name, c, h, w)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond)
+SPHEREOCC_CONV2D_SHAPE(fpn_512ch_64x312, 512, 64, 312);
+SPHEREOCC_CONV2D_SHAPE(fpn_512ch_32x156, 512, 32, 156);
+SPHEREOCC_CONV2D_SHAPE(fpn_512ch_16x78, 512, 16, 78);
+SPHEREOCC_CONV2D_SHAPE(resnet_s1_64ch_128x624, 64, 128, 624);
+SPHEREOCC_CONV2D_SHAPE(resnet_s2_128ch_64x312, 128, 64, 312);
+SPHEREOCC_CONV2D_SHAPE(demo_s2_32ch_32x156, 32, 32, 156);
+SPHEREOCC_CONV2D_SHAPE(demo_fpn_64ch_32x156, 64, 32, 156);
 BENCHMARK_CAPTURE(BM_linear, lift_80000x64, 80000, 64, 64)
     ->Arg(1)
     ->Arg(2)

@@ -3,8 +3,10 @@
 // output channels that fill no panel or leave a tail, pixel counts that leave
 // a partial register tile, depth chunks that split a tap's channels (C_in/g >
 // 256) or group several taps, groups, stride 2, dilation, padding wider than
-// the kernel's reach, and inputs of 1 pixel. Built twice: with SIMD and with
-// SPHEREOCC_NO_SIMD (the scalar fallback), each against the same oracle.
+// the kernel's reach, and inputs of 1 pixel; and Winograd F(4×4, 3×3)
+// (runtime/kernels/winograd.hpp) at the network's 3×3 layer shapes and at
+// the edges of its tiles. Built twice: with SIMD and with SPHEREOCC_NO_SIMD
+// (the scalar fallback), each against the same oracle.
 #include <catch2/catch.hpp>
 
 #include <cmath>
@@ -13,6 +15,7 @@
 #include <vector>
 
 #include "sphereocc/runtime/kernels/conv.hpp"
+#include "sphereocc/runtime/kernels/winograd.hpp"
 
 using namespace sphereocc;
 using namespace sphereocc::rt::kernels;
@@ -78,8 +81,11 @@ std::vector<double> naive_conv(const conv_problem<R>& p, const std::vector<float
   return y;
 }
 
+// Runs p direct, or as Winograd when `winograd` (R = 2 only), on 1 and 2
+// threads against naive_conv: scaled error within the bound, both runs
+// bit-identical.
 template <std::size_t R>
-void check_conv(const conv_problem<R>& p, bool with_bias, std::mt19937& rng) {
+void check_conv(const conv_problem<R>& p, bool with_bias, std::mt19937& rng, bool winograd = false) {
   p.validate("test");
   const auto x = random_values(static_cast<std::size_t>(p.batch * p.c_in *
                                                         [&] {
@@ -90,16 +96,28 @@ void check_conv(const conv_problem<R>& p, bool with_bias, std::mt19937& rng) {
                                rng);
   const auto w = random_values(static_cast<std::size_t>(p.taps() * (p.c_in / p.groups) * p.c_out), rng);
   const auto bias = with_bias ? random_values(static_cast<std::size_t>(p.c_out), rng) : std::vector<float>{};
-  std::vector<float> packed(static_cast<std::size_t>(conv_weight_layout(p).floats()));
-  const auto pw = pack_conv_weights(p, w.data(), packed.data());
+  packed_weights layout = conv_weight_layout(p);
+  if constexpr (R == 2)
+    if (winograd) layout = winograd_weight_layout(p);
+  std::vector<float> packed(static_cast<std::size_t>(layout.floats()));
+  packed_weights pw = pack_conv_weights(p, w.data(), packed.data());
+  if constexpr (R == 2)
+    if (winograd) pw = pack_winograd_weights(p, w.data(), packed.data());
   const auto want = naive_conv(p, x, w, bias);
   std::vector<float> first;
   for (std::size_t threads : {1u, 2u}) {
     thread_pool pool(threads);
     std::vector<float> y(want.size(), NAN);
-    conv(p, x.data(), pw, with_bias ? bias.data() : nullptr, y.data(), pool);
-    INFO(threads << " threads");
-    CHECK(scaled_error(y, want) <= 1e-5);
+    const float* b = with_bias ? bias.data() : nullptr;
+    if constexpr (R == 2) {
+      std::vector<float> scratch(threads * static_cast<std::size_t>(winograd_scratch_floats(p)));
+      if (winograd) winograd_conv2d(p, x.data(), pw, b, y.data(), scratch, pool);
+      else conv(p, x.data(), pw, b, y.data(), pool);
+    } else {
+      conv(p, x.data(), pw, b, y.data(), pool);
+    }
+    INFO(threads << " threads" << (winograd ? ", Winograd" : ""));
+    CHECK(scaled_error(y, want) <= (winograd ? winograd_error_bound : 1e-5));
     if (threads == 1) first = y;
     else CHECK(std::memcmp(first.data(), y.data(), y.size() * sizeof(float)) == 0);
   }
@@ -238,4 +256,87 @@ TEST_CASE("NaN and Inf propagate through the convolution", "[runtime][kernels]")
         if (!nan && !inf) CHECK(std::isfinite(v));
       }
     }
+}
+
+namespace {
+
+conv_problem<2> conv3x3(std::int64_t batch, std::int64_t h, std::int64_t w, std::int64_t pad, std::int64_t c_in,
+                        std::int64_t c_out) {
+  conv_problem<2> p;
+  p.batch = batch;
+  p.in = {h, w};
+  p.kernel = {3, 3};
+  p.stride = {1, 1};
+  p.padding = {pad, pad};
+  p.dilation = {1, 1};
+  p.c_in = c_in;
+  p.c_out = c_out;
+  return p;
+}
+
+}  // namespace
+
+TEST_CASE("Winograd F(4x4, 3x3) matches the definition at the network's shapes and its tile edges",
+          "[runtime][kernels]") {
+  std::mt19937 rng(seed + 4);
+  // batch, H, W, padding, C_in, C_out
+  const std::array<std::int64_t, 6> shapes[] = {
+      {1, 8, 13, 1, 512, 512},  // the FPN's output convs (ResNet and InternImage)
+      {1, 13, 11, 1, 64, 64},   // ResNet stage 1
+      {1, 9, 10, 1, 128, 128},  // ResNet stage 2
+      {1, 6, 7, 1, 256, 256},   // ResNet stage 3 without DCN
+      {1, 14, 9, 1, 32, 32},    // the demo's stage 2
+      {2, 5, 6, 1, 33, 40},     // channel tails of both transforms and the panels, batch 2
+      {1, 7, 5, 0, 300, 37},    // C_in > 256: two depth slices; no padding
+      {1, 4, 4, 2, 32, 33},     // padding 2: the output (6 × 6) overhangs no input
+      {1, 3, 5, 3, 40, 32},     // padding wider than the reach: tiles of only zeros
+      {1, 1, 1, 1, 32, 48},     // one pixel: one tile, every tap but the centre in the padding
+      {1, 3, 3, 0, 48, 32},     // one output pixel from a 6 × 6 tile overhanging the input
+  };
+  for (const auto& [batch, h, w, pad, c_in, c_out] : shapes) {
+    const auto p = conv3x3(batch, h, w, pad, c_in, c_out);
+    REQUIRE(winograd_eligible(p));
+    for (bool bias : {false, true}) {
+      INFO("seed " << seed + 4 << ", " << batch << "x" << h << "x" << w << " p" << pad << " " << c_in << "->" << c_out
+                   << (bias ? " bias" : ""));
+      check_conv(p, bias, rng, true);
+    }
+  }
+}
+
+TEST_CASE("Winograd runs only where it applies", "[runtime][kernels]") {
+  auto p = conv3x3(1, 8, 8, 1, 64, 64);
+  CHECK(winograd_eligible(p));
+  for (auto change : {+[](conv_problem<2>& q) { q.stride = {2, 2}; }, +[](conv_problem<2>& q) { q.dilation = {1, 2}; },
+                      +[](conv_problem<2>& q) { q.groups = 2; }, +[](conv_problem<2>& q) { q.kernel = {3, 1}; },
+                      +[](conv_problem<2>& q) { q.c_in = winograd_min_channels - 1; },
+                      +[](conv_problem<2>& q) { q.c_out = winograd_min_channels - 1; }}) {
+    auto q = p;
+    change(q);
+    CHECK_FALSE(winograd_eligible(q));
+  }
+  std::vector<float> x(8 * 8 * 64), y(8 * 8 * 64), packed(static_cast<std::size_t>(winograd_weight_layout(p).floats()));
+  std::vector<float> scratch(static_cast<std::size_t>(winograd_scratch_floats(p)) - 1);
+  CHECK_THROWS_WITH(winograd_conv2d(p, x.data(), winograd_weight_layout(p), nullptr, y.data(), scratch, default_pool()),
+                    Catch::Contains("scratch"));
+}
+
+TEST_CASE("NaN and Inf reach the outputs of their Winograd tile and no other", "[runtime][kernels]") {
+  const auto p = conv3x3(1, 8, 8, 1, 32, 32);
+  std::vector<float> x(8 * 8 * 32, 1.0f), w(9 * 32 * 32, 0.01f), y(8 * 8 * 32);
+  std::vector<float> packed(static_cast<std::size_t>(winograd_weight_layout(p).floats()));
+  x[0] = NAN;                           // pixel (0, 0): in the input window of tile (0, 0) only
+  x[32 * (7 * 8 + 7) + 5] = INFINITY;  // pixel (7, 7): tile (4, 4) only
+  const auto pw = pack_winograd_weights(p, w.data(), packed.data());
+  std::vector<float> scratch(static_cast<std::size_t>(winograd_scratch_floats(p)) * default_pool().size());
+  winograd_conv2d(p, x.data(), pw, nullptr, y.data(), scratch, default_pool());
+  for (std::int64_t i = 0; i < 8; ++i)
+    for (std::int64_t j = 0; j < 8; ++j)
+      for (std::int64_t c = 0; c < 32; ++c) {
+        const float v = y[static_cast<std::size_t>((i * 8 + j) * 32 + c)];
+        INFO("pixel " << i << ", " << j << ", channel " << c);
+        if (i <= 1 && j <= 1) CHECK(std::isnan(v));          // the NaN is in its 3×3 window
+        if (i >= 6 && j >= 6) CHECK_FALSE(std::isfinite(v));  // the Inf is: Inf or NaN
+        if ((i >= 4) != (j >= 4)) CHECK(std::isfinite(v));    // tiles (0, 4) and (4, 0) see neither
+      }
 }

@@ -46,6 +46,7 @@ struct built {
   graph g;
   std::map<std::string, tensor> inputs;
   bool channels_first_output = true;  // convert the result back to PyTorch's layout
+  double tolerance = 1e-5;            // of scaled_error
 };
 
 // Builds the graph of case `k` from the oracle's params and inputs.
@@ -69,6 +70,14 @@ built build_case(const test::oracle_result& r, int k) {
       const node_id w = g.constant(conv_weight_from_torch(in(1)));
       const node_id bias = has(2) ? g.constant(in(2)) : no_node;
       g.output(g.conv(x, w, bias, {{p[7], p[7]}, {p[8], p[8]}, {p[9], p[9]}, p[10]}, "conv2d"), "out");
+      kernels::conv_problem<2> q;
+      q.kernel = {p[6], p[6]};
+      q.stride = {p[7], p[7]};
+      q.dilation = {p[9], p[9]};
+      q.c_in = p[2];
+      q.c_out = p[3];
+      q.groups = p[10];
+      if (kernels::winograd_eligible(q)) b.tolerance = kernels::winograd_error_bound;
       break;
     }
     case 2: {  // conv3d
@@ -182,7 +191,7 @@ void run_suite(bool full) {
       tensor got = e.run(b.inputs).at("out");
       if (b.channels_first_output) got = channels_first(got);
       INFO(threads << " threads");
-      CHECK(scaled_error(got, want) <= 1e-5);
+      CHECK(scaled_error(got, want) <= b.tolerance);
       if (threads == 1) {
         first = got;
       } else {

@@ -158,63 +158,76 @@ struct chunking {
   }
 };
 
-// The tile loop of every product here: C rows [0, rows) in units of at most
-// max_unit rows, the same number of units per thread (the register tiles
-// spread evenly over them), contiguous runs of units per thread. The split
-// changes no bit of the result: every element's sum runs over k in the same
-// order whichever unit and thread computes it. Per unit, block
-// and depth chunk, fill(row0, n, block, chunk, table) sets table[s · mr + r]
-// of each register tile to the A row of row row0 + r for the chunk's
-// segment s (already advanced to the chunk's channel offset); then each
-// panel (depth_block × panel_width weights, in L1) meets every tile of the
-// unit (A in L2). c_row(row, block) is where row's output of the block
-// starts.
+// One unit of a product: C rows [u0, u0 + n), n ≤ max_unit, for every
+// block. Per block and depth chunk, fill(row0, m, block, chunk, table) sets
+// table[s · mr + r] of each register tile to the A row of row row0 + r for
+// the chunk's segment s (already advanced to the chunk's channel offset);
+// then each panel (depth_block × panel_width weights, in L1) meets every
+// tile of the unit (A in L2). c_row(row, block) is where row's output of the
+// block starts. Every element's sum runs over k in the same order whatever
+// the unit, so how rows are cut into units changes no bit of the result.
+template <class Fill, class CRow>
+void gemm_unit(std::int64_t u0, std::int64_t n, const chunking& ch, const packed_weights& w, const float* bias,
+               std::int64_t bias_block_stride, Fill& fill, CRow& c_row) {
+  constexpr std::int64_t tile_table = max_segments * mr;
+  std::array<const float*, max_unit / mr * tile_table> table;
+  std::array<float*, max_unit> base;
+  const std::int64_t unit_tiles = (n + mr - 1) / mr, panels = w.panels(), chunks = ch.count();
+  for (std::int64_t b = 0; b < w.blocks; ++b) {
+    const float* block_bias = bias ? bias + b * bias_block_stride : nullptr;
+    for (std::int64_t r = 0; r < n; ++r) base[static_cast<std::size_t>(r)] = c_row(u0 + r, b);
+    for (std::int64_t ci = 0; ci < chunks; ++ci) {
+      const auto c = ch.at(ci);
+      const std::int64_t k0 = c.first * ch.seg_depth + c.offset;
+      for (std::int64_t t = 0; t < unit_tiles; ++t)
+        fill(u0 + t * mr, std::min(mr, n - t * mr), b, c, table.data() + t * tile_table);
+      for (std::int64_t p = 0; p < panels; ++p) {
+        const std::int64_t cols = std::min(nr, w.cols - p * nr);
+        alignas(64) float tail[nr] = {};
+        const float* init = nullptr;
+        if (ci == 0) {
+          if (!block_bias) {
+            init = sphereocc::detail::zero_row<float>;
+          } else if (cols == nr) {
+            init = block_bias + p * nr;
+          } else {
+            std::copy_n(block_bias + p * nr, cols, tail);
+            init = tail;
+          }
+        }
+        for (std::int64_t t = 0; t < unit_tiles; ++t) {
+          const std::int64_t m = std::min(mr, n - t * mr);
+          float* out[mr];
+          for (std::int64_t r = 0; r < m; ++r) out[r] = base[static_cast<std::size_t>(t * mr + r)] + p * nr;
+          sphereocc::detail::gemm_tile_rows(m, table.data() + t * tile_table, c.count, c.depth, w.panel(b, p, k0),
+                                            out, cols, init);
+        }
+      }
+    }
+  }
+}
+
+// How `rows` rows are cut into units of at most max_unit rows: a multiple
+// of `threads` units, so that every thread gets as many, each of whole
+// register tiles spread evenly; first(u) is unit u's first row.
+struct unit_split {
+  std::int64_t tiles, units;
+  unit_split(std::int64_t rows, std::int64_t threads)
+      : tiles((rows + mr - 1) / mr),
+        units(threads * ((tiles + threads * (max_unit / mr) - 1) / (threads * (max_unit / mr)))) {}
+  std::int64_t first(std::int64_t u, std::int64_t rows) const { return std::min(rows, u * tiles / units * mr); }
+};
+
+// The tile loop of every product here: C rows [0, rows) in units
+// (unit_split), contiguous runs of units per thread, each a gemm_unit.
 template <class Fill, class CRow>
 void tiled_gemm(std::int64_t rows, const chunking& ch, const packed_weights& w, const float* bias,
                 std::int64_t bias_block_stride, Fill&& fill, CRow&& c_row, thread_pool& pool) {
-  const auto threads = static_cast<std::int64_t>(pool.size());
-  const std::int64_t tiles = (rows + mr - 1) / mr, per_unit = max_unit / mr;
-  const std::int64_t units = threads * ((tiles + threads * per_unit - 1) / (threads * per_unit));
-  const std::int64_t panels = w.panels(), chunks = ch.count();
-  constexpr std::int64_t tile_table = max_segments * mr;
-  pool.parallel_for(static_cast<std::size_t>(units), [&](std::size_t first, std::size_t last) {
-    std::array<const float*, max_unit / mr * tile_table> table;
-    std::array<float*, max_unit> base;
+  const unit_split split(rows, static_cast<std::int64_t>(pool.size()));
+  pool.parallel_for(static_cast<std::size_t>(split.units), [&](std::size_t first, std::size_t last) {
     for (auto u = static_cast<std::int64_t>(first); u < static_cast<std::int64_t>(last); ++u) {
-      const std::int64_t u0 = u * tiles / units * mr, n = std::min(rows, (u + 1) * tiles / units * mr) - u0;
-      const std::int64_t unit_tiles = (n + mr - 1) / mr;
-      for (std::int64_t b = 0; b < w.blocks; ++b) {
-        const float* block_bias = bias ? bias + b * bias_block_stride : nullptr;
-        for (std::int64_t r = 0; r < n; ++r) base[static_cast<std::size_t>(r)] = c_row(u0 + r, b);
-        for (std::int64_t ci = 0; ci < chunks; ++ci) {
-          const auto c = ch.at(ci);
-          const std::int64_t k0 = c.first * ch.seg_depth + c.offset;
-          for (std::int64_t t = 0; t < unit_tiles; ++t)
-            fill(u0 + t * mr, std::min(mr, n - t * mr), b, c, table.data() + t * tile_table);
-          for (std::int64_t p = 0; p < panels; ++p) {
-            const std::int64_t cols = std::min(nr, w.cols - p * nr);
-            alignas(64) float tail[nr] = {};
-            const float* init = nullptr;
-            if (ci == 0) {
-              if (!block_bias) {
-                init = sphereocc::detail::zero_row<float>;
-              } else if (cols == nr) {
-                init = block_bias + p * nr;
-              } else {
-                std::copy_n(block_bias + p * nr, cols, tail);
-                init = tail;
-              }
-            }
-            for (std::int64_t t = 0; t < unit_tiles; ++t) {
-              const std::int64_t m = std::min(mr, n - t * mr);
-              float* out[mr];
-              for (std::int64_t r = 0; r < m; ++r) out[r] = base[static_cast<std::size_t>(t * mr + r)] + p * nr;
-              sphereocc::detail::gemm_tile_rows(m, table.data() + t * tile_table, c.count, c.depth, w.panel(b, p, k0),
-                                                out, cols, init);
-            }
-          }
-        }
-      }
+      const std::int64_t u0 = split.first(u, rows);
+      gemm_unit(u0, split.first(u + 1, rows) - u0, ch, w, bias, bias_block_stride, fill, c_row);
     }
   });
 }
