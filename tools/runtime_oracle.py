@@ -57,7 +57,8 @@ def cases(full):
         (2, [1, 8, 16, 6, 7, 5, 3, 1, 0]),
         (2, [1, 6, 10, 4, 5, 3, 1, 0, 1]),
         (2, [2, 3, 4, 3, 3, 3, 3, 1, 1]),
-        (2, [1, 20, 37, 5, 6, 7, 3, 1, 1]),           # 37 output channels: a panel and a tail
+        (2, [1, 20, 37, 5, 6, 7, 3, 1, 1]),           # 37 output channels: a panel and a tail (Winograd)
+        (2, [2, 16, 24, 6, 5, 3, 3, 0, 0]),           # Winograd without padding: 4 x 3 x 1 outputs, batch 2
         (1, [2, 48, 40, 13, 10, 3, 1, 1, 1, 1, 1]),   # Winograd: partial tiles, batch 2, channel tails
         (1, [1, 33, 64, 6, 9, 3, 1, 0, 1, 1, 0]),     # Winograd without padding or bias
         (3, [1, 8, 4, 3, 4, 5, 1]),

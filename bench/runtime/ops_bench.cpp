@@ -75,26 +75,45 @@ void BM_conv2d(benchmark::State& state, std::int64_t c, std::int64_t h, std::int
 // The same convolution run direct (kernels::conv on its packed weight), as
 // the executor runs 3×3 convolutions too narrow for Winograd: the
 // comparison of the "Winograd" table in bench/README.md.
+template <std::size_t R>
+void conv_direct(benchmark::State& state, const kernels::conv_problem<R>& p) {
+  std::vector<std::int64_t> in{p.batch};
+  in.insert(in.end(), p.in.begin(), p.in.end());
+  in.push_back(p.c_in);
+  const tensor x = random_tensor(shape(in), 1);
+  const tensor weight = random_tensor(shape{p.taps(), p.c_in, p.c_out}, 2);
+  std::vector<float> packed(static_cast<std::size_t>(kernels::conv_weight_layout(p).floats()));
+  std::vector<float> y(static_cast<std::size_t>(p.out_pixels() * p.c_out));
+  const auto pw = kernels::pack_conv_weights(p, weight.data<float>(), packed.data());
+  thread_pool pool(static_cast<std::size_t>(state.range(0)));
+  for (auto _ : state) {
+    kernels::conv(p, x.data<float>(), pw, nullptr, y.data(), pool);
+    benchmark::DoNotOptimize(y.data());
+  }
+  state.counters["GFLOPS"] =
+      benchmark::Counter(2e-9 * static_cast<double>(p.out_pixels() * p.taps() * p.c_in * p.c_out),
+                         benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["threads"] = static_cast<double>(state.range(0));
+}
+
 void BM_conv2d_direct(benchmark::State& state, std::int64_t c, std::int64_t h, std::int64_t w) {
   kernels::conv_problem<2> p;
   p.in = {h, w};
   p.kernel = {3, 3};
-  p.stride = {1, 1};
-  p.padding = {1, 1};
-  p.dilation = {1, 1};
+  p.stride = p.padding = p.dilation = {1, 1};
   p.c_in = p.c_out = c;
-  const tensor x = random_tensor({1, h, w, c}, 1), weight = random_tensor({3, 3, c, c}, 2), bias = random_tensor({c}, 3);
-  std::vector<float> packed(static_cast<std::size_t>(kernels::conv_weight_layout(p).floats()));
-  std::vector<float> y(static_cast<std::size_t>(h * w * c));
-  const auto pw = kernels::pack_conv_weights(p, weight.data<float>(), packed.data());
-  thread_pool pool(static_cast<std::size_t>(state.range(0)));
-  for (auto _ : state) {
-    kernels::conv(p, x.data<float>(), pw, bias.data<float>(), y.data(), pool);
-    benchmark::DoNotOptimize(y.data());
-  }
-  state.counters["GFLOPS"] = benchmark::Counter(2e-9 * 9 * static_cast<double>(c * c * h * w),
-                                                benchmark::Counter::kIsIterationInvariantRate);
-  state.counters["threads"] = static_cast<double>(state.range(0));
+  conv_direct(state, p);
+}
+
+void BM_conv3d_direct(benchmark::State& state, std::int64_t c_in, std::int64_t c_out, std::int64_t d0,
+                      std::int64_t d1, std::int64_t d2) {
+  kernels::conv_problem<3> p;
+  p.in = {d0, d1, d2};
+  p.kernel = {3, 3, 3};
+  p.stride = p.padding = p.dilation = {1, 1, 1};
+  p.c_in = c_in;
+  p.c_out = c_out;
+  conv_direct(state, p);
 }
 
 void BM_linear(benchmark::State& state, std::int64_t rows, std::int64_t k, std::int64_t n) {
@@ -134,6 +153,26 @@ BENCHMARK_CAPTURE(BM_conv3d, enc_l2_256ch_25x25x2, 256, 256, 25, 25, 2)
     ->UseRealTime()
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_conv3d, dec_64to32_200x200x16, 64, 32, 200, 200, 16)
+    ->Arg(2)
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
+// The same shapes direct, and the demo's (16 base channels) narrow decoder
+// convs: the "Winograd" table of bench/README.md.
+#define SPHEREOCC_CONV3D_DIRECT(name, ci, co, d0, d1, d2) \
+  BENCHMARK_CAPTURE(BM_conv3d_direct, name, ci, co, d0, d1, d2)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond)
+SPHEREOCC_CONV3D_DIRECT(enc_l0_64ch_100x100x8, 64, 64, 100, 100, 8);
+SPHEREOCC_CONV3D_DIRECT(enc_l1_128ch_50x50x4, 128, 128, 50, 50, 4);
+SPHEREOCC_CONV3D_DIRECT(enc_l2_256ch_25x25x2, 256, 256, 25, 25, 2);
+SPHEREOCC_CONV3D_DIRECT(dec_64to32_200x200x16, 64, 32, 200, 200, 16);
+SPHEREOCC_CONV3D_DIRECT(demo_dec_16ch_200x200x16, 16, 16, 200, 200, 16);
+SPHEREOCC_CONV3D_DIRECT(demo_dec_32to16_200x200x16, 32, 16, 200, 200, 16);
+BENCHMARK_CAPTURE(BM_conv3d, demo_dec_16ch_200x200x16, 16, 16, 200, 200, 16)
+    ->Arg(1)
+    ->Arg(2)
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_conv3d, demo_dec_32to16_200x200x16, 32, 16, 200, 200, 16)
+    ->Arg(1)
     ->Arg(2)
     ->UseRealTime()
     ->Unit(benchmark::kMillisecond);

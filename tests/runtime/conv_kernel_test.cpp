@@ -81,7 +81,7 @@ std::vector<double> naive_conv(const conv_problem<R>& p, const std::vector<float
   return y;
 }
 
-// Runs p direct, or as Winograd when `winograd` (R = 2 only), on 1 and 2
+// Runs p direct, or as Winograd when `winograd`, on 1 and 2
 // threads against naive_conv: scaled error within the bound, both runs
 // bit-identical.
 template <std::size_t R>
@@ -96,26 +96,19 @@ void check_conv(const conv_problem<R>& p, bool with_bias, std::mt19937& rng, boo
                                rng);
   const auto w = random_values(static_cast<std::size_t>(p.taps() * (p.c_in / p.groups) * p.c_out), rng);
   const auto bias = with_bias ? random_values(static_cast<std::size_t>(p.c_out), rng) : std::vector<float>{};
-  packed_weights layout = conv_weight_layout(p);
-  if constexpr (R == 2)
-    if (winograd) layout = winograd_weight_layout(p);
-  std::vector<float> packed(static_cast<std::size_t>(layout.floats()));
-  packed_weights pw = pack_conv_weights(p, w.data(), packed.data());
-  if constexpr (R == 2)
-    if (winograd) pw = pack_winograd_weights(p, w.data(), packed.data());
+  std::vector<float> packed(
+      static_cast<std::size_t>((winograd ? winograd_weight_layout(p) : conv_weight_layout(p)).floats()));
+  const packed_weights pw = winograd ? pack_winograd_weights(p, w.data(), packed.data())
+                                     : pack_conv_weights(p, w.data(), packed.data());
   const auto want = naive_conv(p, x, w, bias);
   std::vector<float> first;
   for (std::size_t threads : {1u, 2u}) {
     thread_pool pool(threads);
     std::vector<float> y(want.size(), NAN);
     const float* b = with_bias ? bias.data() : nullptr;
-    if constexpr (R == 2) {
-      std::vector<float> scratch(threads * static_cast<std::size_t>(winograd_scratch_floats(p)));
-      if (winograd) winograd_conv2d(p, x.data(), pw, b, y.data(), scratch, pool);
-      else conv(p, x.data(), pw, b, y.data(), pool);
-    } else {
-      conv(p, x.data(), pw, b, y.data(), pool);
-    }
+    std::vector<float> scratch(winograd ? threads * static_cast<std::size_t>(winograd_scratch_floats(p)) : 0);
+    if (winograd) winograd_conv(p, x.data(), pw, b, y.data(), scratch, pool);
+    else conv(p, x.data(), pw, b, y.data(), pool);
     INFO(threads << " threads" << (winograd ? ", Winograd" : ""));
     CHECK(scaled_error(y, want) <= (winograd ? winograd_error_bound : 1e-5));
     if (threads == 1) first = y;
@@ -304,6 +297,40 @@ TEST_CASE("Winograd F(4x4, 3x3) matches the definition at the network's shapes a
   }
 }
 
+TEST_CASE("Winograd F(4x4, 3x3) with a direct third axis matches the 3-D definition", "[runtime][kernels]") {
+  std::mt19937 rng(seed + 5);
+  // batch, S0, S1, S2, padding (all axes), C_in, C_out
+  const std::array<std::int64_t, 7> shapes[] = {
+      {1, 6, 7, 4, 1, 64, 64},   // the lifting encoders' shape (a 100 × 100 × 8 grid, scaled down)
+      {1, 5, 6, 2, 1, 256, 32},  // C_in > 256 / 3: one tap per depth chunk; two slices
+      {1, 9, 5, 3, 1, 32, 40},   // a panel tail; partial tiles
+      {2, 4, 5, 1, 1, 33, 32},   // one slice: the outer taps in the padding; batch 2, a channel tail
+      {1, 5, 4, 6, 0, 32, 32},   // no padding: fewer output slices than input ones
+      {1, 3, 3, 3, 2, 40, 33},   // padding 2 on every axis
+  };
+  for (const auto& [batch, s0, s1, s2, pad, c_in, c_out] : shapes) {
+    conv_problem<3> p;
+    p.batch = batch;
+    p.in = {s0, s1, s2};
+    p.kernel = {3, 3, 3};
+    p.stride = {1, 1, 1};
+    p.padding = {pad, pad, pad};
+    p.dilation = {1, 1, 1};
+    p.c_in = c_in;
+    p.c_out = c_out;
+    REQUIRE(winograd_eligible(p));
+    INFO("seed " << seed + 5 << ", " << batch << "x" << s0 << "x" << s1 << "x" << s2 << " p" << pad << " " << c_in
+                 << "->" << c_out);
+    check_conv(p, true, rng, true);
+  }
+  conv_problem<3> deep;  // more output slices than a unit holds rows: direct
+  deep.in = {4, 4, rt::kernels::detail::max_unit + 1};
+  deep.kernel = {3, 3, 3};
+  deep.stride = deep.padding = deep.dilation = {1, 1, 1};
+  deep.c_in = deep.c_out = 64;
+  CHECK_FALSE(winograd_eligible(deep));
+}
+
 TEST_CASE("Winograd runs only where it applies", "[runtime][kernels]") {
   auto p = conv3x3(1, 8, 8, 1, 64, 64);
   CHECK(winograd_eligible(p));
@@ -317,7 +344,7 @@ TEST_CASE("Winograd runs only where it applies", "[runtime][kernels]") {
   }
   std::vector<float> x(8 * 8 * 64), y(8 * 8 * 64), packed(static_cast<std::size_t>(winograd_weight_layout(p).floats()));
   std::vector<float> scratch(static_cast<std::size_t>(winograd_scratch_floats(p)) - 1);
-  CHECK_THROWS_WITH(winograd_conv2d(p, x.data(), winograd_weight_layout(p), nullptr, y.data(), scratch, default_pool()),
+  CHECK_THROWS_WITH(winograd_conv(p, x.data(), winograd_weight_layout(p), nullptr, y.data(), scratch, default_pool()),
                     Catch::Contains("scratch"));
 }
 
@@ -329,7 +356,7 @@ TEST_CASE("NaN and Inf reach the outputs of their Winograd tile and no other", "
   x[32 * (7 * 8 + 7) + 5] = INFINITY;  // pixel (7, 7): tile (4, 4) only
   const auto pw = pack_winograd_weights(p, w.data(), packed.data());
   std::vector<float> scratch(static_cast<std::size_t>(winograd_scratch_floats(p)) * default_pool().size());
-  winograd_conv2d(p, x.data(), pw, nullptr, y.data(), scratch, default_pool());
+  winograd_conv(p, x.data(), pw, nullptr, y.data(), scratch, default_pool());
   for (std::int64_t i = 0; i < 8; ++i)
     for (std::int64_t j = 0; j < 8; ++j)
       for (std::int64_t c = 0; c < 32; ++c) {

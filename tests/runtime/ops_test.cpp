@@ -85,6 +85,14 @@ built build_case(const test::oracle_result& r, int k) {
       const node_id w = g.constant(conv_weight_from_torch(in(1)));
       const node_id bias = has(2) ? g.constant(in(2)) : no_node;
       g.output(g.conv(x, w, bias, {{}, {p[8], p[8], p[8]}, {}, 1}, "conv3d"), "out");
+      kernels::conv_problem<3> q;
+      q.in = {p[4], p[5], p[6]};
+      q.kernel = {p[7], p[7], p[7]};
+      q.stride = q.dilation = {1, 1, 1};
+      q.padding = {p[8], p[8], p[8]};
+      q.c_in = p[2];
+      q.c_out = p[3];
+      if (kernels::winograd_eligible(q)) b.tolerance = kernels::winograd_error_bound;
       break;
     }
     case 3: {  // conv_transpose3d

@@ -194,7 +194,7 @@ struct constant {
 // Convolution over R = 2 or 3 spatial axes: x [N][S..][C_in],
 // w [K..][C_in/g][C_out], bias [C_out] (optional) → [N][S_o..][C_out].
 // A depthwise 2-D convolution (groups = C_in = C_out) reads its weight
-// unpacked; a 3×3 stride-1 2-D one of enough channels runs as Winograd
+// unpacked; a 3×3(×3) stride-1 one of enough channels runs as Winograd
 // F(4×4, 3×3) on its transformed weight (kernels/winograd.hpp); every other
 // one runs direct on the packed weight.
 template <std::size_t R>
@@ -245,23 +245,19 @@ struct conv {
     if constexpr (R == 2) return kernels::is_depthwise(problem);
     else return false;
   }
-  bool winograd() const {
-    if constexpr (R == 2) return kernels::winograd_eligible(problem);
-    else return false;
-  }
+  bool winograd() const { return kernels::winograd_eligible(problem); }
 
   void run(const run_args& r) const {
-    if constexpr (R == 2) {
+    if constexpr (R == 2)
       if (depthwise()) {
         kernels::depthwise_conv2d(problem, r.in(0).data<float>(), r.in(1).data<float>(), r.optional(2),
                                   r.out.data<float>(), r.pool);
         return;
       }
-      if (winograd()) {
-        kernels::winograd_conv2d(problem, r.in(0).data<float>(), r.packed, r.optional(2), r.out.data<float>(),
-                                 r.scratch, r.pool);
-        return;
-      }
+    if (winograd()) {
+      kernels::winograd_conv(problem, r.in(0).data<float>(), r.packed, r.optional(2), r.out.data<float>(), r.scratch,
+                             r.pool);
+      return;
     }
     kernels::conv<R>(problem, r.in(0).data<float>(), r.packed, r.optional(2), r.out.data<float>(), r.pool);
   }
@@ -271,19 +267,15 @@ struct conv {
     return 2 * (out.numel() / out.back()) * problem.taps() * (problem.c_in / problem.groups) * problem.c_out;
   }
   kernels::packed_weights packed_layout() const {
-    if constexpr (R == 2)
-      if (winograd()) return kernels::winograd_weight_layout(problem);
+    if (winograd()) return kernels::winograd_weight_layout(problem);
     return depthwise() ? kernels::packed_weights{} : kernels::conv_weight_layout(problem);
   }
   kernels::packed_weights pack(const float* w, float* dst) const {
-    if constexpr (R == 2)
-      if (winograd()) return kernels::pack_winograd_weights(problem, w, dst);
+    if (winograd()) return kernels::pack_winograd_weights(problem, w, dst);
     return kernels::pack_conv_weights(problem, w, dst);
   }
   std::int64_t scratch_floats() const {
-    if constexpr (R == 2)
-      if (winograd()) return kernels::winograd_scratch_floats(problem);
-    return 0;
+    return winograd() ? kernels::winograd_scratch_floats(problem) : 0;
   }
 };
 

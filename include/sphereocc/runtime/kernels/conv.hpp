@@ -207,15 +207,14 @@ void gemm_unit(std::int64_t u0, std::int64_t n, const chunking& ch, const packed
   }
 }
 
-// How `rows` rows are cut into units of at most max_unit rows: a multiple
-// of `threads` units, so that every thread gets as many, each of whole
-// register tiles spread evenly; first(u) is unit u's first row.
+// How `items` items (register tiles, Winograd tiles) are cut into units of
+// at most per_unit: a multiple of `threads` units, so that every thread
+// gets as many, spread evenly; unit u is items [first(u), first(u + 1)).
 struct unit_split {
-  std::int64_t tiles, units;
-  unit_split(std::int64_t rows, std::int64_t threads)
-      : tiles((rows + mr - 1) / mr),
-        units(threads * ((tiles + threads * (max_unit / mr) - 1) / (threads * (max_unit / mr)))) {}
-  std::int64_t first(std::int64_t u, std::int64_t rows) const { return std::min(rows, u * tiles / units * mr); }
+  std::int64_t items, units;
+  unit_split(std::int64_t items_, std::int64_t threads, std::int64_t per_unit)
+      : items(items_), units(threads * ((items_ + threads * per_unit - 1) / (threads * per_unit))) {}
+  std::int64_t first(std::int64_t u) const { return u * items / units; }
 };
 
 // The tile loop of every product here: C rows [0, rows) in units
@@ -223,11 +222,11 @@ struct unit_split {
 template <class Fill, class CRow>
 void tiled_gemm(std::int64_t rows, const chunking& ch, const packed_weights& w, const float* bias,
                 std::int64_t bias_block_stride, Fill&& fill, CRow&& c_row, thread_pool& pool) {
-  const unit_split split(rows, static_cast<std::int64_t>(pool.size()));
+  const unit_split split((rows + mr - 1) / mr, static_cast<std::int64_t>(pool.size()), max_unit / mr);
   pool.parallel_for(static_cast<std::size_t>(split.units), [&](std::size_t first, std::size_t last) {
     for (auto u = static_cast<std::int64_t>(first); u < static_cast<std::int64_t>(last); ++u) {
-      const std::int64_t u0 = split.first(u, rows);
-      gemm_unit(u0, split.first(u + 1, rows) - u0, ch, w, bias, bias_block_stride, fill, c_row);
+      const std::int64_t u0 = std::min(rows, split.first(u) * mr);
+      gemm_unit(u0, std::min(rows, split.first(u + 1) * mr) - u0, ch, w, bias, bias_block_stride, fill, c_row);
     }
   });
 }
