@@ -103,12 +103,17 @@ TEST_CASE("read_safetensors reads an independent writer's files; write_safetenso
   const auto reference = io::read_safetensors(dir / "reference.safetensors");
   check_same(reference, expected);
   CHECK(reference.copied_bytes() == 0);
+  // Dropping the mapping's resident pages keeps every view's bytes.
+  reference.release_resident();
+  check_same(reference, expected);
   CHECK(reference.name() == (dir / "reference.safetensors").string());
 
   // Misaligned data is copied, aligned.
   const auto unaligned = io::read_safetensors(dir / "unaligned.safetensors");
   check_same(unaligned, expected);
   CHECK(unaligned.copied_bytes() > 0);
+  unaligned.release_resident();
+  check_same(unaligned, expected);
   // Entries in any order, whitespace, unknown fields.
   check_same(io::read_safetensors(dir / "unsorted.safetensors"), expected);
 
@@ -123,6 +128,8 @@ TEST_CASE("read_safetensors reads an independent writer's files; write_safetenso
   const auto mapped = io::read_safetensors(dir / "unsorted.safetensors");
   const auto before = bytes_of(mapped.at("layer.0.weight").data);
   io::write_safetensors(dir / "unsorted.safetensors", mapped.tensors(), mapped.metadata());
+  CHECK(bytes_of(mapped.at("layer.0.weight").data) == before);
+  mapped.release_resident();  // the old file's pages come back from the old file
   CHECK(bytes_of(mapped.at("layer.0.weight").data) == before);
   check_same(io::read_safetensors(dir / "unsorted.safetensors"), expected);
 }

@@ -151,6 +151,29 @@ TEST_CASE("reported memory is the memory a run allocates", "[runtime][executor]"
   CHECK(m.arena < m.unplanned);
 }
 
+TEST_CASE("an executor can release the weights it packs from the graph", "[runtime][executor]") {
+  graph g = chain(3);
+  const node_id x = g.outputs()[0];
+  const node_id gamma = g.constant(random_tensor({8}, 7, "gamma"));
+  const node_id fc = g.constant(random_tensor({8, 5}, 8, "fc"));
+  g.output(g.linear(g.layer_norm(x, gamma, no_node, 1e-5f, "ln"), fc, no_node, "head"), "z");
+  const tensor in = random_tensor({1, 6, 7, 8}, 9, "x");
+  const auto want = executor(g).run({{"x", in}});
+  CHECK_THROWS_AS(g.release_constant(x), graph_error);
+  executor e(g, default_pool(), std::numeric_limits<std::uint64_t>::max(), release_packed);
+  auto value = [&](node_id id) -> const tensor& { return std::get<ops::constant>(g.at(id).op).value; };
+  node_id conv_w = no_node;
+  for (const auto& n : g.nodes())
+    if (n.name == "conv0") conv_w = n.inputs[1];
+  CHECK(value(conv_w).bytes() == 0);  // read by the three convolutions only, each packed
+  CHECK(value(fc).bytes() == 0);
+  CHECK(value(gamma).shape() == shape{8});  // layer_norm reads it as it is
+  const auto got = e.run({{"x", in}});
+  for (const char* name : {"y", "z"})
+    CHECK(std::memcmp(got.at(name).raw(), want.at(name).raw(), want.at(name).bytes()) == 0);
+  CHECK_THROWS_WITH(executor(g), Catch::Contains("was released"));
+}
+
 TEST_CASE("a run is deterministic across runs and thread counts", "[runtime][executor]") {
   const graph g = chain(4);
   tensor x = random_tensor({1, 6, 7, 8}, 5, "x");

@@ -99,6 +99,15 @@ class mapped_file {
     return {static_cast<const std::byte*>(address_), address_ ? size_ : 0};
   }
 
+  // Drops the pages of the mapping this process holds resident
+  // (madvise MADV_DONTNEED, safe on a read-only private map): the bytes stay
+  // valid and are read again from the file (the page cache) when next
+  // touched. For a reader done with most of a large file, such as a weights
+  // file whose tensors were copied into another layout.
+  void release_resident() const noexcept {
+    if (address_) ::madvise(address_, size_, MADV_DONTNEED);
+  }
+
  private:
   void unmap() noexcept {
     if (address_) ::munmap(address_, size_);

@@ -261,6 +261,11 @@ class safetensors_file {
   const std::map<std::string, std::string>& metadata() const noexcept { return metadata_; }
   // Returns: the bytes copied because their tensor was misaligned (0: all zero-copy).
   std::size_t copied_bytes() const noexcept { return copied_bytes_; }
+  // mapped_file::release_resident for a file read by read_safetensors; no
+  // effect on one parsed from memory. Every view stays valid.
+  void release_resident() const noexcept {
+    if (file_) file_->release_resident();
+  }
 
   // Returns: the tensor called `tensor`, or nullptr.
   const tensor_view* find(std::string_view tensor) const {

@@ -98,7 +98,12 @@ class network {
                         " GiB (options::max_bytes)");
     build(weights);
     weights.check_all_used();
-    executor_ = std::make_unique<rt::executor>(graph_, pool, options_.max_bytes);
+    // The graph now holds every weight it converted (all but the per-channel
+    // parameters) as its own copy, and the executor packs those again and
+    // releases the graph's copy: the file's pages, the converted copies and
+    // the packed ones are never all resident at once.
+    weights.release_resident();
+    executor_ = std::make_unique<rt::executor>(graph_, pool, options_.max_bytes, rt::release_packed);
   }
   // Non-copyable and non-movable: the executor refers to this object's graph.
   // Hold networks by std::unique_ptr to move them.

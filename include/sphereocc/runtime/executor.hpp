@@ -41,6 +41,13 @@ struct node_profile {
   std::int64_t runs = 0;
 };
 
+// Tag of the executor constructor that drops the graph's copies of the
+// weights it packs.
+struct release_packed_t {
+  explicit release_packed_t() = default;
+};
+inline constexpr release_packed_t release_packed{};
+
 struct memory_report {
   std::int64_t arena = 0, outputs = 0, scratch = 0, packed = 0, constants = 0, unplanned = 0;
 };
@@ -50,8 +57,24 @@ class executor {
   // Plans g and allocates the arena and scratch. The graph must outlive the executor.
   // Throws std::length_error, before allocating, when the plan's arena,
   // outputs and scratch together exceed max_bytes.
+  // Throws std::logic_error when a weight it must pack was released
+  // (graph::release_constant).
   explicit executor(const graph& g, thread_pool& pool = default_pool(),
                     std::uint64_t max_bytes = std::numeric_limits<std::uint64_t>::max())
+      : executor(g, pool, max_bytes, nullptr) {}
+  // The same, and every constant it packs that no node reads otherwise (a
+  // weight only convolutions and linear layers consume) is released from g
+  // once packed, so that one copy of it is kept, not two, and peak memory
+  // holds at most the weights not yet packed plus those packed.
+  executor(graph& g, thread_pool& pool, std::uint64_t max_bytes, release_packed_t) : executor(g, pool, max_bytes, &g) {}
+  // Non-copyable and non-movable: it refers to its graph and pool, and its
+  // arena is its own (a copy would share it).
+  executor(const executor&) = delete;
+  executor& operator=(const executor&) = delete;
+  ~executor() = default;
+
+ private:
+  executor(const graph& g, thread_pool& pool, std::uint64_t max_bytes, graph* releasable)
       : graph_(g), pool_(pool), plan_(make_plan(g)), output_storage_(g.nodes().size()), profile_(g.nodes().size()) {
     const double scratch_bytes =
         static_cast<double>(pool.size()) * static_cast<double>(plan_.scratch_floats_per_thread) * 4;
@@ -66,14 +89,10 @@ class executor {
     const std::size_t floats = pool.size() * static_cast<std::size_t>(plan_.scratch_floats_per_thread);
     scratch_storage_ = allocate_storage(floats * sizeof(float));
     scratch_ = {reinterpret_cast<float*>(scratch_storage_.get()), floats};
-    pack_all_weights();
+    pack_all_weights(releasable);
   }
-  // Non-copyable and non-movable: it refers to its graph and pool, and its
-  // arena is its own (a copy would share it).
-  executor(const executor&) = delete;
-  executor& operator=(const executor&) = delete;
-  ~executor() = default;
 
+ public:
   const rt::plan& plan() const { return plan_; }
 
   memory_report memory() const {
@@ -189,8 +208,10 @@ class executor {
 
  private:
   // Reserves and fills the packed weights: one copy per constant weight and
-  // layout, one buffer per node whose weight is not a constant.
-  void pack_all_weights() {
+  // layout, one buffer per node whose weight is not a constant. With
+  // `releasable`, releases each constant read only as a packed weight once
+  // its last layout is packed.
+  void pack_all_weights(graph* releasable) {
     const auto& nodes = graph_.nodes();
     packed_.assign(nodes.size(), {});
     repack_.assign(nodes.size(), false);
@@ -214,6 +235,15 @@ class executor {
     }
     packed_bytes_ = floats * static_cast<std::int64_t>(sizeof(float));
     if (floats == 0) return;
+    // Per constant: how many layouts of it remain to pack, -1 once anything
+    // reads it other than as a packed weight (it is never released then).
+    std::vector<std::int64_t> layouts_left(nodes.size(), 0);
+    for (const auto& [key, at] : shared) ++layouts_left[static_cast<std::size_t>(key[0])];
+    for (std::size_t i = 0; i < nodes.size(); ++i)
+      for (std::size_t k = 0; k < nodes[i].inputs.size(); ++k)
+        if (nodes[i].inputs[k] != no_node && (k != 1 || packed_[i].blocks == 0 || repack_[i]))
+          layouts_left[nodes[i].inputs[k]] = -1;
+    for (const node_id o : graph_.outputs()) layouts_left[o] = -1;
     packed_storage_ = allocate_storage(static_cast<std::size_t>(packed_bytes_));
     float* base = reinterpret_cast<float*>(packed_storage_.get());
     std::vector<bool> done(static_cast<std::size_t>(floats / 16), false);
@@ -222,7 +252,12 @@ class executor {
       packed_[i].data = base + offset[i];
       if (repack_[i] || done[static_cast<std::size_t>(offset[i] / 16)]) continue;
       done[static_cast<std::size_t>(offset[i] / 16)] = true;
-      pack(i, std::get<ops::constant>(graph_.at(nodes[i].inputs[1]).op).value.data<float>());
+      const node_id w = nodes[i].inputs[1];
+      const tensor& value = std::get<ops::constant>(graph_.at(w).op).value;
+      if (value.shape() != graph_.at(w).shape)
+        throw std::logic_error("executor: weight '" + graph_.at(w).name + "' was released from the graph");
+      pack(i, value.data<float>());
+      if (releasable && --layouts_left[w] == 0) releasable->release_constant(w);
     }
   }
 

@@ -61,6 +61,19 @@ class graph {
     return append({std::move(name), {}, type, s, ops::constant{std::move(t)}});
   }
 
+  // Drops constant `id`'s data (its value becomes an empty view); the node,
+  // its name and shape stay. For a weight
+  // an executor holds packed that no node reads otherwise (executor's
+  // release_packed constructor); an executor built on the graph afterwards
+  // refuses the constant (std::logic_error).
+  // Throws graph_error when id is not a constant.
+  void release_constant(node_id id) {
+    check_id(id, "release_constant", "constant");
+    if (!nodes_[id].is<ops::constant>()) throw graph_error("graph: '" + nodes_[id].name + "' is not a constant");
+    tensor& value = std::get<ops::constant>(nodes_[id].op).value;
+    value = tensor::view(value.type(), rt::shape{0}, nullptr, value.name());
+  }
+
   // Marks a node as a graph output; its buffer is never reused.
   void output(node_id id, std::string name) {
     check_id(id, name, "output");

@@ -34,6 +34,9 @@ class weight_store {
   const io::safetensors_file& file() const { return *file_; }
   const std::map<std::string, std::string>& metadata() const { return file_->metadata(); }
   bool has(const std::string& name) const { return file_->find(name) != nullptr; }
+  // Drops the file's resident pages (io::safetensors_file::release_resident);
+  // every view stays valid.
+  void release_resident() const noexcept { file_->release_resident(); }
 
   // Returns: a view of tensor `name` (F32) with shape `expected`; the view
   // keeps the file mapped.
