@@ -259,18 +259,25 @@ void winograd_conv(const conv_problem<R>& p, const float* x, const packed_weight
         const std::int64_t t0 = split.first(u), n = split.first(u + 1) - t0, rows = n * s.z.out;
         detail::over_channels(p.c_in, [&]<class V>(std::int64_t c) { detail::wino_input<V>(s, x, t0, n, c, v); });
         // Row (r, slice) meets, per tap k along the third axis, V of input
-        // slice slice + k − padding, or zeros outside the input.
+        // slice slice + k − padding (offset within one point's V, the same
+        // for every point), or zeros outside the input (-1).
+        std::array<std::int64_t, detail::max_unit * 3> offset;
+        for (std::int64_t r = 0; r < n; ++r)
+          for (std::int64_t slice = 0; slice < s.z.out; ++slice)
+            for (std::int64_t k = 0; k < s.z.taps; ++k) {
+              const std::int64_t in = slice + k - s.z.padding;
+              offset[static_cast<std::size_t>((r * s.z.out + slice) * s.z.taps + k)] =
+                  in >= 0 && in < s.z.in ? (r * s.z.in + in) * p.c_in : -1;
+            }
+        const std::int64_t point_floats = n * s.z.in * p.c_in;
         auto fill = [&](std::int64_t row0, std::int64_t count, std::int64_t point, const detail::chunking::chunk& c,
                         const float** table) {
-          for (std::int64_t i = 0; i < count; ++i) {
-            const std::int64_t r = (row0 + i) / s.z.out, slice = (row0 + i) % s.z.out;
+          const float* vp = v + point * point_floats + c.offset;
+          for (std::int64_t i = 0; i < count; ++i)
             for (std::int64_t k = 0; k < c.count; ++k) {
-              const std::int64_t in = slice + c.first + k - s.z.padding;
-              table[k * detail::mr + i] = in >= 0 && in < s.z.in
-                                              ? v + ((point * n + r) * s.z.in + in) * p.c_in + c.offset
-                                              : detail::zero_row;
+              const std::int64_t at = offset[static_cast<std::size_t>((row0 + i) * s.z.taps + c.first + k)];
+              table[k * detail::mr + i] = at >= 0 ? vp + at : detail::zero_row;
             }
-          }
         };
         auto c_row = [&](std::int64_t row, std::int64_t point) { return m + (point * rows + row) * p.c_out; };
         detail::gemm_unit(0, rows, ch, w, nullptr, 0, fill, c_row);
