@@ -153,6 +153,7 @@ BENCHMARK_CAPTURE(BM_conv3d, enc_l2_256ch_25x25x2, 256, 256, 25, 25, 2)
     ->UseRealTime()
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_conv3d, dec_64to32_200x200x16, 64, 32, 200, 200, 16)
+    ->Arg(1)
     ->Arg(2)
     ->UseRealTime()
     ->Unit(benchmark::kMillisecond);

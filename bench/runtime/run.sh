@@ -32,7 +32,7 @@ for (name, threads), (t, gflops, gbps) in sorted(ours.items()):
     if name.startswith("BM_fma_peak"):
         print(f"{name:42} {threads:>3} {'':>9} {gflops / 1e9 if gflops > 1e6 else gflops:>8.1f}   (FMA peak)")
         continue
-    p = peer.get(name.replace("BM_conv2d_direct/", "BM_conv2d/"), {}).get(str(threads))  # one peer for both
+    p = peer.get(name.replace("_direct/", "/"), {}).get(str(threads))  # one peer for both paths
     speed = f"{p['seconds'] / t:>9.2f}x" if p else ""
     torch_ms = f"{p['seconds'] * 1e3:>9.1f}" if p else ""
     layout = p["layout"] if p else ""

@@ -307,6 +307,8 @@ TEST_CASE("Winograd F(4x4, 3x3) with a direct third axis matches the 3-D definit
       {2, 4, 5, 1, 1, 33, 32},   // one slice: the outer taps in the padding; batch 2, a channel tail
       {1, 5, 4, 6, 0, 32, 32},   // no padding: fewer output slices than input ones
       {1, 3, 3, 3, 2, 40, 33},   // padding 2 on every axis
+      {1, 2, 7, 6, 1, 16, 16},   // the direct axis first (the grid [Z][X][Y]), 16 channels
+      {1, 6, 3, 7, 1, 24, 16},   // the direct axis in the middle
   };
   for (const auto& [batch, s0, s1, s2, pad, c_in, c_out] : shapes) {
     conv_problem<3> p;
@@ -323,8 +325,9 @@ TEST_CASE("Winograd F(4x4, 3x3) with a direct third axis matches the 3-D definit
                  << "->" << c_out);
     check_conv(p, true, rng, true);
   }
-  conv_problem<3> deep;  // more output slices than a unit holds rows: direct
-  deep.in = {4, 4, rt::kernels::detail::max_unit + 1};
+  conv_problem<3> deep;  // more output slices than a unit holds rows along every axis: direct
+  const std::int64_t slices = rt::kernels::detail::max_unit + 1;
+  deep.in = {slices, slices, slices};
   deep.kernel = {3, 3, 3};
   deep.stride = deep.padding = deep.dilation = {1, 1, 1};
   deep.c_in = deep.c_out = 64;

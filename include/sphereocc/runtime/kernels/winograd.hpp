@@ -1,10 +1,11 @@
 // Winograd F(4×4, 3×3) for stride-1, dilation-1, ungrouped 3×3 2-D
 // convolutions and 3×3×3 3-D ones (Lavin and Gray 2016, interpolation
-// points 0, ±1, ±2, ∞). Each 4×4 output tile of the first two spatial axes
+// points 0, ±1, ±2, ∞). Each 4×4 output tile of two spatial axes
 // is Aᵀ [U ⊙ V] A + bias, with V = Bᵀ d B of its 6×6 input tile d and
-// U = G g Gᵀ of the 3×3 kernel g, per channel pair. A 3-D convolution runs
-// its third axis direct: each (tile, output slice) sums three input slices'
-// V, one per kernel tap along that axis. The sums over C_in (and those taps)
+// U = G g Gᵀ of the 3×3 kernel g, per channel pair. A 3-D convolution tiles
+// two of its axes and runs the one of fewest output slices direct (a grid's
+// Z): each (tile, output slice) sums three input slices' V, one per kernel
+// tap along that axis. The sums over C_in (and those taps)
 // make 36 matrix products [rows × taps·C_in] · [taps·C_in × C_out] on the
 // packed-panel microkernel, the taps as its segments: 36 multiplications
 // per 16 outputs and channel pair where direct convolution takes 144.
@@ -55,20 +56,39 @@ inline constexpr std::int64_t winograd_min_channels = 16;
 // shapes with inputs and weights of unit scale (direct convolution: 1e-5).
 inline constexpr double winograd_error_bound = 5e-5;
 
-// The extents of the axis a 3-D convolution runs direct (1 for 2-D).
+// Which axes a convolution tiles (y, x) and which it runs direct (z: a
+// 3-D convolution's axis of fewest output slices, the last of equals; none
+// for 2-D), with the strides of each in pixels of the input, the output and
+// the weight's taps.
 template <std::size_t R>
-struct winograd_depth {
-  std::int64_t in = 1, out = 1, taps = 1, padding = 0;
-  explicit winograd_depth(const conv_problem<R>& p) {
-    if constexpr (R == 3) in = p.in[2], out = p.out()[2], taps = p.kernel[2], padding = p.padding[2];
+struct winograd_axes {
+  std::size_t y = 0, x = 1, z = 0;
+  bool has_z = R == 3;
+  std::array<std::int64_t, R> o{}, in_stride{}, out_stride{}, tap_stride{};
+  std::int64_t z_in = 1, z_out = 1, z_taps = 1, z_padding = 0, z_in_stride = 0, z_out_stride = 0, z_tap_stride = 0;
+  explicit winograd_axes(const conv_problem<R>& p) : o(p.out()) {
+    std::int64_t si = 1, so = 1, st = 1;
+    for (std::size_t d = R; d-- > 0;) {
+      in_stride[d] = si, out_stride[d] = so, tap_stride[d] = st;
+      si *= p.in[d], so *= o[d], st *= p.kernel[d];
+    }
+    if constexpr (R == 3) {
+      z = 2;
+      for (std::size_t d = 2; d-- > 0;)
+        if (o[d] < o[z]) z = d;
+      y = z == 0 ? 1 : 0;
+      x = z == 2 ? 1 : 2;
+      z_in = p.in[z], z_out = o[z], z_taps = p.kernel[z], z_padding = p.padding[z];
+      z_in_stride = in_stride[z], z_out_stride = out_stride[z], z_tap_stride = tap_stride[z];
+    }
   }
-  // Whole tiles of a unit: as many as max_unit rows hold.
-  std::int64_t tiles_per_unit() const { return detail::max_unit / out; }
+  // Whole tiles of a unit: as many as max_unit rows (tile × output slice) hold.
+  std::int64_t tiles_per_unit() const { return detail::max_unit / z_out; }
 };
 
 // Returns: whether p runs as Winograd: 2-D 3×3 or 3-D 3×3×3, stride 1,
 // dilation 1, one group, both channel counts ≥ winograd_min_channels, and
-// (3-D) at most max_unit output slices along the third axis.
+// (3-D) at most max_unit output slices along its direct axis.
 template <std::size_t R>
 bool winograd_eligible(const conv_problem<R>& p) {
   if constexpr (R != 2 && R != 3) {
@@ -77,16 +97,16 @@ bool winograd_eligible(const conv_problem<R>& p) {
     for (std::size_t d = 0; d < R; ++d)
       if (p.kernel[d] != 3 || p.stride[d] != 1 || p.dilation[d] != 1) return false;
     return p.groups == 1 && p.c_in >= winograd_min_channels && p.c_out >= winograd_min_channels &&
-           winograd_depth<R>(p).tiles_per_unit() >= 1;
+           winograd_axes<R>(p).tiles_per_unit() >= 1;
   }
 }
 
 template <std::size_t R>
 packed_weights winograd_weight_layout(const conv_problem<R>& p) {
-  return {nullptr, 36, winograd_depth<R>(p).taps * p.c_in, p.c_out};
+  return {nullptr, 36, winograd_axes<R>(p).z_taps * p.c_in, p.c_out};
 }
 
-// U = G g Gᵀ per tap of the third axis and channel pair, in double, packed
+// U = G g Gᵀ per tap of the direct axis and channel pair, in double, packed
 // into dst (winograd_weight_layout(p).floats() floats).
 // Precondition: winograd_eligible(p).
 template <std::size_t R>
@@ -94,19 +114,21 @@ packed_weights pack_winograd_weights(const conv_problem<R>& p, const float* w, f
   static constexpr double g[6][3] = {{1.0 / 4, 0, 0},           {-1.0 / 6, -1.0 / 6, -1.0 / 6},
                                      {-1.0 / 6, 1.0 / 6, -1.0 / 6}, {1.0 / 24, 1.0 / 12, 1.0 / 6},
                                      {1.0 / 24, -1.0 / 12, 1.0 / 6}, {0, 0, 1}};
-  const std::int64_t taps = winograd_depth<R>(p).taps;
+  const winograd_axes<R> a(p);
+  const std::int64_t taps = a.z_taps;
   const std::int64_t pairs = p.c_in * p.c_out;  // element e = ci · C_out + co of each tap
   std::vector<float> u(static_cast<std::size_t>(36 * taps * pairs));
   for (std::int64_t k = 0; k < taps; ++k)
     for (std::int64_t e = 0; e < pairs; ++e) {
       double gk[6][3] = {};  // G g
-      for (int a = 0; a < 6; ++a)
+      for (int r = 0; r < 6; ++r)
         for (int j = 0; j < 3; ++j)
-          for (int i = 0; i < 3; ++i) gk[a][j] += g[a][i] * w[((i * 3 + j) * taps + k) * pairs + e];
-      for (int a = 0; a < 6; ++a)
-        for (int b = 0; b < 6; ++b)
-          u[static_cast<std::size_t>(((a * 6 + b) * taps + k) * pairs + e)] =
-              static_cast<float>(gk[a][0] * g[b][0] + gk[a][1] * g[b][1] + gk[a][2] * g[b][2]);
+          for (int i = 0; i < 3; ++i)
+            gk[r][j] += g[r][i] * w[(i * a.tap_stride[a.y] + j * a.tap_stride[a.x] + k * a.z_tap_stride) * pairs + e];
+      for (int r = 0; r < 6; ++r)
+        for (int c = 0; c < 6; ++c)
+          u[static_cast<std::size_t>(((r * 6 + c) * taps + k) * pairs + e)] =
+              static_cast<float>(gk[r][0] * g[c][0] + gk[r][1] * g[c][1] + gk[r][2] * g[c][2]);
     }
   return pack_weights(u.data(), 36, taps * pairs, p.c_out, taps * p.c_in, p.c_out, dst);
 }
@@ -114,8 +136,8 @@ packed_weights pack_winograd_weights(const conv_problem<R>& p, const float* w, f
 // Floats of scratch one thread needs: V and M of a unit.
 template <std::size_t R>
 std::int64_t winograd_scratch_floats(const conv_problem<R>& p) {
-  const winograd_depth<R> z(p);
-  return 36 * z.tiles_per_unit() * (z.in * p.c_in + z.out * p.c_out);
+  const winograd_axes<R> a(p);
+  return 36 * a.tiles_per_unit() * (a.z_in * p.c_in + a.z_out * p.c_out);
 }
 
 namespace detail {
@@ -166,11 +188,15 @@ void wino_at(const V* m, std::int64_t s, V* y, std::int64_t ys) {
 template <std::size_t R>
 struct wino_shape {
   const conv_problem<R>& p;
-  std::array<std::int64_t, R> o;
-  winograd_depth<R> z;
-  std::int64_t tiles_h, tiles_w;
+  winograd_axes<R> a;
+  std::int64_t tiles_h, tiles_w, image_in, image_out;
   explicit wino_shape(const conv_problem<R>& p_)
-      : p(p_), o(p_.out()), z(p_), tiles_h((o[0] + 3) / 4), tiles_w((o[1] + 3) / 4) {}
+      : p(p_),
+        a(p_),
+        tiles_h((a.o[a.y] + 3) / 4),
+        tiles_w((a.o[a.x] + 3) / 4),
+        image_in(a.in_stride[0] * p_.in[0]),
+        image_out(a.out_stride[0] * a.o[0]) {}
   std::int64_t tiles() const { return p.batch * tiles_h * tiles_w; }
   // Tile t's image and first output pixel.
   std::array<std::int64_t, 3> tile(std::int64_t t) const {
@@ -185,20 +211,22 @@ void wino_input(const wino_shape<R>& s, const float* x, std::int64_t t0, std::in
   const auto& p = s.p;
   for (std::int64_t r = 0; r < n; ++r) {
     const auto [image, y0, x0] = s.tile(t0 + r);
-    for (std::int64_t slice = 0; slice < s.z.in; ++slice) {
+    const auto& a = s.a;
+    for (std::int64_t slice = 0; slice < a.z_in; ++slice) {
       V d[36], t[36];
+      const float* base = x + (image * s.image_in + slice * a.z_in_stride) * p.c_in + c;
       for (std::int64_t i = 0; i < 6; ++i) {
-        const std::int64_t iy = y0 - p.padding[0] + i;
+        const std::int64_t iy = y0 - p.padding[a.y] + i;
         for (std::int64_t j = 0; j < 6; ++j) {
-          const std::int64_t ix = x0 - p.padding[1] + j;
-          const bool inside = iy >= 0 && iy < p.in[0] && ix >= 0 && ix < p.in[1];
-          d[i * 6 + j] = inside ? wino_load<V>(x + (((image * p.in[0] + iy) * p.in[1] + ix) * s.z.in + slice) * p.c_in + c)
-                                : V(0);
+          const std::int64_t ix = x0 - p.padding[a.x] + j;
+          const bool inside = iy >= 0 && iy < p.in[a.y] && ix >= 0 && ix < p.in[a.x];
+          d[i * 6 + j] =
+              inside ? wino_load<V>(base + (iy * a.in_stride[a.y] + ix * a.in_stride[a.x]) * p.c_in) : V(0);
         }
       }
       for (std::int64_t j = 0; j < 6; ++j) wino_bt(d + j, 6, t + j);          // columns: Bᵀ d
       for (std::int64_t i = 0; i < 6; ++i) wino_bt(t + i * 6, 1, d + i * 6);  // rows: (Bᵀ d) B
-      for (std::int64_t k = 0; k < 36; ++k) wino_store(v + ((k * n + r) * s.z.in + slice) * p.c_in + c, d[k]);
+      for (std::int64_t k = 0; k < 36; ++k) wino_store(v + ((k * n + r) * a.z_in + slice) * p.c_in + c, d[k]);
     }
   }
 }
@@ -212,15 +240,16 @@ void wino_output(const wino_shape<R>& s, const float* m, std::int64_t t0, std::i
   const V b = bias ? wino_load<V>(bias + c) : V(0);
   for (std::int64_t r = 0; r < n; ++r) {
     const auto [image, y0, x0] = s.tile(t0 + r);
-    for (std::int64_t slice = 0; slice < s.z.out; ++slice) {
+    const auto& a = s.a;
+    for (std::int64_t slice = 0; slice < a.z_out; ++slice) {
       V q[36], t[24], y[16];
-      for (std::int64_t k = 0; k < 36; ++k) q[k] = wino_load<V>(m + ((k * n + r) * s.z.out + slice) * p.c_out + c);
+      for (std::int64_t k = 0; k < 36; ++k) q[k] = wino_load<V>(m + ((k * n + r) * a.z_out + slice) * p.c_out + c);
       for (std::int64_t j = 0; j < 6; ++j) wino_at(q + j, 6, t + j, 6);          // columns: Aᵀ m, 4 × 6
       for (std::int64_t i = 0; i < 4; ++i) wino_at(t + i * 6, 1, y + i * 4, 1);  // rows: (Aᵀ m) A, 4 × 4
-      for (std::int64_t i = 0; i < 4 && y0 + i < s.o[0]; ++i)
-        for (std::int64_t j = 0; j < 4 && x0 + j < s.o[1]; ++j)
-          wino_store(out + (((image * s.o[0] + y0 + i) * s.o[1] + x0 + j) * s.z.out + slice) * p.c_out + c,
-                     y[i * 4 + j] + b);
+      float* base = out + (image * s.image_out + slice * a.z_out_stride) * p.c_out + c;
+      for (std::int64_t i = 0; i < 4 && y0 + i < a.o[a.y]; ++i)
+        for (std::int64_t j = 0; j < 4 && x0 + j < a.o[a.x]; ++j)
+          wino_store(base + ((y0 + i) * a.out_stride[a.y] + (x0 + j) * a.out_stride[a.x]) * p.c_out, y[i * 4 + j] + b);
     }
   }
 }
@@ -245,37 +274,37 @@ void winograd_conv(const conv_problem<R>& p, const float* x, const packed_weight
                    std::span<float> scratch, thread_pool& pool) {
   const detail::wino_shape<R> s(p);
   const auto threads = static_cast<std::int64_t>(pool.size());
-  const std::int64_t per_thread = winograd_scratch_floats(p), per_unit = s.z.tiles_per_unit();
+  const std::int64_t per_thread = winograd_scratch_floats(p), per_unit = s.a.tiles_per_unit();
   if (static_cast<std::int64_t>(scratch.size()) < threads * per_thread)
     throw std::invalid_argument("winograd_conv: scratch of " + std::to_string(scratch.size()) + " floats, needs " +
                                 std::to_string(threads * per_thread));
   const detail::unit_split split(s.tiles(), threads, per_unit);
-  const detail::chunking ch(s.z.taps, p.c_in);
+  const detail::chunking ch(s.a.z_taps, p.c_in);
   pool.parallel_for(static_cast<std::size_t>(threads), [&](std::size_t first, std::size_t last) {
     for (auto slot = static_cast<std::int64_t>(first); slot < static_cast<std::int64_t>(last); ++slot) {
       float* v = scratch.data() + slot * per_thread;
-      float* m = v + 36 * per_unit * s.z.in * p.c_in;
+      float* m = v + 36 * per_unit * s.a.z_in * p.c_in;
       for (std::int64_t u = slot * split.units / threads; u < (slot + 1) * split.units / threads; ++u) {
-        const std::int64_t t0 = split.first(u), n = split.first(u + 1) - t0, rows = n * s.z.out;
+        const std::int64_t t0 = split.first(u), n = split.first(u + 1) - t0, rows = n * s.a.z_out;
         detail::over_channels(p.c_in, [&]<class V>(std::int64_t c) { detail::wino_input<V>(s, x, t0, n, c, v); });
-        // Row (r, slice) meets, per tap k along the third axis, V of input
+        // Row (r, slice) meets, per tap k along the direct axis, V of input
         // slice slice + k − padding (offset within one point's V, the same
         // for every point), or zeros outside the input (-1).
         std::array<std::int64_t, detail::max_unit * 3> offset;
         for (std::int64_t r = 0; r < n; ++r)
-          for (std::int64_t slice = 0; slice < s.z.out; ++slice)
-            for (std::int64_t k = 0; k < s.z.taps; ++k) {
-              const std::int64_t in = slice + k - s.z.padding;
-              offset[static_cast<std::size_t>((r * s.z.out + slice) * s.z.taps + k)] =
-                  in >= 0 && in < s.z.in ? (r * s.z.in + in) * p.c_in : -1;
+          for (std::int64_t slice = 0; slice < s.a.z_out; ++slice)
+            for (std::int64_t k = 0; k < s.a.z_taps; ++k) {
+              const std::int64_t in = slice + k - s.a.z_padding;
+              offset[static_cast<std::size_t>((r * s.a.z_out + slice) * s.a.z_taps + k)] =
+                  in >= 0 && in < s.a.z_in ? (r * s.a.z_in + in) * p.c_in : -1;
             }
-        const std::int64_t point_floats = n * s.z.in * p.c_in;
+        const std::int64_t point_floats = n * s.a.z_in * p.c_in;
         auto fill = [&](std::int64_t row0, std::int64_t count, std::int64_t point, const detail::chunking::chunk& c,
                         const float** table) {
           const float* vp = v + point * point_floats + c.offset;
           for (std::int64_t i = 0; i < count; ++i)
             for (std::int64_t k = 0; k < c.count; ++k) {
-              const std::int64_t at = offset[static_cast<std::size_t>((row0 + i) * s.z.taps + c.first + k)];
+              const std::int64_t at = offset[static_cast<std::size_t>((row0 + i) * s.a.z_taps + c.first + k)];
               table[k * detail::mr + i] = at >= 0 ? vp + at : detail::zero_row;
             }
         };
