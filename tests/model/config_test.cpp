@@ -91,6 +91,11 @@ TEST_CASE("invalid InternImage and preprocessing knobs name themselves", "[model
   t = c;
   t.internimage_channels = std::int64_t{1} << 40;
   expect(t, "internimage_channels");
+  // Found by network_fuzz: a grid level of 2^63 - 1 overflowed the check
+  // that it is half of the level before (2 · level, undefined behaviour).
+  t = c;
+  t.grid_levels[1][0] = std::numeric_limits<std::int64_t>::max();
+  expect(t, "grid level 1 must be half of level 0");
   t = c;
   t.internimage_layer_scale = inf;
   expect(t, "internimage_layer_scale");

@@ -286,7 +286,7 @@ inline void config::validate() const {
        "embed_dims, ffn_dims, num_layers, num_points, csrr_regions need one entry per grid level");
   for (std::size_t l = 1; l < n; ++l)
     for (int a = 0; a < 3; ++a)
-      need(2 * grid_levels[l][a] == grid_levels[l - 1][a],
+      need(grid_levels[l - 1][a] % 2 == 0 && grid_levels[l][a] == grid_levels[l - 1][a] / 2,
            "grid level " + std::to_string(l) + " must be half of level " + std::to_string(l - 1));
   for (std::size_t l = 0; l < n; ++l) {
     const auto L = std::to_string(l);
