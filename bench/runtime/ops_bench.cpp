@@ -105,8 +105,8 @@ void BM_conv2d_direct(benchmark::State& state, std::int64_t c, std::int64_t h, s
   conv_direct(state, p);
 }
 
-void BM_conv3d_direct(benchmark::State& state, std::int64_t c_in, std::int64_t c_out, std::int64_t d0,
-                      std::int64_t d1, std::int64_t d2) {
+void BM_conv3d_direct(benchmark::State& state, std::int64_t c_in, std::int64_t c_out, std::int64_t d0, std::int64_t d1,
+                      std::int64_t d2) {
   kernels::conv_problem<3> p;
   p.in = {d0, d1, d2};
   p.kernel = {3, 3, 3};
@@ -159,8 +159,12 @@ BENCHMARK_CAPTURE(BM_conv3d, dec_64to32_200x200x16, 64, 32, 200, 200, 16)
     ->Unit(benchmark::kMillisecond);
 // The same shapes direct, and the demo's (16 base channels) narrow decoder
 // convs: the "Winograd" table of bench/README.md.
-#define SPHEREOCC_CONV3D_DIRECT(name, ci, co, d0, d1, d2) \
-  BENCHMARK_CAPTURE(BM_conv3d_direct, name, ci, co, d0, d1, d2)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond)
+#define SPHEREOCC_CONV3D_DIRECT(name, ci, co, d0, d1, d2)       \
+  BENCHMARK_CAPTURE(BM_conv3d_direct, name, ci, co, d0, d1, d2) \
+      ->Arg(1)                                                  \
+      ->Arg(2)                                                  \
+      ->UseRealTime()                                           \
+      ->Unit(benchmark::kMillisecond)
 SPHEREOCC_CONV3D_DIRECT(enc_l0_64ch_100x100x8, 64, 64, 100, 100, 8);
 SPHEREOCC_CONV3D_DIRECT(enc_l1_128ch_50x50x4, 128, 128, 50, 50, 4);
 SPHEREOCC_CONV3D_DIRECT(enc_l2_256ch_25x25x2, 256, 256, 25, 25, 2);
@@ -185,7 +189,7 @@ BENCHMARK_CAPTURE(BM_conv_transpose3d, dec_64ch_100x100x8, 64, 100, 100, 8)
 // 3×3 stride-1 convolutions, Winograd through the executor and direct: the
 // FPN's output convs at strides 8, 16 and 32 of 2496 × 512, ResNet's stages
 // 1 and 2, the demo's (1248 × 256, 16 base channels) stage 2 and FPN.
-#define SPHEREOCC_CONV2D_SHAPE(name, c, h, w)                                                            \
+#define SPHEREOCC_CONV2D_SHAPE(name, c, h, w)                                                                \
   BENCHMARK_CAPTURE(BM_conv2d, name, c, h, w)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond); \
   BENCHMARK_CAPTURE(BM_conv2d_direct, name, c, h, w)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond)
 SPHEREOCC_CONV2D_SHAPE(fpn_512ch_64x312, 512, 64, 312);

@@ -98,8 +98,8 @@ void check_conv(const conv_problem<R>& p, bool with_bias, std::mt19937& rng, boo
   const auto bias = with_bias ? random_values(static_cast<std::size_t>(p.c_out), rng) : std::vector<float>{};
   std::vector<float> packed(
       static_cast<std::size_t>((winograd ? winograd_weight_layout(p) : conv_weight_layout(p)).floats()));
-  const packed_weights pw = winograd ? pack_winograd_weights(p, w.data(), packed.data())
-                                     : pack_conv_weights(p, w.data(), packed.data());
+  const packed_weights pw =
+      winograd ? pack_winograd_weights(p, w.data(), packed.data()) : pack_conv_weights(p, w.data(), packed.data());
   const auto want = naive_conv(p, x, w, bias);
   std::vector<float> first;
   for (std::size_t threads : {1u, 2u}) {
@@ -337,8 +337,16 @@ TEST_CASE("Winograd F(4x4, 3x3) with a direct third axis matches the 3-D definit
 TEST_CASE("Winograd runs only where it applies", "[runtime][kernels]") {
   auto p = conv3x3(1, 8, 8, 1, 64, 64);
   CHECK(winograd_eligible(p));
-  for (auto change : {+[](conv_problem<2>& q) { q.stride = {2, 2}; }, +[](conv_problem<2>& q) { q.dilation = {1, 2}; },
-                      +[](conv_problem<2>& q) { q.groups = 2; }, +[](conv_problem<2>& q) { q.kernel = {3, 1}; },
+  for (auto change : {+[](conv_problem<2>& q) {
+                        q.stride = {2, 2};
+                      },
+                      +[](conv_problem<2>& q) {
+                        q.dilation = {1, 2};
+                      },
+                      +[](conv_problem<2>& q) { q.groups = 2; },
+                      +[](conv_problem<2>& q) {
+                        q.kernel = {3, 1};
+                      },
                       +[](conv_problem<2>& q) { q.c_in = winograd_min_channels - 1; },
                       +[](conv_problem<2>& q) { q.c_out = winograd_min_channels - 1; }}) {
     auto q = p;
@@ -355,7 +363,7 @@ TEST_CASE("NaN and Inf reach the outputs of their Winograd tile and no other", "
   const auto p = conv3x3(1, 8, 8, 1, 32, 32);
   std::vector<float> x(8 * 8 * 32, 1.0f), w(9 * 32 * 32, 0.01f), y(8 * 8 * 32);
   std::vector<float> packed(static_cast<std::size_t>(winograd_weight_layout(p).floats()));
-  x[0] = NAN;                           // pixel (0, 0): in the input window of tile (0, 0) only
+  x[0] = NAN;                          // pixel (0, 0): in the input window of tile (0, 0) only
   x[32 * (7 * 8 + 7) + 5] = INFINITY;  // pixel (7, 7): tile (4, 4) only
   const auto pw = pack_winograd_weights(p, w.data(), packed.data());
   std::vector<float> scratch(static_cast<std::size_t>(winograd_scratch_floats(p)) * default_pool().size());
@@ -365,7 +373,7 @@ TEST_CASE("NaN and Inf reach the outputs of their Winograd tile and no other", "
       for (std::int64_t c = 0; c < 32; ++c) {
         const float v = y[static_cast<std::size_t>((i * 8 + j) * 32 + c)];
         INFO("pixel " << i << ", " << j << ", channel " << c);
-        if (i <= 1 && j <= 1) CHECK(std::isnan(v));          // the NaN is in its 3×3 window
+        if (i <= 1 && j <= 1) CHECK(std::isnan(v));           // the NaN is in its 3×3 window
         if (i >= 6 && j >= 6) CHECK_FALSE(std::isfinite(v));  // the Inf is: Inf or NaN
         if ((i >= 4) != (j >= 4)) CHECK(std::isfinite(v));    // tiles (0, 4) and (4, 0) see neither
       }

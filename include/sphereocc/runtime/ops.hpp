@@ -274,9 +274,7 @@ struct conv {
     if (winograd()) return kernels::pack_winograd_weights(problem, w, dst);
     return kernels::pack_conv_weights(problem, w, dst);
   }
-  std::int64_t scratch_floats() const {
-    return winograd() ? kernels::winograd_scratch_floats(problem) : 0;
-  }
+  std::int64_t scratch_floats() const { return winograd() ? kernels::winograd_scratch_floats(problem) : 0; }
 };
 
 // ConvTranspose3d kernel 2 stride 2: x [N][D0][D1][D2][C_in],

@@ -199,8 +199,8 @@ void gemm_unit(std::int64_t u0, std::int64_t n, const chunking& ch, const packed
           const std::int64_t m = std::min(mr, n - t * mr);
           float* out[mr];
           for (std::int64_t r = 0; r < m; ++r) out[r] = base[static_cast<std::size_t>(t * mr + r)] + p * nr;
-          sphereocc::detail::gemm_tile_rows(m, table.data() + t * tile_table, c.count, c.depth, w.panel(b, p, k0),
-                                            out, cols, init);
+          sphereocc::detail::gemm_tile_rows(m, table.data() + t * tile_table, c.count, c.depth, w.panel(b, p, k0), out,
+                                            cols, init);
         }
       }
     }

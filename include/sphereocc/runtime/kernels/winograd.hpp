@@ -111,9 +111,12 @@ packed_weights winograd_weight_layout(const conv_problem<R>& p) {
 // Precondition: winograd_eligible(p).
 template <std::size_t R>
 packed_weights pack_winograd_weights(const conv_problem<R>& p, const float* w, float* dst) {
-  static constexpr double g[6][3] = {{1.0 / 4, 0, 0},           {-1.0 / 6, -1.0 / 6, -1.0 / 6},
-                                     {-1.0 / 6, 1.0 / 6, -1.0 / 6}, {1.0 / 24, 1.0 / 12, 1.0 / 6},
-                                     {1.0 / 24, -1.0 / 12, 1.0 / 6}, {0, 0, 1}};
+  static constexpr double g[6][3] = {{1.0 / 4, 0, 0},
+                                     {-1.0 / 6, -1.0 / 6, -1.0 / 6},
+                                     {-1.0 / 6, 1.0 / 6, -1.0 / 6},
+                                     {1.0 / 24, 1.0 / 12, 1.0 / 6},
+                                     {1.0 / 24, -1.0 / 12, 1.0 / 6},
+                                     {0, 0, 1}};
   const winograd_axes<R> a(p);
   const std::int64_t taps = a.z_taps;
   const std::int64_t pairs = p.c_in * p.c_out;  // element e = ci · C_out + co of each tap
@@ -220,8 +223,7 @@ void wino_input(const wino_shape<R>& s, const float* x, std::int64_t t0, std::in
         for (std::int64_t j = 0; j < 6; ++j) {
           const std::int64_t ix = x0 - p.padding[a.x] + j;
           const bool inside = iy >= 0 && iy < p.in[a.y] && ix >= 0 && ix < p.in[a.x];
-          d[i * 6 + j] =
-              inside ? wino_load<V>(base + (iy * a.in_stride[a.y] + ix * a.in_stride[a.x]) * p.c_in) : V(0);
+          d[i * 6 + j] = inside ? wino_load<V>(base + (iy * a.in_stride[a.y] + ix * a.in_stride[a.x]) * p.c_in) : V(0);
         }
       }
       for (std::int64_t j = 0; j < 6; ++j) wino_bt(d + j, 6, t + j);          // columns: Bᵀ d
@@ -310,7 +312,8 @@ void winograd_conv(const conv_problem<R>& p, const float* x, const packed_weight
         };
         auto c_row = [&](std::int64_t row, std::int64_t point) { return m + (point * rows + row) * p.c_out; };
         detail::gemm_unit(0, rows, ch, w, nullptr, 0, fill, c_row);
-        detail::over_channels(p.c_out, [&]<class V>(std::int64_t c) { detail::wino_output<V>(s, m, t0, n, bias, c, out); });
+        detail::over_channels(p.c_out,
+                              [&]<class V>(std::int64_t c) { detail::wino_output<V>(s, m, t0, n, bias, c, out); });
       }
     }
   });
