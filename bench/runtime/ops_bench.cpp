@@ -137,50 +137,26 @@ void BM_layer_norm(benchmark::State& state, std::int64_t rows, std::int64_t c) {
 
 using sphereocc::bench::BM_fma_peak;
 BENCHMARK(BM_fma_peak)->Arg(1)->Arg(2)->UseRealTime();
-BENCHMARK_CAPTURE(BM_conv3d, enc_l0_64ch_100x100x8, 64, 64, 100, 100, 8)
-    ->Arg(1)
-    ->Arg(2)
-    ->UseRealTime()
-    ->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_conv3d, enc_l1_128ch_50x50x4, 128, 128, 50, 50, 4)
-    ->Arg(1)
-    ->Arg(2)
-    ->UseRealTime()
-    ->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_conv3d, enc_l2_256ch_25x25x2, 256, 256, 25, 25, 2)
-    ->Arg(1)
-    ->Arg(2)
-    ->UseRealTime()
-    ->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_conv3d, dec_64to32_200x200x16, 64, 32, 200, 200, 16)
-    ->Arg(1)
-    ->Arg(2)
-    ->UseRealTime()
-    ->Unit(benchmark::kMillisecond);
-// The same shapes direct, and the demo's (16 base channels) narrow decoder
-// convs: the "Winograd" table of bench/README.md.
-#define SPHEREOCC_CONV3D_DIRECT(name, ci, co, d0, d1, d2)       \
+// 3×3×3 convolutions, Winograd through the executor and direct: the
+// lifting encoders' levels, the decoder's 64 → 32 and the demo's (16 base
+// channels) narrow decoder convs.
+#define SPHEREOCC_CONV3D_SHAPE(name, ci, co, d0, d1, d2)        \
+  BENCHMARK_CAPTURE(BM_conv3d, name, ci, co, d0, d1, d2)        \
+      ->Arg(1)                                                  \
+      ->Arg(2)                                                  \
+      ->UseRealTime()                                           \
+      ->Unit(benchmark::kMillisecond);                          \
   BENCHMARK_CAPTURE(BM_conv3d_direct, name, ci, co, d0, d1, d2) \
       ->Arg(1)                                                  \
       ->Arg(2)                                                  \
       ->UseRealTime()                                           \
       ->Unit(benchmark::kMillisecond)
-SPHEREOCC_CONV3D_DIRECT(enc_l0_64ch_100x100x8, 64, 64, 100, 100, 8);
-SPHEREOCC_CONV3D_DIRECT(enc_l1_128ch_50x50x4, 128, 128, 50, 50, 4);
-SPHEREOCC_CONV3D_DIRECT(enc_l2_256ch_25x25x2, 256, 256, 25, 25, 2);
-SPHEREOCC_CONV3D_DIRECT(dec_64to32_200x200x16, 64, 32, 200, 200, 16);
-SPHEREOCC_CONV3D_DIRECT(demo_dec_16ch_200x200x16, 16, 16, 200, 200, 16);
-SPHEREOCC_CONV3D_DIRECT(demo_dec_32to16_200x200x16, 32, 16, 200, 200, 16);
-BENCHMARK_CAPTURE(BM_conv3d, demo_dec_16ch_200x200x16, 16, 16, 200, 200, 16)
-    ->Arg(1)
-    ->Arg(2)
-    ->UseRealTime()
-    ->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_conv3d, demo_dec_32to16_200x200x16, 32, 16, 200, 200, 16)
-    ->Arg(1)
-    ->Arg(2)
-    ->UseRealTime()
-    ->Unit(benchmark::kMillisecond);
+SPHEREOCC_CONV3D_SHAPE(enc_l0_64ch_100x100x8, 64, 64, 100, 100, 8);
+SPHEREOCC_CONV3D_SHAPE(enc_l1_128ch_50x50x4, 128, 128, 50, 50, 4);
+SPHEREOCC_CONV3D_SHAPE(enc_l2_256ch_25x25x2, 256, 256, 25, 25, 2);
+SPHEREOCC_CONV3D_SHAPE(dec_64to32_200x200x16, 64, 32, 200, 200, 16);
+SPHEREOCC_CONV3D_SHAPE(demo_dec_16ch_200x200x16, 16, 16, 200, 200, 16);
+SPHEREOCC_CONV3D_SHAPE(demo_dec_32to16_200x200x16, 32, 16, 200, 200, 16);
 BENCHMARK_CAPTURE(BM_conv_transpose3d, dec_64ch_100x100x8, 64, 100, 100, 8)
     ->Arg(1)
     ->Arg(2)
