@@ -722,7 +722,8 @@ inline bool op_in_place(const any_op& op, const rt::shape& first, const rt::shap
 }
 
 // Floats of per-thread scratch the op needs while it runs; default 0 (the
-// convolution kernels read their input in place and need none).
+// direct convolution kernels read their input in place and need none;
+// Winograd's transforms need some).
 inline std::int64_t op_scratch_floats(const any_op& op) {
   return std::visit(
       [](const auto& o) -> std::int64_t {
