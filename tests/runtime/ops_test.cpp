@@ -69,30 +69,18 @@ built build_case(const test::oracle_result& r, int k) {
       const node_id x = feed(channels_last(in(0)));
       const node_id w = g.constant(conv_weight_from_torch(in(1)));
       const node_id bias = has(2) ? g.constant(in(2)) : no_node;
-      g.output(g.conv(x, w, bias, {{p[7], p[7]}, {p[8], p[8]}, {p[9], p[9]}, p[10]}, "conv2d"), "out");
-      kernels::conv_problem<2> q;
-      q.kernel = {p[6], p[6]};
-      q.stride = {p[7], p[7]};
-      q.dilation = {p[9], p[9]};
-      q.c_in = p[2];
-      q.c_out = p[3];
-      q.groups = p[10];
-      if (kernels::winograd_eligible(q)) b.tolerance = kernels::winograd_error_bound;
+      const node_id y = g.conv(x, w, bias, {{p[7], p[7]}, {p[8], p[8]}, {p[9], p[9]}, p[10]}, "conv2d");
+      g.output(y, "out");
+      if (std::get<ops::conv<2>>(g.at(y).op).winograd()) b.tolerance = kernels::winograd_error_bound;
       break;
     }
     case 2: {  // conv3d
       const node_id x = feed(channels_last(in(0)));
       const node_id w = g.constant(conv_weight_from_torch(in(1)));
       const node_id bias = has(2) ? g.constant(in(2)) : no_node;
-      g.output(g.conv(x, w, bias, {{}, {p[8], p[8], p[8]}, {}, 1}, "conv3d"), "out");
-      kernels::conv_problem<3> q;
-      q.in = {p[4], p[5], p[6]};
-      q.kernel = {p[7], p[7], p[7]};
-      q.stride = q.dilation = {1, 1, 1};
-      q.padding = {p[8], p[8], p[8]};
-      q.c_in = p[2];
-      q.c_out = p[3];
-      if (kernels::winograd_eligible(q)) b.tolerance = kernels::winograd_error_bound;
+      const node_id y = g.conv(x, w, bias, {{}, {p[8], p[8], p[8]}, {}, 1}, "conv3d");
+      g.output(y, "out");
+      if (std::get<ops::conv<3>>(g.at(y).op).winograd()) b.tolerance = kernels::winograd_error_bound;
       break;
     }
     case 3: {  // conv_transpose3d

@@ -130,9 +130,10 @@ struct config {
   // per stage live at once), each level's volumes with their sampling
   // offsets, weights and geometry, the decoder's volumes stage by stage
   // with their heads, and the levels' camera and feature-level embeddings
-  // (num_cams and num_feature_levels size nothing else). Computed in double, so absurd sizes give a huge number,
-  // never an overflow; within a small factor of the executor's plan, which
-  // is checked exactly afterwards (model::network, docs/model.md).
+  // (num_cams and num_feature_levels size nothing else). Computed in
+  // double, so absurd sizes give a huge number, never an overflow; within a
+  // small factor of the executor's plan, which is checked exactly afterwards
+  // (model::network, docs/model.md).
   // Precondition: validate() passed.
   double estimated_bytes() const;
 

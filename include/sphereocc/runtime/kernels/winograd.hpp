@@ -63,7 +63,6 @@ inline constexpr double winograd_error_bound = 5e-5;
 template <std::size_t R>
 struct winograd_axes {
   std::size_t y = 0, x = 1, z = 0;
-  bool has_z = R == 3;
   std::array<std::int64_t, R> o{}, in_stride{}, out_stride{}, tap_stride{};
   std::int64_t z_in = 1, z_out = 1, z_taps = 1, z_padding = 0, z_in_stride = 0, z_out_stride = 0, z_tap_stride = 0;
   explicit winograd_axes(const conv_problem<R>& p) : o(p.out()) {
@@ -212,9 +211,9 @@ struct wino_shape {
 template <class V, std::size_t R>
 void wino_input(const wino_shape<R>& s, const float* x, std::int64_t t0, std::int64_t n, std::int64_t c, float* v) {
   const auto& p = s.p;
+  const auto& a = s.a;
   for (std::int64_t r = 0; r < n; ++r) {
     const auto [image, y0, x0] = s.tile(t0 + r);
-    const auto& a = s.a;
     for (std::int64_t slice = 0; slice < a.z_in; ++slice) {
       V d[36], t[36];
       const float* base = x + (image * s.image_in + slice * a.z_in_stride) * p.c_in + c;
@@ -239,10 +238,10 @@ template <class V, std::size_t R>
 void wino_output(const wino_shape<R>& s, const float* m, std::int64_t t0, std::int64_t n, const float* bias,
                  std::int64_t c, float* out) {
   const auto& p = s.p;
+  const auto& a = s.a;
   const V b = bias ? wino_load<V>(bias + c) : V(0);
   for (std::int64_t r = 0; r < n; ++r) {
     const auto [image, y0, x0] = s.tile(t0 + r);
-    const auto& a = s.a;
     for (std::int64_t slice = 0; slice < a.z_out; ++slice) {
       V q[36], t[24], y[16];
       for (std::int64_t k = 0; k < 36; ++k) q[k] = wino_load<V>(m + ((k * n + r) * a.z_out + slice) * p.c_out + c);
