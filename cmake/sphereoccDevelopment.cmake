@@ -15,16 +15,20 @@ set(SPHEREOCC_PYTHON /usr/bin/python3 CACHE FILEPATH
 # sphereocc_dev: what every target of this repository compiles with.
 add_library(sphereocc_dev INTERFACE)
 target_link_libraries(sphereocc_dev INTERFACE sphereocc::sphereocc)
-# GCC 12 reports its own AVX-512 intrinsics (_mm512_undefined_*) as maybe
-# uninitialised when xsimd inlines them, and a memcpy overlap inside
-# std::string's operator+(const char*, std::string&&) (-Wrestrict, GCC bug
-# 105329); neither warning says anything about our code.
+# GCC 12 reports its own AVX-512 intrinsics (_mm512_undefined_*, which
+# initialise a register with itself) as maybe or certainly uninitialised when
+# xsimd inlines them (GCC bug 105593, fixed in 13), and a memcpy overlap
+# inside std::string's operator+(const char*, std::string&&) (-Wrestrict, GCC
+# bug 105329); neither warning says anything about our code.
 target_compile_options(sphereocc_dev INTERFACE -Wall -Wextra -Wpedantic -Werror=return-type)
 if(SPHEREOCC_WERROR)
   target_compile_options(sphereocc_dev INTERFACE -Werror)
 endif()
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   target_compile_options(sphereocc_dev INTERFACE -Wno-maybe-uninitialized -Wno-restrict)
+  if(CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13 AND SPHEREOCC_NATIVE)
+    target_compile_options(sphereocc_dev INTERFACE -Wno-uninitialized)
+  endif()
 endif()
 if(SPHEREOCC_NATIVE)
   target_compile_options(sphereocc_dev INTERFACE -march=native)
