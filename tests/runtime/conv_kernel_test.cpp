@@ -6,9 +6,13 @@
 // the kernel's reach, and inputs of 1 pixel; and Winograd F(4×4, 3×3)
 // (runtime/kernels/winograd.hpp) at the network's 3×3 layer shapes and at
 // the edges of its tiles. Built twice: with SIMD and with SPHEREOCC_NO_SIMD
-// (the scalar fallback), each against the same oracle.
+// (the scalar fallback), each against the same oracle. Where the CPU has
+// AVX-512 BF16, every direct product also runs in bf16 against the same
+// definition on bf16-rounded operands, and to_bf16 is checked against the
+// nearest bf16 found by search.
 #include <catch2/catch.hpp>
 
+#include <bit>
 #include <cmath>
 #include <cstring>
 #include <random>
@@ -28,6 +32,20 @@ std::vector<float> random_values(std::size_t n, std::mt19937& rng) {
   std::normal_distribution<float> d(0.0f, 1.0f);
   std::vector<float> v(n);
   for (auto& x : v) x = d(rng);
+  return v;
+}
+
+// The precisions this CPU runs: float, and bf16 where it has the instructions.
+std::vector<precision> precisions() {
+  if (bf16_supported()) return {precision::f32, precision::bf16};
+  WARN("no AVX-512 BF16 here: the bf16 kernels are not tested");
+  return {precision::f32};
+}
+
+// v, or v with every element rounded to bf16 (what the bf16 kernels multiply).
+std::vector<float> operands(std::vector<float> v, precision pr) {
+  if (pr == precision::bf16)
+    for (auto& x : v) x = sphereocc::detail::from_bf16(sphereocc::detail::to_bf16(x));
   return v;
 }
 
@@ -81,11 +99,12 @@ std::vector<double> naive_conv(const conv_problem<R>& p, const std::vector<float
   return y;
 }
 
-// Runs p direct, or as Winograd when `winograd`, on 1 and 2
-// threads against naive_conv: scaled error within the bound, both runs
-// bit-identical.
+// Runs p direct (in precision pr), or as Winograd when `winograd`, on 1 and
+// 2 threads against naive_conv of the operands pr multiplies: scaled error
+// within the bound, both runs bit-identical.
 template <std::size_t R>
-void check_conv(const conv_problem<R>& p, bool with_bias, std::mt19937& rng, bool winograd = false) {
+void check_conv(const conv_problem<R>& p, bool with_bias, std::mt19937& rng, bool winograd = false,
+                precision pr = precision::f32) {
   p.validate("test");
   const auto x = random_values(static_cast<std::size_t>(p.batch * p.c_in *
                                                         [&] {
@@ -97,10 +116,10 @@ void check_conv(const conv_problem<R>& p, bool with_bias, std::mt19937& rng, boo
   const auto w = random_values(static_cast<std::size_t>(p.taps() * (p.c_in / p.groups) * p.c_out), rng);
   const auto bias = with_bias ? random_values(static_cast<std::size_t>(p.c_out), rng) : std::vector<float>{};
   std::vector<float> packed(
-      static_cast<std::size_t>((winograd ? winograd_weight_layout(p) : conv_weight_layout(p)).floats()));
+      static_cast<std::size_t>((winograd ? winograd_weight_layout(p) : conv_weight_layout(p, pr)).floats()));
   const packed_weights pw =
-      winograd ? pack_winograd_weights(p, w.data(), packed.data()) : pack_conv_weights(p, w.data(), packed.data());
-  const auto want = naive_conv(p, x, w, bias);
+      winograd ? pack_winograd_weights(p, w.data(), packed.data()) : pack_conv_weights(p, w.data(), packed.data(), pr);
+  const auto want = naive_conv(p, operands(x, pr), operands(w, pr), bias);
   std::vector<float> first;
   for (std::size_t threads : {1u, 2u}) {
     thread_pool pool(threads);
@@ -109,7 +128,7 @@ void check_conv(const conv_problem<R>& p, bool with_bias, std::mt19937& rng, boo
     std::vector<float> scratch(winograd ? threads * static_cast<std::size_t>(winograd_scratch_floats(p)) : 0);
     if (winograd) winograd_conv(p, x.data(), pw, b, y.data(), scratch, pool);
     else conv(p, x.data(), pw, b, y.data(), pool);
-    INFO(threads << " threads" << (winograd ? ", Winograd" : ""));
+    INFO(threads << " threads" << (winograd ? ", Winograd" : pr == precision::bf16 ? ", bf16" : ""));
     CHECK(scaled_error(y, want) <= (winograd ? winograd_error_bound : 1e-5));
     if (threads == 1) first = y;
     else CHECK(std::memcmp(first.data(), y.data(), y.size() * sizeof(float)) == 0);
@@ -147,12 +166,13 @@ TEST_CASE("conv2d kernel matches the definition at every tiling edge", "[runtime
     p.c_in = s.c_in;
     p.c_out = s.c_out;
     p.groups = s.groups;
-    for (bool bias : {false, true}) {
-      INFO("seed " << seed << ", " << s.batch << "x" << s.h << "x" << s.w << " k" << s.kh << "x" << s.kw << " s"
-                   << s.stride << " p" << s.pad << " d" << s.dil << " " << s.c_in << "->" << s.c_out << " g" << s.groups
-                   << (bias ? " bias" : ""));
-      check_conv(p, bias, rng);
-    }
+    for (const auto pr : precisions())
+      for (bool bias : {false, true}) {
+        INFO("seed " << seed << ", " << s.batch << "x" << s.h << "x" << s.w << " k" << s.kh << "x" << s.kw << " s"
+                     << s.stride << " p" << s.pad << " d" << s.dil << " " << s.c_in << "->" << s.c_out << " g"
+                     << s.groups << (bias ? " bias" : ""));
+        check_conv(p, bias, rng, false, pr);
+      }
   }
 }
 
@@ -164,62 +184,98 @@ TEST_CASE("conv3d kernel matches the definition", "[runtime][kernels]") {
   p.stride = {1, 2, 1};
   p.padding = {1, 1, 1};
   p.dilation = {1, 1, 2};
-  p.c_in = 20;
+  p.c_in = 21;  // odd: in bf16 every tap's channels end in a padded pair
   p.c_out = 37;
   INFO("seed " << seed + 1);
-  check_conv(p, true, rng);
+  for (const auto pr : precisions()) check_conv(p, true, rng, false, pr);
 }
 
 TEST_CASE("conv-transpose3d k2 s2 kernel matches the definition", "[runtime][kernels]") {
   std::mt19937 rng(seed + 2);
-  for (auto [c_in, c_out] : {std::pair<std::int64_t, std::int64_t>{70, 37}, {5, 64}, {300, 3}}) {
-    const std::array<std::int64_t, 3> in{2, 3, 5};
-    const std::int64_t voxels = in[0] * in[1] * in[2];
-    const auto x = random_values(static_cast<std::size_t>(voxels * c_in), rng);
-    const auto w = random_values(static_cast<std::size_t>(c_in * 8 * c_out), rng);
-    const auto bias = random_values(static_cast<std::size_t>(c_out), rng);
-    std::vector<double> want(static_cast<std::size_t>(8 * voxels * c_out));
-    for (std::int64_t i = 0; i < 2 * in[0]; ++i)
-      for (std::int64_t j = 0; j < 2 * in[1]; ++j)
-        for (std::int64_t k = 0; k < 2 * in[2]; ++k)
-          for (std::int64_t co = 0; co < c_out; ++co) {
-            const std::int64_t v = (i / 2 * in[1] + j / 2) * in[2] + k / 2, tap = (i % 2 * 2 + j % 2) * 2 + k % 2;
-            double sum = bias[static_cast<std::size_t>(co)];
-            for (std::int64_t ci = 0; ci < c_in; ++ci)
-              sum += static_cast<double>(x[static_cast<std::size_t>(v * c_in + ci)]) *
-                     w[static_cast<std::size_t>((ci * 8 + tap) * c_out + co)];
-            want[static_cast<std::size_t>(((i * 2 * in[1] + j) * 2 * in[2] + k) * c_out + co)] = sum;
-          }
-    std::vector<float> packed(static_cast<std::size_t>(conv_transpose_weight_layout(c_in, c_out).floats()));
-    const auto pw = pack_conv_transpose_weights(c_in, c_out, w.data(), packed.data());
-    std::vector<float> y(want.size(), NAN);
-    conv_transpose3d_k2s2(1, in, c_in, c_out, x.data(), pw, bias.data(), y.data(), default_pool());
-    INFO("seed " << seed + 2 << ", " << c_in << " -> " << c_out);
-    CHECK(scaled_error(y, want) <= 1e-5);
-  }
+  for (const auto pr : precisions())
+    for (auto [c_in, c_out] : {std::pair<std::int64_t, std::int64_t>{70, 37}, {5, 64}, {301, 3}}) {
+      const std::array<std::int64_t, 3> in{2, 3, 5};
+      const std::int64_t voxels = in[0] * in[1] * in[2];
+      const auto x_in = random_values(static_cast<std::size_t>(voxels * c_in), rng);
+      const auto w_in = random_values(static_cast<std::size_t>(c_in * 8 * c_out), rng);
+      const auto x = operands(x_in, pr), w = operands(w_in, pr);
+      const auto bias = random_values(static_cast<std::size_t>(c_out), rng);
+      std::vector<double> want(static_cast<std::size_t>(8 * voxels * c_out));
+      for (std::int64_t i = 0; i < 2 * in[0]; ++i)
+        for (std::int64_t j = 0; j < 2 * in[1]; ++j)
+          for (std::int64_t k = 0; k < 2 * in[2]; ++k)
+            for (std::int64_t co = 0; co < c_out; ++co) {
+              const std::int64_t v = (i / 2 * in[1] + j / 2) * in[2] + k / 2, tap = (i % 2 * 2 + j % 2) * 2 + k % 2;
+              double sum = bias[static_cast<std::size_t>(co)];
+              for (std::int64_t ci = 0; ci < c_in; ++ci)
+                sum += static_cast<double>(x[static_cast<std::size_t>(v * c_in + ci)]) *
+                       w[static_cast<std::size_t>((ci * 8 + tap) * c_out + co)];
+              want[static_cast<std::size_t>(((i * 2 * in[1] + j) * 2 * in[2] + k) * c_out + co)] = sum;
+            }
+      std::vector<float> packed(static_cast<std::size_t>(conv_transpose_weight_layout(c_in, c_out, pr).floats()));
+      const auto pw = pack_conv_transpose_weights(c_in, c_out, w_in.data(), packed.data(), pr);
+      std::vector<float> y(want.size(), NAN);
+      conv_transpose3d_k2s2(1, in, c_in, c_out, x_in.data(), pw, bias.data(), y.data(), default_pool());
+      INFO("seed " << seed + 2 << ", " << c_in << " -> " << c_out << (pr == precision::bf16 ? ", bf16" : ""));
+      CHECK(scaled_error(y, want) <= 1e-5);
+    }
 }
 
 TEST_CASE("linear kernel matches the definition; empty shapes write what they should", "[runtime][kernels]") {
   std::mt19937 rng(seed + 3);
-  for (auto [rows, k, n] :
-       {std::tuple<std::int64_t, std::int64_t, std::int64_t>{100, 300, 45}, {13, 1, 1}, {7, 0, 5}, {0, 4, 3}}) {
-    const auto x = random_values(static_cast<std::size_t>(rows * k), rng);
-    const auto w = random_values(static_cast<std::size_t>(k * n), rng);
-    const auto bias = random_values(static_cast<std::size_t>(n), rng);
-    std::vector<double> want(static_cast<std::size_t>(rows * n));
-    for (std::int64_t r = 0; r < rows; ++r)
-      for (std::int64_t j = 0; j < n; ++j) {
-        double sum = bias[static_cast<std::size_t>(j)];
-        for (std::int64_t i = 0; i < k; ++i)
-          sum += static_cast<double>(x[static_cast<std::size_t>(r * k + i)]) * w[static_cast<std::size_t>(i * n + j)];
-        want[static_cast<std::size_t>(r * n + j)] = sum;
-      }
-    std::vector<float> packed(static_cast<std::size_t>(packed_weights{nullptr, 1, k, n}.floats()));
-    const auto pw = pack_weights(w.data(), 1, 0, n, k, n, packed.data());
-    std::vector<float> y(want.size(), NAN);
-    linear(rows, k, n, x.data(), pw, bias.data(), y.data(), default_pool());
-    INFO("seed " << seed + 3 << ", " << rows << " x " << k << " -> " << n);
-    CHECK(scaled_error(y, want) <= 1e-5);  // K = 0: the bias alone
+  for (const auto pr : precisions())
+    for (auto [rows, k, n] :
+         {std::tuple<std::int64_t, std::int64_t, std::int64_t>{100, 300, 45}, {13, 1, 1}, {7, 0, 5}, {0, 4, 3}}) {
+      const auto x_in = random_values(static_cast<std::size_t>(rows * k), rng);
+      const auto w_in = random_values(static_cast<std::size_t>(k * n), rng);
+      const auto x = operands(x_in, pr), w = operands(w_in, pr);
+      const auto bias = random_values(static_cast<std::size_t>(n), rng);
+      std::vector<double> want(static_cast<std::size_t>(rows * n));
+      for (std::int64_t r = 0; r < rows; ++r)
+        for (std::int64_t j = 0; j < n; ++j) {
+          double sum = bias[static_cast<std::size_t>(j)];
+          for (std::int64_t i = 0; i < k; ++i)
+            sum += static_cast<double>(x[static_cast<std::size_t>(r * k + i)]) * w[static_cast<std::size_t>(i * n + j)];
+          want[static_cast<std::size_t>(r * n + j)] = sum;
+        }
+      const auto layout = weight_layout(1, k, n, k, pr);
+      std::vector<float> packed(static_cast<std::size_t>(layout.floats()));
+      const auto pw = pack_weights(w_in.data(), 0, n, layout, packed.data());
+      std::vector<float> y(want.size(), NAN);
+      linear(rows, k, n, x_in.data(), pw, bias.data(), y.data(), default_pool());
+      INFO("seed " << seed + 3 << ", " << rows << " x " << k << " -> " << n << (pr == precision::bf16 ? ", bf16" : ""));
+      CHECK(scaled_error(y, want) <= 1e-5);  // K = 0: the bias alone
+    }
+}
+
+TEST_CASE("to_bf16 rounds to the nearest bf16, ties to even", "[runtime][kernels]") {
+  using sphereocc::detail::from_bf16;
+  using sphereocc::detail::to_bf16;
+  std::mt19937 rng(seed + 4);
+  std::uniform_int_distribution<std::uint32_t> bits;
+  std::vector<float> values{0.0f, -0.0f, 1.0f, -1.5f, 1e-40f, 3.0e38f, 3.4e38f, INFINITY, -INFINITY};
+  for (int i = 0; i < 200000; ++i) values.push_back(std::bit_cast<float>(bits(rng)));
+  // Ties: halfway between two bf16 neighbours, with an even and an odd low bit.
+  values.push_back(std::bit_cast<float>(0x3f808000u));
+  values.push_back(std::bit_cast<float>(0x3f818000u));
+  for (const float f : values) {
+    const std::uint16_t got = to_bf16(f);
+    INFO("float bits " << std::bit_cast<std::uint32_t>(f));
+    if (std::isnan(f) || std::isinf(f)) {
+      CHECK((std::isnan(f) ? std::isnan(from_bf16(got)) : from_bf16(got) == f));
+      continue;
+    }
+    // The two bf16 either side of f (by truncation and its successor in
+    // magnitude), and the nearest of them in exact (long double) arithmetic;
+    // past the largest finite bf16, f rounds to the infinity of its sign
+    // when it is at least halfway to 2^128.
+    const auto down = static_cast<std::uint16_t>(std::bit_cast<std::uint32_t>(f) >> 16);
+    const auto up = static_cast<std::uint16_t>(down + 1);
+    const long double x = f, d = std::abs(x - from_bf16(down));
+    const long double u =
+        (down & 0x7fffu) == 0x7f7fu ? std::abs(std::ldexp(1.0L, 128) - std::abs(x)) : std::abs(from_bf16(up) - x);
+    const std::uint16_t want = d < u ? down : u < d ? up : (down & 1u) ? up : down;
+    CHECK(got == want);
   }
 }
 
@@ -232,23 +288,25 @@ TEST_CASE("NaN and Inf propagate through the convolution", "[runtime][kernels]")
   p.dilation = {1, 1};
   p.c_in = 2;
   p.c_out = 3;
-  std::vector<float> x(32, 1.0f), w(54, 0.5f), packed(static_cast<std::size_t>(conv_weight_layout(p).floats()));
-  x[0] = NAN;                     // pixel (0, 0), channel 0
-  x[2 * (3 * 4 + 3)] = INFINITY;  // pixel (3, 3), channel 0
-  const auto pw = pack_conv_weights(p, w.data(), packed.data());
-  std::vector<float> y(48);
-  conv(p, x.data(), pw, nullptr, y.data(), default_pool());
-  for (std::int64_t i = 0; i < 4; ++i)
-    for (std::int64_t j = 0; j < 4; ++j) {
-      const bool nan = i <= 1 && j <= 1, inf = i >= 2 && j >= 2;
-      for (std::int64_t c = 0; c < 3; ++c) {
-        const float v = y[static_cast<std::size_t>((i * 4 + j) * 3 + c)];
-        INFO("pixel " << i << ", " << j);
-        CHECK(std::isnan(v) == nan);
-        CHECK(std::isinf(v) == inf);
-        if (!nan && !inf) CHECK(std::isfinite(v));
+  for (const auto pr : precisions()) {
+    std::vector<float> x(32, 1.0f), w(54, 0.5f), packed(static_cast<std::size_t>(conv_weight_layout(p, pr).floats()));
+    x[0] = NAN;                     // pixel (0, 0), channel 0
+    x[2 * (3 * 4 + 3)] = INFINITY;  // pixel (3, 3), channel 0
+    const auto pw = pack_conv_weights(p, w.data(), packed.data(), pr);
+    std::vector<float> y(48);
+    conv(p, x.data(), pw, nullptr, y.data(), default_pool());
+    for (std::int64_t i = 0; i < 4; ++i)
+      for (std::int64_t j = 0; j < 4; ++j) {
+        const bool nan = i <= 1 && j <= 1, inf = i >= 2 && j >= 2;
+        for (std::int64_t c = 0; c < 3; ++c) {
+          const float v = y[static_cast<std::size_t>((i * 4 + j) * 3 + c)];
+          INFO("pixel " << i << ", " << j << (pr == precision::bf16 ? ", bf16" : ""));
+          CHECK(std::isnan(v) == nan);
+          CHECK(std::isinf(v) == inf);
+          if (!nan && !inf) CHECK(std::isfinite(v));
+        }
       }
-    }
+  }
 }
 
 namespace {

@@ -19,6 +19,12 @@
 // im2col buffer exists; the kernels need no scratch. The bias is the
 // accumulators' initial value, so the output is written once per chunk and
 // never zero-filled.
+//
+// Precision bf16 (opt-in, where detail::bf16_supported()): the weights are
+// packed as bf16 pairs (detail/bf16_gemm.hpp), each tap's C_in/g padded to
+// an even count; per depth chunk the unit's A rows are converted to bf16 on
+// the thread's stack (round to nearest even) and the products accumulate in
+// float. Everything outside the products stays float.
 #pragma once
 
 #include <algorithm>
@@ -31,7 +37,9 @@
 #include <string>
 
 #include "sphereocc/core/thread_pool.hpp"
+#include "sphereocc/detail/bf16_gemm.hpp"
 #include "sphereocc/detail/panel_gemm.hpp"
+#include "sphereocc/runtime/precision.hpp"
 
 namespace sphereocc::rt::kernels {
 
@@ -72,54 +80,81 @@ struct conv_problem {
   }
 };
 
+using sphereocc::detail::bf16_supported;
+
 // Weights in the microkernel's packed form (a view): `blocks` independent
 // depth × cols matrices — a convolution's groups, or the 8 output taps of a
 // transposed convolution — each as ceil(cols / width) panels
-// [panel][depth][width], zero-padded.
+// [panel][rows][width], zero-padded. In float, rows = depth. In bf16
+// (segment > 0) the depth is depth / segment segments (taps) of `segment`
+// each, and a row is a word of two bf16 of one segment, each segment padded
+// to an even depth: rows = depth / segment · ceil(segment / 2).
 struct packed_weights {
   static constexpr std::int64_t width = sphereocc::detail::panel_width<float>;
   const float* data = nullptr;
-  std::int64_t blocks = 0, depth = 0, cols = 0;
+  std::int64_t blocks = 0, depth = 0, cols = 0, segment = 0;
 
+  bool bf16() const { return segment > 0; }
+  std::int64_t rows() const { return bf16() ? depth / segment * ((segment + 1) / 2) : depth; }
   std::int64_t panels() const { return (cols + width - 1) / width; }
-  std::int64_t block_floats() const { return panels() * depth * width; }
+  std::int64_t block_floats() const { return panels() * rows() * width; }
+  // Floats of storage (in bf16, 32-bit words of two values).
   std::int64_t floats() const { return blocks * block_floats(); }
   // Returns: panel p of block b from row k0 on.
   const float* panel(std::int64_t b, std::int64_t p, std::int64_t k0) const {
-    return data + b * block_floats() + (p * depth + k0) * width;
+    return data + b * block_floats() + (p * rows() + k0) * width;
+  }
+  const std::uint32_t* words(std::int64_t b, std::int64_t p, std::int64_t k0) const {
+    return reinterpret_cast<const std::uint32_t*>(panel(b, p, k0));
   }
 };
 
+// The layout of `blocks` depth × cols matrices whose depth is segments of
+// `segment` rows (a convolution's taps), in precision `pr`.
+inline packed_weights weight_layout(std::int64_t blocks, std::int64_t depth, std::int64_t cols, std::int64_t segment,
+                                    precision pr) {
+  return {nullptr, blocks, depth, cols, pr == precision::bf16 ? segment : 0};
+}
+
 // Packs `blocks` matrices, element (k, j) of block b at
-// w[b · block_stride + k · row_stride + j], into dst (result.floats() floats).
-inline packed_weights pack_weights(const float* w, std::int64_t blocks, std::int64_t block_stride,
-                                   std::int64_t row_stride, std::int64_t depth, std::int64_t cols, float* dst) {
-  const packed_weights p{dst, blocks, depth, cols};
-  for (std::int64_t b = 0; b < blocks; ++b)
-    sphereocc::detail::pack_panels_strided(w + b * block_stride, row_stride, std::int64_t{1}, cols, depth,
-                                           std::int64_t{0}, p.panels(), dst + b * p.block_floats());
-  return p;
+// w[b · block_stride + k · row_stride + j], into dst (l.floats() floats) in
+// layout l.
+inline packed_weights pack_weights(const float* w, std::int64_t block_stride, std::int64_t row_stride, packed_weights l,
+                                   float* dst) {
+  l.data = dst;
+  for (std::int64_t b = 0; b < l.blocks; ++b) {
+    float* to = dst + b * l.block_floats();
+    if (l.bf16())
+      sphereocc::detail::pack_panels_bf16(w + b * block_stride, row_stride, 1, l.cols, l.depth / l.segment, l.segment,
+                                          0, l.panels(), reinterpret_cast<std::uint32_t*>(to));
+    else
+      sphereocc::detail::pack_panels_strided(w + b * block_stride, row_stride, std::int64_t{1}, l.cols, l.depth,
+                                             std::int64_t{0}, l.panels(), to);
+  }
+  return l;
 }
 
 // The packed form of a convolution weight [K..][C_in/g][C_out]: one block
 // per group, taps × C_in/g deep, C_out/g wide.
 template <std::size_t R>
-packed_weights conv_weight_layout(const conv_problem<R>& p) {
-  return {nullptr, p.groups, p.taps() * (p.c_in / p.groups), p.c_out / p.groups};
+packed_weights conv_weight_layout(const conv_problem<R>& p, precision pr = precision::f32) {
+  return weight_layout(p.groups, p.taps() * (p.c_in / p.groups), p.c_out / p.groups, p.c_in / p.groups, pr);
 }
 template <std::size_t R>
-packed_weights pack_conv_weights(const conv_problem<R>& p, const float* w, float* dst) {
-  const auto l = conv_weight_layout(p);
-  return pack_weights(w, l.blocks, l.cols, p.c_out, l.depth, l.cols, dst);
+packed_weights pack_conv_weights(const conv_problem<R>& p, const float* w, float* dst, precision pr = precision::f32) {
+  const auto l = conv_weight_layout(p, pr);
+  return pack_weights(w, l.cols, p.c_out, l, dst);
 }
 
 // The packed form of a ConvTranspose3d k2 s2 weight [C_in][2][2][2][C_out]:
 // one block per output tap (a, b, c), C_in deep, C_out wide.
-inline packed_weights conv_transpose_weight_layout(std::int64_t c_in, std::int64_t c_out) {
-  return {nullptr, 8, c_in, c_out};
+inline packed_weights conv_transpose_weight_layout(std::int64_t c_in, std::int64_t c_out,
+                                                   precision pr = precision::f32) {
+  return weight_layout(8, c_in, c_out, c_in, pr);
 }
-inline packed_weights pack_conv_transpose_weights(std::int64_t c_in, std::int64_t c_out, const float* w, float* dst) {
-  return pack_weights(w, 8, c_out, 8 * c_out, c_in, c_out, dst);
+inline packed_weights pack_conv_transpose_weights(std::int64_t c_in, std::int64_t c_out, const float* w, float* dst,
+                                                  precision pr = precision::f32) {
+  return pack_weights(w, c_out, 8 * c_out, conv_transpose_weight_layout(c_in, c_out, pr), dst);
 }
 
 namespace detail {
@@ -172,15 +207,32 @@ void gemm_unit(std::int64_t u0, std::int64_t n, const chunking& ch, const packed
   constexpr std::int64_t tile_table = max_segments * mr;
   std::array<const float*, max_unit / mr * tile_table> table;
   std::array<float*, max_unit> base;
+  // bf16: the chunk's A rows of the unit as bf16 pairs (a chunk's
+  // segments are at most depth_block values, each padded to even), and
+  // their table.
+  constexpr std::int64_t max_row_words = depth_block / 2 + max_segments;
+  std::array<std::uint32_t, max_unit * max_row_words> words;
+  std::array<const std::uint32_t*, max_unit / mr * tile_table> word_table;
   const std::int64_t unit_tiles = (n + mr - 1) / mr, panels = w.panels(), chunks = ch.count();
+  const std::int64_t seg_rows = w.bf16() ? (ch.seg_depth + 1) / 2 : ch.seg_depth;
   for (std::int64_t b = 0; b < w.blocks; ++b) {
     const float* block_bias = bias ? bias + b * bias_block_stride : nullptr;
     for (std::int64_t r = 0; r < n; ++r) base[static_cast<std::size_t>(r)] = c_row(u0 + r, b);
     for (std::int64_t ci = 0; ci < chunks; ++ci) {
       const auto c = ch.at(ci);
-      const std::int64_t k0 = c.first * ch.seg_depth + c.offset;
-      for (std::int64_t t = 0; t < unit_tiles; ++t)
-        fill(u0 + t * mr, std::min(mr, n - t * mr), b, c, table.data() + t * tile_table);
+      const std::int64_t depth = w.bf16() ? (c.depth + 1) / 2 : c.depth;
+      const std::int64_t k0 = c.first * seg_rows + (w.bf16() ? c.offset / 2 : c.offset);
+      for (std::int64_t t = 0; t < unit_tiles; ++t) {
+        const std::int64_t m = std::min(mr, n - t * mr);
+        const float** tile = table.data() + t * tile_table;
+        fill(u0 + t * mr, m, b, c, tile);
+        for (std::int64_t s = 0; w.bf16() && s < c.count; ++s)
+          for (std::int64_t r = 0; r < m; ++r) {
+            std::uint32_t* row = words.data() + ((t * mr + r) * c.count + s) * depth;
+            sphereocc::detail::convert_bf16(tile[s * mr + r], c.depth, row);
+            word_table[static_cast<std::size_t>(t * tile_table + s * mr + r)] = row;
+          }
+      }
       for (std::int64_t p = 0; p < panels; ++p) {
         const std::int64_t cols = std::min(nr, w.cols - p * nr);
         alignas(64) float tail[nr] = {};
@@ -199,8 +251,12 @@ void gemm_unit(std::int64_t u0, std::int64_t n, const chunking& ch, const packed
           const std::int64_t m = std::min(mr, n - t * mr);
           float* out[mr];
           for (std::int64_t r = 0; r < m; ++r) out[r] = base[static_cast<std::size_t>(t * mr + r)] + p * nr;
-          sphereocc::detail::gemm_tile_rows(m, table.data() + t * tile_table, c.count, c.depth, w.panel(b, p, k0), out,
-                                            cols, init);
+          if (w.bf16())
+            sphereocc::detail::bf16_gemm_tile_rows(m, word_table.data() + t * tile_table, c.count, depth,
+                                                   w.words(b, p, k0), out, cols, init);
+          else
+            sphereocc::detail::gemm_tile_rows(m, table.data() + t * tile_table, c.count, depth, w.panel(b, p, k0), out,
+                                              cols, init);
         }
       }
     }

@@ -132,7 +132,7 @@ packed_weights pack_winograd_weights(const conv_problem<R>& p, const float* w, f
           u[static_cast<std::size_t>(((r * 6 + c) * taps + k) * pairs + e)] =
               static_cast<float>(gk[r][0] * g[c][0] + gk[r][1] * g[c][1] + gk[r][2] * g[c][2]);
     }
-  return pack_weights(u.data(), 36, taps * pairs, p.c_out, taps * p.c_in, p.c_out, dst);
+  return pack_weights(u.data(), taps * pairs, p.c_out, winograd_weight_layout(p), dst);
 }
 
 // Floats of scratch one thread needs: V and M of a unit.
