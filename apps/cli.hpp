@@ -36,6 +36,7 @@
 
 #include <sphereocc/core/enum_names.hpp>
 #include <sphereocc/core/thread_pool.hpp>
+#include <sphereocc/runtime/precision.hpp>
 
 #ifndef SPHEREOCC_VERSION
 #error "SPHEREOCC_VERSION is the project's version; apps/CMakeLists.txt defines it (target sphereocc_app)"
@@ -582,6 +583,17 @@ inline option memory_option(std::uint64_t default_bytes) {
 // Returns: the --max-memory value (its fallback when absent) in bytes.
 inline std::uint64_t max_memory_of(const arguments& a) {
   return static_cast<std::uint64_t>(a.number("--max-memory") * double(1 << 30));
+}
+
+// --precision f32|bf16: model::options::precision; bf16 where the CPU has
+// AVX-512 BF16, else the program stops with the executor's message.
+inline option precision_option() {
+  return choice("--precision", "the products of convolutions and linear layers in float or in bf16 (AVX-512 BF16)",
+                {"f32", "bf16"}, "f32");
+}
+
+inline rt::kernels::precision precision_of(const arguments& a) {
+  return a.text("--precision") == "bf16" ? rt::kernels::precision::bf16 : rt::kernels::precision::f32;
 }
 
 // A slice of a data set for one of n processes: --shard k/n.

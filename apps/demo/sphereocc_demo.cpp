@@ -72,7 +72,8 @@ cli::tool demo_tool() {
                        cli::range_option("--range", "the given image's elevation range (default: full)"),
                        cli::text("--points", "FILE", "with --image: a KITTI .bin sweep in its frame"),
                        cli::text("--labels", "FILE", "with --points: their SemanticKITTI .label file"),
-                       cli::threads_option(), cli::memory_option(model::options::default_max_bytes)},
+                       cli::threads_option(), cli::memory_option(model::options::default_max_bytes),
+                       cli::precision_option()},
            .notes = "Files in DIR: scene/ (synthetic scenes), gt.npy, pred.npy, report.txt, overlay.png, "
                     "bev.png, csrr_gate.png (when the network has CSRR)."}}};
 }
@@ -193,7 +194,10 @@ int run(const options& o) {
   rt::weight_store weights(o["--weights"]);
   const model::config config =
       o.has("--config") ? model::config::load(o["--config"]) : model::network::config_of(weights);
-  model::network net(config, weights, {.keep_gates = config.csrr, .max_bytes = cli::max_memory_of(o.args)}, pool);
+  model::network net(
+      config, weights,
+      {.keep_gates = config.csrr, .max_bytes = cli::max_memory_of(o.args), .precision = cli::precision_of(o.args)},
+      pool);
   const bool trained = model::network::trained(weights);
   const auto grid = output_grid(config);
   step.done(config.backbone_name() + ", input " + std::to_string(config.image_width) + "x" +

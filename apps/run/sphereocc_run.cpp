@@ -61,7 +61,7 @@ cli::tool run_tool() {
                     cli::flag("--fail-fast", "batch: stop at the first failed frame"),
                     cli::flag("--progress", "batch: draw the progress bar (default on a terminal)"),
                     cli::flag("--quiet", "batch: no progress bar"), cli::threads_option(),
-                    cli::memory_option(model::options::default_max_bytes)},
+                    cli::memory_option(model::options::default_max_bytes), cli::precision_option()},
                .notes = "The configuration comes from the weights file's metadata, or from --config (a "
                         "preset: sphereocc, baseline, tiny, tiny_sphereocc; or a JSON file). An image of "
                         "exactly the network's size with no --range is taken as it is; any other is "
@@ -105,7 +105,7 @@ int main(int argc, char** argv) {
     rt::weight_store weights(a.text("--weights"));
     const auto config =
         a.has("--config") ? model::config::load(a.text("--config")) : model::network::config_of(weights);
-    model::network net(config, weights, {.max_bytes = cli::max_memory_of(a)}, pool);
+    model::network net(config, weights, {.max_bytes = cli::max_memory_of(a), .precision = cli::precision_of(a)}, pool);
     const auto t1 = clock::now();
     const auto camera = erp_camera{config.image_width, config.image_height, config.phi_min, config.phi_max};
     std::string how;  // what was done to the one-shot image, printed below

@@ -63,6 +63,11 @@ struct options {
   // against the executor's exact plan before it allocates.
   std::uint64_t max_bytes = default_max_bytes;
   static constexpr std::uint64_t default_max_bytes = std::uint64_t{32} << 30;  // 32 GiB
+  // The precision of the direct convolutions', transposed convolutions' and
+  // linear layers' products (rt::executor): float, or bf16 where
+  // rt::kernels::bf16_supported(). The accuracy bf16 costs is in
+  // docs/model.md.
+  rt::kernels::precision precision = rt::kernels::precision::f32;
 };
 
 // The paper's stage of a node name: backbone, fpn, transfer, lifting.<l>,
@@ -86,7 +91,8 @@ class network {
   // configuration's estimated memory exceeds o.max_bytes (before any
   // allocation it sizes), rt::weights_error naming the tensor for a missing,
   // mis-shaped or unexpected weight or a BatchNorm variance below 0 or NaN,
-  // and std::length_error when the executor's plan exceeds o.max_bytes.
+  // std::length_error when the executor's plan exceeds o.max_bytes, and
+  // std::runtime_error for o.precision bf16 where the CPU has no AVX-512 BF16.
   // Other weight values (NaN, ±Inf, huge) are used as they are.
   network(const config& c, rt::weight_store& weights, options o = {}, thread_pool& pool = default_pool())
       : config_(c), options_(o) {
@@ -103,7 +109,8 @@ class network {
     // releases the graph's copy: the file's pages, the converted copies and
     // the packed ones are never all resident at once.
     weights.release_resident();
-    executor_ = std::make_unique<rt::executor>(graph_, pool, options_.max_bytes, rt::release_packed);
+    executor_ =
+        std::make_unique<rt::executor>(graph_, pool, options_.max_bytes, rt::release_packed, options_.precision);
   }
   // Non-copyable and non-movable: the executor refers to this object's graph.
   // Hold networks by std::unique_ptr to move them.
@@ -321,7 +328,8 @@ class network {
     // [kH][kW][C_in][C_out] → the sampler's [C_out][kH][kW][C_in]
     rt::tensor ohwi = rt::detail::permuted(w, {3, 0, 1, 2}, "dcn_weight");
     return rt::modulated_deform_conv(graph_, x, offset, mask, constant(std::move(ohwi), name + ".weight"),
-                                     values_constant(bias, {planes}, name + ".bias"), name, {});
+                                     values_constant(bias, {planes}, name + ".bias"), name,
+                                     {.bf16 = options_.precision == rt::kernels::precision::bf16});
   }
 
   node_id bottleneck(node_id x, const std::string& p, std::int64_t planes, std::int64_t stride, bool dcn_block,

@@ -9,6 +9,10 @@
 //
 // Peak memory of a run = arena + packed weights + outputs + threads ×
 // scratch, plus the weights the graph's constants view (memory()).
+// Precision bf16 (opt-in, a constructor argument): every op with a bf16
+// kernel (direct convolutions, the transposed convolution, linear layers) has
+// its weights packed to bf16 and multiplies in bf16, accumulating in float;
+// everything else is unchanged (kernels/conv.hpp).
 // Results are bit-identical for the same inputs at any thread count: every
 // kernel splits work by the problem, not by the threads.
 // Thread safety: one run at a time per executor (a run writes its arena);
@@ -58,15 +62,19 @@ class executor {
   // Throws std::length_error, before allocating, when the plan's arena,
   // outputs and scratch together exceed max_bytes.
   // Throws std::logic_error when a weight it must pack was released
-  // (graph::release_constant).
+  // (graph::release_constant), std::runtime_error for precision bf16 where
+  // kernels::bf16_supported() is false (the CPU has no AVX-512 BF16).
   explicit executor(const graph& g, thread_pool& pool = default_pool(),
-                    std::uint64_t max_bytes = std::numeric_limits<std::uint64_t>::max())
-      : executor(g, pool, max_bytes, nullptr) {}
+                    std::uint64_t max_bytes = std::numeric_limits<std::uint64_t>::max(),
+                    kernels::precision pr = kernels::precision::f32)
+      : executor(g, pool, max_bytes, nullptr, pr) {}
   // The same, and every constant it packs that no node reads otherwise (a
   // weight only convolutions and linear layers consume) is released from g
   // once packed, so that one copy of it is kept, not two, and peak memory
   // holds at most the weights not yet packed plus those packed.
-  executor(graph& g, thread_pool& pool, std::uint64_t max_bytes, release_packed_t) : executor(g, pool, max_bytes, &g) {}
+  executor(graph& g, thread_pool& pool, std::uint64_t max_bytes, release_packed_t,
+           kernels::precision pr = kernels::precision::f32)
+      : executor(g, pool, max_bytes, &g, pr) {}
   // Non-copyable and non-movable: it refers to its graph and pool, and its
   // arena is its own (a copy would share it).
   executor(const executor&) = delete;
@@ -74,8 +82,11 @@ class executor {
   ~executor() = default;
 
  private:
-  executor(const graph& g, thread_pool& pool, std::uint64_t max_bytes, graph* releasable)
+  executor(const graph& g, thread_pool& pool, std::uint64_t max_bytes, graph* releasable, kernels::precision pr)
       : graph_(g), pool_(pool), plan_(make_plan(g)), output_storage_(g.nodes().size()), profile_(g.nodes().size()) {
+    if (pr == kernels::precision::bf16 && !kernels::bf16_supported())
+      throw std::runtime_error(
+          "executor: precision bf16 needs a CPU with AVX-512 BF16 (vdpbf16ps) and a SIMD build; this one has none");
     const double scratch_bytes =
         static_cast<double>(pool.size()) * static_cast<double>(plan_.scratch_floats_per_thread) * 4;
     const double planned =
@@ -89,7 +100,7 @@ class executor {
     const std::size_t floats = pool.size() * static_cast<std::size_t>(plan_.scratch_floats_per_thread);
     scratch_storage_ = allocate_storage(floats * sizeof(float));
     scratch_ = {reinterpret_cast<float*>(scratch_storage_.get()), floats};
-    pack_all_weights(releasable);
+    pack_all_weights(releasable, pr);
   }
 
  public:
@@ -211,21 +222,21 @@ class executor {
   // layout, one buffer per node whose weight is not a constant. With
   // `releasable`, releases each constant read only as a packed weight once
   // its last layout is packed.
-  void pack_all_weights(graph* releasable) {
+  void pack_all_weights(graph* releasable, kernels::precision pr) {
     const auto& nodes = graph_.nodes();
     packed_.assign(nodes.size(), {});
     repack_.assign(nodes.size(), false);
     std::vector<std::int64_t> offset(nodes.size(), -1);
-    std::map<std::array<std::int64_t, 4>, std::int64_t> shared;  // (constant, blocks, depth, cols) → offset
+    std::map<std::array<std::int64_t, 5>, std::int64_t> shared;  // (constant, layout) → offset
     std::int64_t floats = 0;
     for (std::size_t i = 0; i < nodes.size(); ++i) {
-      const auto l = op_packed_layout(nodes[i].op);
+      const auto l = op_packed_layout(nodes[i].op, pr);
       if (l.blocks == 0) continue;
       packed_[i] = l;
       const node_id w = nodes[i].inputs[1];
       repack_[i] = !graph_.at(w).is<ops::constant>();
       if (!repack_[i]) {
-        const auto [it, fresh] = shared.try_emplace({w, l.blocks, l.depth, l.cols}, floats);
+        const auto [it, fresh] = shared.try_emplace({w, l.blocks, l.depth, l.cols, l.segment}, floats);
         offset[i] = it->second;
         if (!fresh) continue;
       } else {
@@ -263,7 +274,7 @@ class executor {
 
   // Packs node i's weight w into the storage packed_[i] points at.
   void pack(std::size_t i, const float* w) {
-    packed_[i] = op_pack(graph_.nodes()[i].op, w, const_cast<float*>(packed_[i].data));
+    packed_[i] = op_pack(graph_.nodes()[i].op, w, packed_[i], const_cast<float*>(packed_[i].data));
   }
 
   const graph& graph_;

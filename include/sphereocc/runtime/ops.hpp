@@ -14,9 +14,11 @@
 // and, where the default does not fit:
 //   flops(out)             the work profiles report; default out.numel(),
 //                          a multiply-add counts two;
-//   packed_layout()        the layout input 1 (the weight) is packed into for
-//                          the microkernel; default none (blocks == 0);
-//   pack(w, dst)           packs the weight into that layout at dst;
+//   packed_layout(pr)      the layout input 1 (the weight) is packed into for
+//                          the microkernel, asked for precision pr (float or
+//                          bf16; an op without a bf16 kernel answers float);
+//                          default none (blocks == 0);
+//   pack(w, l, dst)        packs the weight into layout l at dst;
 //   in_place(first, out)   whether the planner may write the output over
 //                          input 0's buffer; default false;
 //   scratch_floats()       per-thread scratch the planner reserves; default 0.
@@ -196,7 +198,9 @@ struct constant {
 // A depthwise 2-D convolution (groups = C_in = C_out) reads its weight
 // unpacked; a 3×3(×3) stride-1 one of enough channels runs as Winograd
 // F(4×4, 3×3) on its transformed weight (kernels/winograd.hpp); every other
-// one runs direct on the packed weight.
+// one runs direct on the packed weight, in bf16 where asked. Winograd stays
+// float: its transformed weights and tiles span a wider range of magnitudes
+// than bf16's 8 bits resolve (docs/runtime.md).
 template <std::size_t R>
 struct conv {
   conv_attrs attrs{};
@@ -266,13 +270,13 @@ struct conv {
   std::int64_t flops(const rt::shape& out) const {
     return 2 * (out.numel() / out.back()) * problem.taps() * (problem.c_in / problem.groups) * problem.c_out;
   }
-  kernels::packed_weights packed_layout() const {
+  kernels::packed_weights packed_layout(kernels::precision pr) const {
     if (winograd()) return kernels::winograd_weight_layout(problem);
-    return depthwise() ? kernels::packed_weights{} : kernels::conv_weight_layout(problem);
+    return depthwise() ? kernels::packed_weights{} : kernels::conv_weight_layout(problem, pr);
   }
-  kernels::packed_weights pack(const float* w, float* dst) const {
+  kernels::packed_weights pack(const float* w, const kernels::packed_weights& l, float* dst) const {
     if (winograd()) return kernels::pack_winograd_weights(problem, w, dst);
-    return kernels::pack_conv_weights(problem, w, dst);
+    return kernels::pack_weights(w, l.cols, problem.c_out, l, dst);
   }
   std::int64_t scratch_floats() const { return winograd() ? kernels::winograd_scratch_floats(problem) : 0; }
 };
@@ -303,9 +307,11 @@ struct conv_transpose3d {
 
   // Each output voxel is one input voxel times one of the 8 C_in × C_out taps.
   std::int64_t flops(const rt::shape& out) const { return 2 * (out.numel() / out.back()) * c_in * c_out; }
-  kernels::packed_weights packed_layout() const { return kernels::conv_transpose_weight_layout(c_in, c_out); }
-  kernels::packed_weights pack(const float* w, float* dst) const {
-    return kernels::pack_conv_transpose_weights(c_in, c_out, w, dst);
+  kernels::packed_weights packed_layout(kernels::precision pr) const {
+    return kernels::conv_transpose_weight_layout(c_in, c_out, pr);
+  }
+  kernels::packed_weights pack(const float* w, const kernels::packed_weights& l, float* dst) const {
+    return kernels::pack_weights(w, c_out, 8 * c_out, l, dst);
   }
 };
 
@@ -334,9 +340,9 @@ struct linear {
   }
 
   std::int64_t flops(const rt::shape& out) const { return 2 * (out.numel() / out.back()) * k * n; }
-  kernels::packed_weights packed_layout() const { return {nullptr, 1, k, n}; }
-  kernels::packed_weights pack(const float* w, float* dst) const {
-    return kernels::pack_weights(w, 1, 0, n, k, n, dst);
+  kernels::packed_weights packed_layout(kernels::precision pr) const { return kernels::weight_layout(1, k, n, k, pr); }
+  kernels::packed_weights pack(const float* w, const kernels::packed_weights& l, float* dst) const {
+    return kernels::pack_weights(w, 0, n, l, dst);
   }
 };
 
@@ -688,23 +694,23 @@ inline std::int64_t op_flops(const any_op& op, const rt::shape& out) {
       op);
 }
 
-// The layout input 1 is packed into; blocks == 0 (the default) when the op
-// reads no packed weight.
-inline kernels::packed_weights op_packed_layout(const any_op& op) {
+// The layout input 1 is packed into, asked for precision pr; blocks == 0
+// (the default) when the op reads no packed weight.
+inline kernels::packed_weights op_packed_layout(const any_op& op, kernels::precision pr = kernels::precision::f32) {
   return std::visit(
-      [](const auto& o) -> kernels::packed_weights {
-        if constexpr (requires { o.packed_layout(); }) return o.packed_layout();
+      [&](const auto& o) -> kernels::packed_weights {
+        if constexpr (requires { o.packed_layout(pr); }) return o.packed_layout(pr);
         else return {};
       },
       op);
 }
 
-// Packs the weight w into op_packed_layout(op) at dst.
-// Precondition: op_packed_layout(op).blocks > 0.
-inline kernels::packed_weights op_pack(const any_op& op, const float* w, float* dst) {
+// Packs the weight w into layout l (from op_packed_layout) at dst.
+// Precondition: l.blocks > 0.
+inline kernels::packed_weights op_pack(const any_op& op, const float* w, const kernels::packed_weights& l, float* dst) {
   return std::visit(
       [&](const auto& o) -> kernels::packed_weights {
-        if constexpr (requires { o.pack(w, dst); }) return o.pack(w, dst);
+        if constexpr (requires { o.pack(w, l, dst); }) return o.pack(w, l, dst);
         else return {};
       },
       op);
