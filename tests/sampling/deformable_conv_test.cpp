@@ -79,6 +79,44 @@ TEMPLATE_TEST_CASE("deformable_conv2d matches torchvision and mmcv semantics", "
   WARN("deformable_conv2d vs torchvision, " << dtype_flag<T>() << ": max |err| / magnitude = " << worst);
 }
 
+// bf16 rounds each sampled column value and each weight (relative error ≤
+// 2^-9 each), so every product is within (2^-8 + 2^-18) of its magnitude and
+// each output within that share of Σ |column| · |weight| (plus the float
+// sums' rounding) of the float result. Σ |column| · |weight| is at most the
+// float convolution of |input| with |mask| and |weight| at the same
+// offsets: each column value is a bilinear blend of inputs times the mask.
+TEST_CASE("deformable_conv2d in bf16 is the float result within bf16's rounding", "[dcn][bf16]") {
+  if (!detail::bf16_supported()) {
+    WARN("no AVX-512 BF16 on this CPU: the bf16 product is not tested");
+    return;
+  }
+  const auto& r = sampler_oracle<float>("sampling_dcn.py", oracle_seed);
+  thread_pool one(1), two(2);
+  for (std::int64_t i = 0; i < oracle_values<std::int64_t>(r, "cases")[0]; ++i) {
+    auto c = load_case<float>(r, std::to_string(i));
+    const auto want = run(c);
+    auto magnitude = c;
+    for (auto* v : {&magnitude.input, &magnitude.mask, &magnitude.weight})
+      for (auto& x : *v) x = std::abs(x);
+    std::fill(magnitude.bias.begin(), magnitude.bias.end(), 0.0f);  // added in float, exactly
+    const auto bound = run(magnitude);
+    c.params.bf16 = true;
+    const auto got = run(c, one);
+    INFO("case " << i << ": C " << c.shape.channels << ", groups " << c.params.groups);
+    double scale = 1;
+    for (float v : want) scale = std::max(scale, static_cast<double>(std::abs(v)));
+    std::size_t outside = 0;
+    for (std::size_t k = 0; k < want.size(); ++k)
+      outside += !(std::abs(got[k] - want[k]) <= (0x1p-8 + 0x1p-18) * bound[k] + 1e-6 * scale);
+    CHECK(outside == 0);
+    const auto again = run(c, two);
+    CHECK(std::memcmp(got.data(), again.data(), got.size() * sizeof(float)) == 0);
+  }
+  auto c = load_case<double>(sampler_oracle<double>("sampling_dcn.py", oracle_seed), "0");
+  c.params.bf16 = true;
+  CHECK_THROWS_AS(run(c), std::invalid_argument);  // bf16 is float only
+}
+
 TEMPLATE_TEST_CASE("deformable_conv2d is bit-identical at 1 and 2 threads", "[dcn][threads]", float, double) {
   using T = TestType;
   const auto& r = sampler_oracle<T>("sampling_dcn.py", oracle_seed);

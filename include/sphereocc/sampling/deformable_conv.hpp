@@ -25,7 +25,10 @@
 // rule: a sample contributes only when −1 < y < H and −1 < x < W — and
 // multiplies the result by the mask (an outside sample is 0 · mask, so a NaN
 // mask gives NaN, as in mmcv and torchvision). The sampled columns then meet
-// the weights in a matrix product per group (detail/panel_gemm.hpp).
+// the weights in a matrix product per group (detail/panel_gemm.hpp), or
+// with `bf16` set (float only, where detail::bf16_supported()) in bf16:
+// columns and weights rounded to bf16, the sums in float
+// (detail/bf16_gemm.hpp).
 //
 // Workspace (deformable_conv_workspace_size): the weights packed for the
 // product, then per thread one block of columns and the product's scratch. Threads: output pixels go in
@@ -39,9 +42,11 @@
 #include <span>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <utility>
 
 #include "sphereocc/core/thread_pool.hpp"
+#include "sphereocc/detail/bf16_gemm.hpp"
 #include "sphereocc/detail/panel_gemm.hpp"
 #include "sphereocc/sampling/detail/checks.hpp"
 #include "sphereocc/sampling/detail/lanes.hpp"
@@ -59,6 +64,7 @@ struct deformable_conv_params {
   std::int64_t dilation_h = 1, dilation_w = 1;
   std::int64_t groups = 1;
   std::int64_t deform_groups = 1;
+  bool bf16 = false;  // the product in bf16 (see the header)
 };
 
 // Output pixels per block: one block's columns (K · C values each) are built
@@ -129,8 +135,11 @@ std::int64_t deformable_conv_workspace_size(const feature_map_shape& input, cons
                                             std::size_t threads) {
   constexpr const char* fn = "deformable_conv_workspace_size";
   const auto g = detail::conv_shape(input, params, fn);
+  // bf16: a group's columns as bf16 pairs beside the float block (the
+  // packed bf16 weights fit the float weights' space).
   const std::int64_t per_thread = detail::checked_product({deformable_conv_block, g.columns}, fn, "workspace") +
-                                  detail::gemm_scratch_size<T>(deformable_conv_block);
+                                  detail::gemm_scratch_size<T>(deformable_conv_block) +
+                                  (params.bf16 ? deformable_conv_block * ((g.columns / params.groups + 1) / 2) : 0);
   const std::int64_t columns = detail::checked_product(
       {static_cast<std::int64_t>(std::max<std::size_t>(threads, 1)), per_thread}, fn, "workspace");
   std::int64_t total = 0;
@@ -163,8 +172,8 @@ void weights_oihw_to_ohwi(std::span<const T> oihw, std::int64_t out_channels, st
 // Precondition: output overlaps no input; workspace holds at least
 // deformable_conv_workspace_size(input, params, pool.size()) elements.
 // Throws std::invalid_argument for bad parameters (see detail::conv_shape), a
-// span whose size does not match, or a workspace too small; the output is
-// then untouched.
+// span whose size does not match, a workspace too small, or bf16 for double
+// or where detail::bf16_supported() is false; the output is then untouched.
 template <std::floating_point T>
 void deformable_conv2d(std::span<const T> input, const feature_map_shape& in, std::span<const T> offset,
                        std::span<const T> mask, std::span<const T> weight, std::span<const T> bias, std::span<T> output,
@@ -184,23 +193,36 @@ void deformable_conv2d(std::span<const T> input, const feature_map_shape& in, st
   if (static_cast<std::int64_t>(workspace.size()) < needed)
     throw std::invalid_argument(std::string(fn) + ": workspace has " + std::to_string(workspace.size()) +
                                 " elements, it needs " + std::to_string(needed));
+  if (p.bf16 && !(std::is_same_v<T, float> && detail::bf16_supported()))
+    throw std::invalid_argument(std::string(fn) + ": bf16 needs float data and a CPU with AVX-512 BF16");
   if (pixels == 0) return;
 
-  // Workspace: packed weights of each group, then the threads' column blocks.
+  // Workspace: packed weights of each group, then the threads' column blocks
+  // (and in bf16 their converted rows).
   const std::int64_t depth = K * Cg, per_group = detail::packed_size<T>(Cog, depth);
-  const std::int64_t panels = per_group / (detail::panel_width<T> * depth);
+  const std::int64_t panels = per_group / (detail::panel_width<T> * depth), pairs = (depth + 1) / 2;
   T* packed = workspace.data();
+  const auto packed_words = [&](std::int64_t grp) {
+    return reinterpret_cast<std::uint32_t*>(packed + grp * per_group);
+  };
   detail::for_each_unit(
       pool, p.groups * panels, [](std::int64_t) { return 0; },
       [&](int, std::int64_t u) {
         const std::int64_t grp = u / panels, panel = u % panels;
+        if constexpr (std::is_same_v<T, float>)
+          if (p.bf16) {
+            detail::pack_panels_bf16(weight.data() + grp * Cog * depth, 1, depth, Cog, 1, depth, panel, panel + 1,
+                                     packed_words(grp));
+            return;
+          }
         detail::pack_panels(weight.data() + grp * Cog * depth, depth, Cog, depth, panel, panel + 1,
                             packed + grp * per_group);
       });
   const std::int64_t per_image = g.out_h * g.out_w,
                      blocks = (pixels + deformable_conv_block - 1) / deformable_conv_block;
-  const std::int64_t lane_size =
-      deformable_conv_block * g.columns + detail::gemm_scratch_size<T>(deformable_conv_block);
+  const std::int64_t lane_size = deformable_conv_block * g.columns +
+                                 detail::gemm_scratch_size<T>(deformable_conv_block) +
+                                 (p.bf16 ? deformable_conv_block * pairs : 0);
   const auto lane_columns = [&](std::int64_t lane) { return packed + p.groups * per_group + lane * lane_size; };
   detail::for_each_unit(pool, blocks, lane_columns, [&](T* columns, std::int64_t b) {
     const std::int64_t p0 = b * deformable_conv_block, rows = std::min(deformable_conv_block, pixels - p0);
@@ -229,9 +251,19 @@ void deformable_conv2d(std::span<const T> input, const feature_map_shape& in, st
           }
         }
     }
-    for (std::int64_t grp = 0; grp < p.groups; ++grp)
+    for (std::int64_t grp = 0; grp < p.groups; ++grp) {
+      if constexpr (std::is_same_v<T, float>)
+        if (p.bf16) {
+          auto* words = reinterpret_cast<std::uint32_t*>(columns + deformable_conv_block * g.columns);
+          for (std::int64_t r = 0; r < rows; ++r)
+            detail::convert_bf16(columns + r * g.columns + grp * depth, depth, words + r * pairs);
+          detail::bf16_panel_gemm(words, pairs, rows, packed_words(grp), Cog, pairs,
+                                  output.data() + p0 * Co + grp * Cog, Co);
+          continue;
+        }
       detail::panel_gemm(columns + grp * depth, g.columns, rows, packed + grp * per_group, Cog, depth,
                          output.data() + p0 * Co + grp * Cog, Co, columns + deformable_conv_block * g.columns);
+    }
     if (!bias.empty())
       for (std::int64_t r = 0; r < rows; ++r)
         for (std::int64_t o = 0; o < Co; ++o) output[static_cast<std::size_t>((p0 + r) * Co + o)] += bias[o];
