@@ -2,8 +2,13 @@
 // sphereocc-run does it, at 1 and 2 threads. Counters: time per stage (ms,
 // mean over the iterations) and the process's peak resident memory (MiB).
 //
-//   bench_model_forward --weights=W.safetensors --image=pano.ppm [--profile] [benchmark flags]
+//   bench_model_forward --weights=W.safetensors --image=pano.ppm [--precision=f32|bf16] [--profile] [benchmark flags]
 //
+// --precision=bf16 runs the network with bf16 products
+// (model::options::precision) and adds, after the timing and the memory
+// reading, what that costs against the float network: the logits' largest
+// difference scaled by their largest magnitude (logits_error) and the share
+// of voxels with the same label (labels_same_pct).
 // --profile prints the runtime's per-node table (mean over the iterations)
 // after each benchmark.
 //
@@ -13,6 +18,8 @@
 
 #include <sys/resource.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <map>
@@ -27,11 +34,12 @@ using namespace sphereocc;
 
 std::string weights_path, image_path;
 bool print_profile = false;
+auto precision = rt::kernels::precision::f32;
 
 void BM_sphereocc_forward(benchmark::State& state) {
   thread_pool pool(static_cast<std::size_t>(state.range(0)));
   rt::weight_store weights(weights_path);
-  model::network net(model::network::config_of(weights), weights, {}, pool);
+  model::network net(model::network::config_of(weights), weights, {.precision = precision}, pool);
   const auto im = image_path.ends_with(".png") ? io::read_png(image_path) : io::read_ppm(image_path);
   const rt::tensor input = net.preprocess(im.pixels, static_cast<std::int64_t>(im.width),
                                           static_cast<std::int64_t>(im.height), static_cast<std::int64_t>(im.channels));
@@ -50,6 +58,23 @@ void BM_sphereocc_forward(benchmark::State& state) {
   state.counters["peak_rss_MiB"] = static_cast<double>(usage.ru_maxrss) / 1024.0;
   state.counters["threads"] = static_cast<double>(state.range(0));
   if (print_profile) std::printf("%s\n", net.executor().profile_table().c_str());
+  if (precision == rt::kernels::precision::bf16) {
+    const auto got = net.run(input);
+    rt::weight_store float_weights(weights_path);
+    model::network reference(net.configuration(), float_weights, {}, pool);
+    const auto want = reference.run(input);
+    const auto a = want.logits[3].values<float>();
+    const auto b = got.logits[3].values<float>();
+    double scale = 0, worst = 0;
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      scale = std::max(scale, static_cast<double>(std::abs(a[i])));
+      worst = std::max(worst, static_cast<double>(std::abs(b[i] - a[i])));
+    }
+    std::size_t same = 0;
+    for (std::size_t i = 0; i < want.labels.size(); ++i) same += want.labels[i] == got.labels[i];
+    state.counters["logits_error"] = worst / scale;
+    state.counters["labels_same_pct"] = 100.0 * static_cast<double>(same) / static_cast<double>(want.labels.size());
+  }
 }
 
 }  // namespace
@@ -60,10 +85,14 @@ int main(int argc, char** argv) {
     if (std::strncmp(argv[i], "--weights=", 10) == 0) weights_path = argv[i] + 10;
     else if (std::strncmp(argv[i], "--image=", 8) == 0) image_path = argv[i] + 8;
     else if (std::strcmp(argv[i], "--profile") == 0) print_profile = true;
+    else if (std::strcmp(argv[i], "--precision=bf16") == 0) precision = rt::kernels::precision::bf16;
+    else if (std::strcmp(argv[i], "--precision=f32") == 0) precision = rt::kernels::precision::f32;
     else rest.push_back(argv[i]);
   }
   if (weights_path.empty() || image_path.empty()) {
-    std::fprintf(stderr, "usage: %s --weights=W.safetensors --image=pano.(png|ppm) [--profile] [benchmark flags]\n",
+    std::fprintf(stderr,
+                 "usage: %s --weights=W.safetensors --image=pano.(png|ppm) [--precision=f32|bf16] [--profile] "
+                 "[benchmark flags]\n",
                  argv[0]);
     return 2;
   }

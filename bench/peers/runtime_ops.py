@@ -54,6 +54,13 @@ def linear(rows, k, n):
     return {"contiguous": lambda: F.linear(x, w, b)}
 
 
+def conv1x1(ci, co, h, w_):
+    x, w, b = torch.randn(1, ci, h, w_), torch.randn(co, ci, 1, 1), torch.randn(co)
+    return {"contiguous": lambda: F.conv2d(x, w, b),
+            "channels_last": (lambda xc, wc: lambda: F.conv2d(xc, wc, b))(
+                x.contiguous(memory_format=torch.channels_last), w.contiguous(memory_format=torch.channels_last))}
+
+
 def layer_norm(rows, c):
     x, g, b = torch.randn(rows, c), torch.randn(c), torch.randn(c)
     return {"contiguous": lambda: F.layer_norm(x, (c,), g, b, 1e-5)}
@@ -75,6 +82,9 @@ BENCHMARKS = {
     "BM_conv2d/demo_s2_32ch_32x156": (conv2d, (32, 32, 156), (1, 2)),
     "BM_conv2d/demo_fpn_64ch_32x156": (conv2d, (64, 32, 156), (1, 2)),
     "BM_linear/lift_80000x64": (linear, (80000, 64, 64), (1, 2)),
+    "BM_conv1x1/resnet_s1_256to64_128x624": (conv1x1, (256, 64, 128, 624), (1, 2)),
+    "BM_conv1x1/resnet_s1_64to256_128x624": (conv1x1, (64, 256, 128, 624), (1, 2)),
+    "BM_conv1x1/resnet_s3_1024to256_32x156": (conv1x1, (1024, 256, 32, 156), (1, 2)),
     "BM_layer_norm/lift_80000x64": (layer_norm, (80000, 64), (1, 2)),
 }
 

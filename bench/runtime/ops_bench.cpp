@@ -1,10 +1,12 @@
 // The runtime's heavy ops at SphereOcc's shapes (docs/spec.md §4), each a one-op
-// graph run by the executor, channels-last, on 1 and 2 threads; plus the
-// machine's FMA peak for reference. GFLOP/s in the `GFLOPS` counter, the
+// graph run by the executor, channels-last, on 1 and 2 threads; the 1×1
+// convolutions and the linear layer also in bf16 (`_bf16`, where the CPU has
+// AVX-512 BF16); plus the machine's FMA and bf16 peaks for reference. GFLOP/s in the `GFLOPS` counter, the
 // bytes the op reads and writes (inputs, weights, output) per second in
 // `GBps`.
 #include <benchmark/benchmark.h>
 
+#include <limits>
 #include <random>
 
 #include "../fma_peak.hpp"
@@ -28,9 +30,13 @@ struct one_op {
   tensor x;
 };
 
-void run(benchmark::State& state, one_op& op) {
+void run(benchmark::State& state, one_op& op, kernels::precision pr = kernels::precision::f32) {
+  if (pr == kernels::precision::bf16 && !kernels::bf16_supported()) {
+    state.SkipWithError("no AVX-512 BF16 on this CPU");
+    return;
+  }
   thread_pool pool(static_cast<std::size_t>(state.range(0)));
-  executor e(op.g, pool);
+  executor e(op.g, pool, std::numeric_limits<std::uint64_t>::max(), pr);
   std::map<std::string, tensor> in{{"x", op.x}};
   e.run(in);  // first touch of the arena
   e.reset_profile();
@@ -116,12 +122,25 @@ void BM_conv3d_direct(benchmark::State& state, std::int64_t c_in, std::int64_t c
   conv_direct(state, p);
 }
 
-void BM_linear(benchmark::State& state, std::int64_t rows, std::int64_t k, std::int64_t n) {
+void BM_linear(benchmark::State& state, std::int64_t rows, std::int64_t k, std::int64_t n,
+               kernels::precision pr = kernels::precision::f32) {
   one_op op;
   op.x = random_tensor({rows, k}, 1);
   const node_id x = op.g.input("x", dtype::f32, op.x.shape());
   op.g.output(op.g.linear(x, op.g.constant(random_tensor({k, n}, 2)), op.g.constant(random_tensor({n}, 3)), "fc"), "y");
-  run(state, op);
+  run(state, op, pr);
+}
+
+// A bottleneck's 1×1 convolution (ResNet's most multiply-adds).
+void BM_conv1x1(benchmark::State& state, std::int64_t c_in, std::int64_t c_out, std::int64_t h, std::int64_t w,
+                kernels::precision pr = kernels::precision::f32) {
+  one_op op;
+  op.x = random_tensor({1, h, w, c_in}, 1);
+  const node_id x = op.g.input("x", dtype::f32, op.x.shape());
+  op.g.output(op.g.conv(x, op.g.constant(random_tensor({1, 1, c_in, c_out}, 2)),
+                        op.g.constant(random_tensor({c_out}, 3)), {{1, 1}, {0, 0}, {1, 1}, 1}, "conv1x1"),
+              "y");
+  run(state, op, pr);
 }
 
 void BM_layer_norm(benchmark::State& state, std::int64_t rows, std::int64_t c) {
@@ -135,8 +154,10 @@ void BM_layer_norm(benchmark::State& state, std::int64_t rows, std::int64_t c) {
 
 }  // namespace
 
+using sphereocc::bench::BM_bf16_peak;
 using sphereocc::bench::BM_fma_peak;
 BENCHMARK(BM_fma_peak)->Arg(1)->Arg(2)->UseRealTime();
+BENCHMARK(BM_bf16_peak)->Arg(1)->Arg(2)->UseRealTime();
 // 3×3×3 convolutions, Winograd through the executor and direct: the
 // lifting encoders' levels, the decoder's 64 → 32 and the demo's (16 base
 // channels) narrow decoder convs.
@@ -175,11 +196,17 @@ SPHEREOCC_CONV2D_SHAPE(resnet_s1_64ch_128x624, 64, 128, 624);
 SPHEREOCC_CONV2D_SHAPE(resnet_s2_128ch_64x312, 128, 64, 312);
 SPHEREOCC_CONV2D_SHAPE(demo_s2_32ch_32x156, 32, 32, 156);
 SPHEREOCC_CONV2D_SHAPE(demo_fpn_64ch_32x156, 64, 32, 156);
-BENCHMARK_CAPTURE(BM_linear, lift_80000x64, 80000, 64, 64)
-    ->Arg(1)
-    ->Arg(2)
-    ->UseRealTime()
-    ->Unit(benchmark::kMillisecond);
+#define SPHEREOCC_BF16_SHAPE(bm, name, ...)                                                               \
+  BENCHMARK_CAPTURE(bm, name, __VA_ARGS__)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond); \
+  BENCHMARK_CAPTURE(bm, name##_bf16, __VA_ARGS__, kernels::precision::bf16)                               \
+      ->Arg(1)                                                                                            \
+      ->Arg(2)                                                                                            \
+      ->UseRealTime()                                                                                     \
+      ->Unit(benchmark::kMillisecond)
+SPHEREOCC_BF16_SHAPE(BM_linear, lift_80000x64, 80000, 64, 64);
+SPHEREOCC_BF16_SHAPE(BM_conv1x1, resnet_s1_256to64_128x624, 256, 64, 128, 624);
+SPHEREOCC_BF16_SHAPE(BM_conv1x1, resnet_s1_64to256_128x624, 64, 256, 128, 624);
+SPHEREOCC_BF16_SHAPE(BM_conv1x1, resnet_s3_1024to256_32x156, 1024, 256, 32, 156);
 BENCHMARK_CAPTURE(BM_layer_norm, lift_80000x64, 80000, 64)
     ->Arg(1)
     ->Arg(2)

@@ -29,10 +29,12 @@ for b in json.load(open(sys.argv[1]))["benchmarks"]:
 peer = json.load(open(sys.argv[2]))
 print(f"{'op':42} {'thr':>3} {'ours ms':>9} {'GFLOP/s':>8} {'GB/s':>6} {'torch ms':>9} {'layout':>16} {'torch/ours':>10}")
 for (name, threads), (t, gflops, gbps) in sorted(ours.items()):
-    if name.startswith("BM_fma_peak"):
-        print(f"{name:42} {threads:>3} {'':>9} {gflops / 1e9 if gflops > 1e6 else gflops:>8.1f}   (FMA peak)")
+    if name.startswith(("BM_fma_peak", "BM_bf16_peak")):
+        what = "FMA" if name.startswith("BM_fma") else "bf16"
+        print(f"{name:42} {threads:>3} {'':>9} {gflops / 1e9 if gflops > 1e6 else gflops:>8.1f}   ({what} peak)")
         continue
-    p = peer.get(name.replace("_direct/", "/"), {}).get(str(threads))  # one peer for both paths
+    # One peer (PyTorch float32) for both paths and both precisions.
+    p = peer.get(name.replace("_direct/", "/").replace("_bf16", ""), {}).get(str(threads))
     speed = f"{p['seconds'] / t:>9.2f}x" if p else ""
     torch_ms = f"{p['seconds'] * 1e3:>9.1f}" if p else ""
     layout = p["layout"] if p else ""

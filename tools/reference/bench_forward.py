@@ -14,6 +14,12 @@ boundaries: backbone, FPN, lifting per level (transfer conv + encoder),
 CSRR (all levels), SER (all levels), decoder (deblocks and heads).
 Medians over --repeat runs after one warm-up run. Peak RSS is the process's
 maximum resident set (getrusage), which includes the weights.
+
+--autocast-bf16 runs the forward under torch.autocast("cpu", bfloat16),
+PyTorch's own bf16. PyTorch 1.13's CPU autocast cannot run the model as it
+is: torchvision's deform_conv2d and group_norm refuse mixed bf16 and float
+operands, so for this peer both run in float on float casts of their
+operands (the rest of the model as autocast chooses).
 """
 import argparse
 import os
@@ -47,7 +53,22 @@ def stage_of(name):
     return None
 
 
-def timed_forward(model, x):
+def autocast_compatible():
+    """Makes deform_conv2d and group_norm take autocast's bf16 activations (see the docstring)."""
+    import torch.nn.functional as F
+    import torchvision
+    deform_conv2d, group_norm = torchvision.ops.deform_conv2d, F.group_norm
+
+    def deform_conv2d_float(*args, **kwargs):
+        as_float = [a.float() if torch.is_tensor(a) else a for a in args]
+        with torch.autocast("cpu", enabled=False):
+            return deform_conv2d(*as_float, **{k: v.float() if torch.is_tensor(v) else v for k, v in kwargs.items()})
+
+    torchvision.ops.deform_conv2d = deform_conv2d_float
+    F.group_norm = lambda x, *args, **kwargs: group_norm(x.float(), *args, **kwargs)
+
+
+def timed_forward(model, x, autocast=False):
     """Returns: {stage: seconds} of one forward pass."""
     times = {}
     last = [time.perf_counter()]
@@ -60,7 +81,7 @@ def timed_forward(model, x):
             last[0] = now
 
     start = time.perf_counter()
-    with torch.no_grad():
+    with torch.no_grad(), torch.autocast("cpu", dtype=torch.bfloat16, enabled=autocast):
         model(x, record)
     times["total"] = time.perf_counter() - start
     return times
@@ -74,7 +95,10 @@ def main():
     p.add_argument("--threads", type=int, default=2)
     p.add_argument("--repeat", type=int, default=3)
     p.add_argument("--channels-last", choices=("auto", "on", "off"), default="off")
+    p.add_argument("--autocast-bf16", action="store_true")
     args = p.parse_args()
+    if args.autocast_bf16:
+        autocast_compatible()
     torch.set_num_threads(args.threads)
     if args.weights:
         model = store.load(args.weights)
@@ -106,14 +130,15 @@ def main():
     model.img_neck.to(memory_format=memory_format)
     x = x.contiguous(memory_format=memory_format)
 
-    timed_forward(model, x)
-    runs = [timed_forward(model, x) for _ in range(args.repeat)]
+    timed_forward(model, x, args.autocast_bf16)
+    runs = [timed_forward(model, x, args.autocast_bf16) for _ in range(args.repeat)]
     rss_peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
     print(f"config {args.weights or args.config}: {c.backbone_name()}, {c.image_width}x{c.image_height}, output "
           f"{'x'.join(map(str, c.output_size()))}, CSRR {'on' if c.csrr else 'off'}, SER {'on' if c.ser else 'off'}, "
           f"padding {c.padding}")
     print(f"torch {torch.__version__}, {args.threads} threads, channels_last {layout}, "
+          f"{'autocast bf16' if args.autocast_bf16 else 'float32'}, "
           f"median of {args.repeat} runs after 1 warm-up")
     order = ["backbone", "fpn"] + [f"lifting.{l}" for l in range(c.levels)] + ["csrr", "ser", "decoder", "total"]
     for stage in order:
