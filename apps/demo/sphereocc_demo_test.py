@@ -157,7 +157,8 @@ def main():
         run("--weights", weights, "--out", bad, "--seed", "1", "--seed", "2", code=2, contains="--seed is given twice")
         run("--weights", weights, "--out", bad, "--threads", "inf", code=2, contains="--threads needs a whole number")
         CHECKS.help_and_version(options=("--weights W.safetensors", "--out DIR", "--seed N", "--category C",
-                                         "--image PANO", "--range", "--points FILE", "--labels FILE", "--threads N"))
+                                         "--image PANO", "--range", "--points FILE", "--labels FILE", "--threads N",
+                                         "--precision"))
         # The InternImage backbone, its preset named by --config.
         ii = os.path.join(tmp, "tiny_sphereocc.safetensors")
         subprocess.run([sys.executable, os.path.join(ROOT, "tools/reference/sphereocc_ref/run.py"), "--config",

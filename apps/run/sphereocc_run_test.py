@@ -85,8 +85,17 @@ def main():
         for limit in ("0", "-1", "nan", "1e7"):
             run("--weights", weights, "--image", image, "--out", pred, "--max-memory", limit, code=2,
                 contains="--max-memory needs a number in (0, 1e+06]")
+        # --precision: bf16 products where the CPU has AVX-512 BF16 (labels of this seeded network may
+        # differ: it is not trained), a clear refusal where it has not; other names are usage errors.
+        bf16 = "avx512_bf16" in open("/proc/cpuinfo").read()
+        r = run("--weights", weights, "--image", image, "--out", pred, "--precision", "bf16", code=0 if bf16 else 1,
+                contains=None if bf16 else "AVX-512 BF16")
+        if bf16:
+            check(np.load(pred).shape == want.shape, "--precision bf16 gives no prediction of the grid's shape")
+        run("--weights", weights, "--image", image, "--out", pred, "--precision", "f16", code=2,
+            contains="--precision")
         CHECKS.help_and_version(options=("--weights W.safetensors", "--image PANO", "--images DIR", "--list FILE",
-                                         "--range", "--shard k/n", "--threads N", "--max-memory GIB"))
+                                         "--range", "--shard k/n", "--threads N", "--max-memory GIB", "--precision"))
         # --config by preset name: the preset of the weights runs, another preset names the first misfit.
         r = run("--weights", weights, "--image", image, "--out", pred, "--config", "tiny", "--threads", "2")
         check(np.array_equal(np.load(pred), labels), "--config tiny gave other labels than the file's config")

@@ -42,9 +42,10 @@ std::vector<precision> precisions() {
   return {precision::f32};
 }
 
-// v, or v with every element rounded to bf16 (what the bf16 kernels multiply).
-std::vector<float> operands(std::vector<float> v, precision pr) {
-  if (pr == precision::bf16)
+// v, or v with every element rounded to bf16 where layout l multiplies in
+// bf16 (asked for bf16, with segments of at least bf16_min_segment).
+std::vector<float> operands(std::vector<float> v, const packed_weights& l) {
+  if (l.bf16())
     for (auto& x : v) x = sphereocc::detail::from_bf16(sphereocc::detail::to_bf16(x));
   return v;
 }
@@ -101,10 +102,11 @@ std::vector<double> naive_conv(const conv_problem<R>& p, const std::vector<float
 
 // Runs p direct (in precision pr), or as Winograd when `winograd`, on 1 and
 // 2 threads against naive_conv of the operands pr multiplies: scaled error
-// within the bound, both runs bit-identical.
+// within the bound, both runs bit-identical. With `fused`, the epilogue adds
+// a random residual and applies ReLU, and the definition does the same.
 template <std::size_t R>
 void check_conv(const conv_problem<R>& p, bool with_bias, std::mt19937& rng, bool winograd = false,
-                precision pr = precision::f32) {
+                precision pr = precision::f32, bool fused = false) {
   p.validate("test");
   const auto x = random_values(static_cast<std::size_t>(p.batch * p.c_in *
                                                         [&] {
@@ -115,20 +117,28 @@ void check_conv(const conv_problem<R>& p, bool with_bias, std::mt19937& rng, boo
                                rng);
   const auto w = random_values(static_cast<std::size_t>(p.taps() * (p.c_in / p.groups) * p.c_out), rng);
   const auto bias = with_bias ? random_values(static_cast<std::size_t>(p.c_out), rng) : std::vector<float>{};
-  std::vector<float> packed(
-      static_cast<std::size_t>((winograd ? winograd_weight_layout(p) : conv_weight_layout(p, pr)).floats()));
+  const auto layout = winograd ? winograd_weight_layout(p) : conv_weight_layout(p, pr);
+  CHECK(layout.bf16() == (!winograd && pr == precision::bf16 && p.c_in / p.groups >= bf16_min_segment));
+  std::vector<float> packed(static_cast<std::size_t>(layout.floats()));
   const packed_weights pw =
       winograd ? pack_winograd_weights(p, w.data(), packed.data()) : pack_conv_weights(p, w.data(), packed.data(), pr);
-  const auto want = naive_conv(p, operands(x, pr), operands(w, pr), bias);
+  auto want = naive_conv(p, operands(x, layout), operands(w, layout), bias);
+  const auto residual = fused ? random_values(want.size(), rng) : std::vector<float>{};
+  for (std::size_t i = 0; fused && i < want.size(); ++i) want[i] = std::max(0.0, want[i] + residual[i]);
+  const epilogue ep{fused ? residual.data() : nullptr, fused};
   std::vector<float> first;
   for (std::size_t threads : {1u, 2u}) {
     thread_pool pool(threads);
     std::vector<float> y(want.size(), NAN);
     const float* b = with_bias ? bias.data() : nullptr;
     std::vector<float> scratch(winograd ? threads * static_cast<std::size_t>(winograd_scratch_floats(p)) : 0);
-    if (winograd) winograd_conv(p, x.data(), pw, b, y.data(), scratch, pool);
-    else conv(p, x.data(), pw, b, y.data(), pool);
-    INFO(threads << " threads" << (winograd ? ", Winograd" : pr == precision::bf16 ? ", bf16" : ""));
+    if (winograd) winograd_conv(p, x.data(), pw, b, y.data(), scratch, pool, ep);
+    else conv(p, x.data(), pw, b, y.data(), pool, ep);
+    INFO(threads << " threads"
+                 << (winograd        ? ", Winograd"
+                     : layout.bf16() ? ", bf16"
+                                     : "")
+                 << (fused ? ", residual and ReLU" : ""));
     CHECK(scaled_error(y, want) <= (winograd ? winograd_error_bound : 1e-5));
     if (threads == 1) first = y;
     else CHECK(std::memcmp(first.data(), y.data(), y.size() * sizeof(float)) == 0);
@@ -198,7 +208,8 @@ TEST_CASE("conv-transpose3d k2 s2 kernel matches the definition", "[runtime][ker
       const std::int64_t voxels = in[0] * in[1] * in[2];
       const auto x_in = random_values(static_cast<std::size_t>(voxels * c_in), rng);
       const auto w_in = random_values(static_cast<std::size_t>(c_in * 8 * c_out), rng);
-      const auto x = operands(x_in, pr), w = operands(w_in, pr);
+      const auto layout = conv_transpose_weight_layout(c_in, c_out, pr);
+      const auto x = operands(x_in, layout), w = operands(w_in, layout);
       const auto bias = random_values(static_cast<std::size_t>(c_out), rng);
       std::vector<double> want(static_cast<std::size_t>(8 * voxels * c_out));
       for (std::int64_t i = 0; i < 2 * in[0]; ++i)
@@ -212,11 +223,11 @@ TEST_CASE("conv-transpose3d k2 s2 kernel matches the definition", "[runtime][ker
                        w[static_cast<std::size_t>((ci * 8 + tap) * c_out + co)];
               want[static_cast<std::size_t>(((i * 2 * in[1] + j) * 2 * in[2] + k) * c_out + co)] = sum;
             }
-      std::vector<float> packed(static_cast<std::size_t>(conv_transpose_weight_layout(c_in, c_out, pr).floats()));
+      std::vector<float> packed(static_cast<std::size_t>(layout.floats()));
       const auto pw = pack_conv_transpose_weights(c_in, c_out, w_in.data(), packed.data(), pr);
       std::vector<float> y(want.size(), NAN);
       conv_transpose3d_k2s2(1, in, c_in, c_out, x_in.data(), pw, bias.data(), y.data(), default_pool());
-      INFO("seed " << seed + 2 << ", " << c_in << " -> " << c_out << (pr == precision::bf16 ? ", bf16" : ""));
+      INFO("seed " << seed + 2 << ", " << c_in << " -> " << c_out << (layout.bf16() ? ", bf16" : ""));
       CHECK(scaled_error(y, want) <= 1e-5);
     }
 }
@@ -228,7 +239,8 @@ TEST_CASE("linear kernel matches the definition; empty shapes write what they sh
          {std::tuple<std::int64_t, std::int64_t, std::int64_t>{100, 300, 45}, {13, 1, 1}, {7, 0, 5}, {0, 4, 3}}) {
       const auto x_in = random_values(static_cast<std::size_t>(rows * k), rng);
       const auto w_in = random_values(static_cast<std::size_t>(k * n), rng);
-      const auto x = operands(x_in, pr), w = operands(w_in, pr);
+      const auto layout = weight_layout(1, k, n, k, pr);
+      const auto x = operands(x_in, layout), w = operands(w_in, layout);
       const auto bias = random_values(static_cast<std::size_t>(n), rng);
       std::vector<double> want(static_cast<std::size_t>(rows * n));
       for (std::int64_t r = 0; r < rows; ++r)
@@ -238,14 +250,40 @@ TEST_CASE("linear kernel matches the definition; empty shapes write what they sh
             sum += static_cast<double>(x[static_cast<std::size_t>(r * k + i)]) * w[static_cast<std::size_t>(i * n + j)];
           want[static_cast<std::size_t>(r * n + j)] = sum;
         }
-      const auto layout = weight_layout(1, k, n, k, pr);
       std::vector<float> packed(static_cast<std::size_t>(layout.floats()));
       const auto pw = pack_weights(w_in.data(), 0, n, layout, packed.data());
       std::vector<float> y(want.size(), NAN);
       linear(rows, k, n, x_in.data(), pw, bias.data(), y.data(), default_pool());
-      INFO("seed " << seed + 3 << ", " << rows << " x " << k << " -> " << n << (pr == precision::bf16 ? ", bf16" : ""));
+      INFO("seed " << seed + 3 << ", " << rows << " x " << k << " -> " << n << (layout.bf16() ? ", bf16" : ""));
       CHECK(scaled_error(y, want) <= 1e-5);  // K = 0: the bias alone
     }
+}
+
+TEST_CASE("the epilogue adds the residual and applies ReLU in the write-back", "[runtime][kernels]") {
+  std::mt19937 rng(seed + 5);
+  conv_problem<2> p;
+  p.in = {9, 8};
+  p.kernel = {1, 1};
+  p.stride = p.dilation = {1, 1};
+  p.padding = {0, 0};
+  p.c_in = 300;  // two depth chunks: the epilogue must wait for the last
+  p.c_out = 45;
+  for (const auto pr : precisions()) check_conv(p, true, rng, false, pr, true);
+  p.kernel = {3, 3};
+  p.stride = {2, 2};
+  p.padding = {1, 1};
+  p.c_in = 33;
+  check_conv(p, false, rng, false, precision::f32, true);
+  p.stride = {1, 1};
+  p.c_in = 40;
+  p.c_out = 37;
+  check_conv(p, true, rng, true, precision::f32, true);  // Winograd's output transform
+  conv_problem<3> q;
+  q.in = {3, 9, 6};
+  q.kernel = {3, 3, 3};
+  q.stride = q.padding = q.dilation = {1, 1, 1};
+  q.c_in = q.c_out = 16;
+  check_conv(q, true, rng, true, precision::f32, true);
 }
 
 TEST_CASE("to_bf16 rounds to the nearest bf16, ties to even", "[runtime][kernels]") {
@@ -286,12 +324,13 @@ TEST_CASE("NaN and Inf propagate through the convolution", "[runtime][kernels]")
   p.stride = {1, 1};
   p.padding = {1, 1};
   p.dilation = {1, 1};
-  p.c_in = 2;
+  p.c_in = 16;  // wide enough for bf16 (bf16_min_segment)
   p.c_out = 3;
   for (const auto pr : precisions()) {
-    std::vector<float> x(32, 1.0f), w(54, 0.5f), packed(static_cast<std::size_t>(conv_weight_layout(p, pr).floats()));
-    x[0] = NAN;                     // pixel (0, 0), channel 0
-    x[2 * (3 * 4 + 3)] = INFINITY;  // pixel (3, 3), channel 0
+    std::vector<float> x(16 * 16, 1.0f), w(9 * 16 * 3, 0.5f),
+        packed(static_cast<std::size_t>(conv_weight_layout(p, pr).floats()));
+    x[0] = NAN;                      // pixel (0, 0), channel 0
+    x[16 * (3 * 4 + 3)] = INFINITY;  // pixel (3, 3), channel 0
     const auto pw = pack_conv_weights(p, w.data(), packed.data(), pr);
     std::vector<float> y(48);
     conv(p, x.data(), pw, nullptr, y.data(), default_pool());

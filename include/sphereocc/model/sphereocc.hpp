@@ -251,16 +251,16 @@ class network {
     return bias;
   }
 
-  // A Conv2d [C_out][C_in][k][k] (no bias) followed by frozen BN `bn`, ReLU optional.
+  // A Conv2d [C_out][C_in][k][k] (no bias) followed by frozen BN `bn` (folded
+  // into it), plus `residual` when given, then ReLU when `relu`: one node, the
+  // addition and the ReLU in its write-back.
   node_id conv_bn(node_id x, const std::string& conv, const std::string& bn, std::int64_t c_out, std::int64_t k,
-                  std::int64_t stride, bool relu) {
+                  std::int64_t stride, bool relu, node_id residual = rt::no_node) {
     const std::int64_t c_in = graph_.at(x).shape.back();
     rt::tensor w = rt::conv_weight_from_torch(w_->get(conv + ".weight", {c_out, c_in, k, k}));
     const auto bias = fold_bn(w, bn);
-    const node_id y =
-        graph_.conv(x, constant(std::move(w), conv + ".weight"), values_constant(bias, {c_out}, conv + ".bias"),
-                    {{stride, stride}, {k / 2, k / 2}, {1, 1}, 1}, conv);
-    return relu ? graph_.relu(y, conv + ".relu") : y;
+    return graph_.conv(x, constant(std::move(w), conv + ".weight"), values_constant(bias, {c_out}, conv + ".bias"),
+                       {{stride, stride}, {k / 2, k / 2}, {1, 1}, 1, relu}, conv, residual);
   }
 
   // A Conv2d with bias (FPN, transfer convs, DCN offsets).
@@ -337,18 +337,16 @@ class network {
     node_id out = conv_bn(x, p + ".conv1", p + ".bn1", planes, 1, stride, true);  // caffe: stride on conv1
     out = dcn_block ? graph_.relu(dcn(out, p + ".conv2", planes, p + ".bn2"), p + ".conv2.relu")
                     : conv_bn(out, p + ".conv2", p + ".bn2", planes, 3, 1, true);
-    out = conv_bn(out, p + ".conv3", p + ".bn3", planes * 4, 1, 1, false);
     const node_id identity =
         downsample ? conv_bn(x, p + ".downsample.0", p + ".downsample.1", planes * 4, 1, stride, false) : x;
-    return graph_.relu(graph_.add(out, identity, p + ".add"), p + ".relu");
+    return conv_bn(out, p + ".conv3", p + ".bn3", planes * 4, 1, 1, true, identity);
   }
 
   node_id basic_block(node_id x, const std::string& p, std::int64_t planes, std::int64_t stride, bool downsample) {
-    node_id out = conv_bn(x, p + ".conv1", p + ".bn1", planes, 3, stride, true);
-    out = conv_bn(out, p + ".conv2", p + ".bn2", planes, 3, 1, false);
+    const node_id out = conv_bn(x, p + ".conv1", p + ".bn1", planes, 3, stride, true);
     const node_id identity =
         downsample ? conv_bn(x, p + ".downsample.0", p + ".downsample.1", planes, 1, stride, false) : x;
-    return graph_.relu(graph_.add(out, identity, p + ".add"), p + ".relu");
+    return conv_bn(out, p + ".conv2", p + ".bn2", planes, 3, 1, true, identity);
   }
 
   std::array<node_id, 3> backbone(node_id image) {

@@ -100,13 +100,14 @@ class graph {
     return append({std::move(name), std::move(inputs), out.type, out.shape, std::move(op)});
   }
 
-  // x [N][S..][C_in] (R spatial axes, R = 2 or 3), w [K..][C_in/g][C_out], bias [C_out].
+  // x [N][S..][C_in] (R spatial axes, R = 2 or 3), w [K..][C_in/g][C_out], bias [C_out],
+  // residual (optional) of the output's shape, added before a.relu.
   // A 5-D x makes a conv3d node, any other a conv2d one (which rejects a rank other than 4).
-  node_id conv(node_id x, node_id w, node_id bias, conv_attrs a, std::string name) {
+  node_id conv(node_id x, node_id w, node_id bias, conv_attrs a, std::string name, node_id residual = no_node) {
     check_id(x, name, "conv");
     if (nodes_[x].shape.rank() == 5)
-      return add_node(ops::conv<3>{.attrs = std::move(a)}, {x, w, bias}, std::move(name));
-    return add_node(ops::conv<2>{.attrs = std::move(a)}, {x, w, bias}, std::move(name));
+      return add_node(ops::conv<3>{.attrs = std::move(a)}, {x, w, bias, residual}, std::move(name));
+    return add_node(ops::conv<2>{.attrs = std::move(a)}, {x, w, bias, residual}, std::move(name));
   }
 
   // ConvTranspose3d kernel 2 stride 2: x [N][D0][D1][D2][C_in], w [C_in][2][2][2][C_out].

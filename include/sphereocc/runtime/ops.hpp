@@ -71,6 +71,7 @@ inline constexpr node_id no_node = std::numeric_limits<node_id>::max();
 struct conv_attrs {
   std::vector<std::int64_t> stride, padding, dilation;  // one per spatial axis
   std::int64_t groups = 1;
+  bool relu = false;  // ReLU in the write-back (after the residual, when there is one)
 };
 struct pool_attrs {
   std::int64_t kernel = 3, stride = 2, padding = 1;
@@ -117,6 +118,8 @@ class op_check {
 
   std::string_view node() const { return node_; }
   std::size_t size() const { return inputs_.size(); }
+  // Returns: whether the node has an input k that is present.
+  bool present(std::size_t k) const { return k < inputs_.size() && inputs_[k].present; }
 
   // Returns: input k, which must be present.
   const operand& at(std::size_t k) const {
@@ -194,7 +197,10 @@ struct constant {
 };
 
 // Convolution over R = 2 or 3 spatial axes: x [N][S..][C_in],
-// w [K..][C_in/g][C_out], bias [C_out] (optional) → [N][S_o..][C_out].
+// w [K..][C_in/g][C_out], bias [C_out] (optional), residual (optional, the
+// output's shape) → relu?(conv + bias + residual) [N][S_o..][C_out], the
+// residual and the ReLU applied in the write-back (kernels::epilogue; after
+// the depthwise kernel, in a pass of its own).
 // A depthwise 2-D convolution (groups = C_in = C_out) reads its weight
 // unpacked; a 3×3(×3) stride-1 one of enough channels runs as Winograd
 // F(4×4, 3×3) on its transformed weight (kernels/winograd.hpp); every other
@@ -233,6 +239,8 @@ struct conv {
     }
     out.push_back(sw.back());
     c.per_channel(2, sw.back());
+    if (c.present(3) && !(c.f32(3, "residual") == rt::shape(out)))
+      c.fail("residual " + c.f32(3, "residual").str() + " is not the output's shape " + rt::shape(out).str());
     problem.batch = sx[0];
     problem.in = axes<R>(sx.dims(), 1);
     problem.kernel = axes<R>(sw.dims());
@@ -251,19 +259,25 @@ struct conv {
   }
   bool winograd() const { return kernels::winograd_eligible(problem); }
 
+  kernels::epilogue epilogue(const run_args& r) const {
+    return {r.inputs.size() > 3 ? r.optional(3) : nullptr, attrs.relu};
+  }
+
   void run(const run_args& r) const {
     if constexpr (R == 2)
       if (depthwise()) {
         kernels::depthwise_conv2d(problem, r.in(0).data<float>(), r.in(1).data<float>(), r.optional(2),
                                   r.out.data<float>(), r.pool);
+        const auto ep = epilogue(r);
+        if (ep.active()) ep.apply(r.out.data<float>(), r.out.numel(), r.out.data<float>());
         return;
       }
     if (winograd()) {
       kernels::winograd_conv(problem, r.in(0).data<float>(), r.packed, r.optional(2), r.out.data<float>(), r.scratch,
-                             r.pool);
+                             r.pool, epilogue(r));
       return;
     }
-    kernels::conv<R>(problem, r.in(0).data<float>(), r.packed, r.optional(2), r.out.data<float>(), r.pool);
+    kernels::conv<R>(problem, r.in(0).data<float>(), r.packed, r.optional(2), r.out.data<float>(), r.pool, epilogue(r));
   }
 
   // Per output pixel, one product with the whole weight.

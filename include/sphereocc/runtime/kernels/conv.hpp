@@ -18,7 +18,9 @@
 // of zeros where the tap falls in the padding. No patch is gathered and no
 // im2col buffer exists; the kernels need no scratch. The bias is the
 // accumulators' initial value, so the output is written once per chunk and
-// never zero-filled.
+// never zero-filled. An epilogue (a residual to add, then ReLU) is applied
+// to each register tile's rows right after its last chunk is stored, while
+// they are in L1: no separate pass over the output.
 //
 // Precision bf16 (opt-in, where detail::bf16_supported()): the weights are
 // packed as bf16 pairs (detail/bf16_gemm.hpp), each tap's C_in/g padded to
@@ -82,6 +84,26 @@ struct conv_problem {
 
 using sphereocc::detail::bf16_supported;
 
+// What a convolution's write-back applies to its result, in this order: the
+// residual (a tensor laid out as the output, read at the element's offset),
+// then ReLU (x < 0 ? 0 : x: NaN stays NaN, as the relu op). The result is
+// bit-identical to the separate add and relu ops.
+struct epilogue {
+  const float* residual = nullptr;
+  bool relu = false;
+
+  bool active() const { return residual || relu; }
+  // Applies it to n values at `at`, which lie at offset at − out of the output.
+  void apply(float* at, std::int64_t n, const float* out) const {
+    const float* res = residual ? residual + (at - out) : nullptr;
+    for (std::int64_t j = 0; j < n; ++j) {
+      float v = at[j];
+      if (res) v += res[j];
+      at[j] = relu && v < 0.0f ? 0.0f : v;
+    }
+  }
+};
+
 // Weights in the microkernel's packed form (a view): `blocks` independent
 // depth × cols matrices — a convolution's groups, or the 8 output taps of a
 // transposed convolution — each as ceil(cols / width) panels
@@ -109,11 +131,17 @@ struct packed_weights {
   }
 };
 
+// Segments narrower than this stay float in precision bf16: their A rows
+// would be converted a few values per call (the stem's 3 channels per tap
+// ran slower in bf16 than in float).
+inline constexpr std::int64_t bf16_min_segment = 16;
+
 // The layout of `blocks` depth × cols matrices whose depth is segments of
-// `segment` rows (a convolution's taps), in precision `pr`.
+// `segment` rows (a convolution's taps), in precision `pr` (float for
+// segments narrower than bf16_min_segment).
 inline packed_weights weight_layout(std::int64_t blocks, std::int64_t depth, std::int64_t cols, std::int64_t segment,
                                     precision pr) {
-  return {nullptr, blocks, depth, cols, pr == precision::bf16 ? segment : 0};
+  return {nullptr, blocks, depth, cols, pr == precision::bf16 && segment >= bf16_min_segment ? segment : 0};
 }
 
 // Packs `blocks` matrices, element (k, j) of block b at
@@ -201,9 +229,12 @@ struct chunking {
 // tile of the unit (A in L2). c_row(row, block) is where row's output of the
 // block starts. Every element's sum runs over k in the same order whatever
 // the unit, so how rows are cut into units changes no bit of the result.
+// With an active epilogue `ep`, each tile's rows get it after the last chunk
+// (out: the output's start, for the residual's offsets).
 template <class Fill, class CRow>
 void gemm_unit(std::int64_t u0, std::int64_t n, const chunking& ch, const packed_weights& w, const float* bias,
-               std::int64_t bias_block_stride, Fill& fill, CRow& c_row) {
+               std::int64_t bias_block_stride, Fill& fill, CRow& c_row, const epilogue& ep = {},
+               const float* out = nullptr) {
   constexpr std::int64_t tile_table = max_segments * mr;
   std::array<const float*, max_unit / mr * tile_table> table;
   std::array<float*, max_unit> base;
@@ -249,14 +280,16 @@ void gemm_unit(std::int64_t u0, std::int64_t n, const chunking& ch, const packed
         }
         for (std::int64_t t = 0; t < unit_tiles; ++t) {
           const std::int64_t m = std::min(mr, n - t * mr);
-          float* out[mr];
-          for (std::int64_t r = 0; r < m; ++r) out[r] = base[static_cast<std::size_t>(t * mr + r)] + p * nr;
+          float* rows[mr];
+          for (std::int64_t r = 0; r < m; ++r) rows[r] = base[static_cast<std::size_t>(t * mr + r)] + p * nr;
           if (w.bf16())
             sphereocc::detail::bf16_gemm_tile_rows(m, word_table.data() + t * tile_table, c.count, depth,
-                                                   w.words(b, p, k0), out, cols, init);
+                                                   w.words(b, p, k0), rows, cols, init);
           else
-            sphereocc::detail::gemm_tile_rows(m, table.data() + t * tile_table, c.count, depth, w.panel(b, p, k0), out,
+            sphereocc::detail::gemm_tile_rows(m, table.data() + t * tile_table, c.count, depth, w.panel(b, p, k0), rows,
                                               cols, init);
+          if (ep.active() && ci == chunks - 1)
+            for (std::int64_t r = 0; r < m; ++r) ep.apply(rows[r], cols, out);
         }
       }
     }
@@ -277,24 +310,25 @@ struct unit_split {
 // (unit_split), contiguous runs of units per thread, each a gemm_unit.
 template <class Fill, class CRow>
 void tiled_gemm(std::int64_t rows, const chunking& ch, const packed_weights& w, const float* bias,
-                std::int64_t bias_block_stride, Fill&& fill, CRow&& c_row, thread_pool& pool) {
+                std::int64_t bias_block_stride, Fill&& fill, CRow&& c_row, thread_pool& pool, const epilogue& ep = {},
+                const float* out = nullptr) {
   const unit_split split((rows + mr - 1) / mr, static_cast<std::int64_t>(pool.size()), max_unit / mr);
   pool.parallel_for(static_cast<std::size_t>(split.units), [&](std::size_t first, std::size_t last) {
     for (auto u = static_cast<std::int64_t>(first); u < static_cast<std::int64_t>(last); ++u) {
       const std::int64_t u0 = std::min(rows, split.first(u) * mr);
-      gemm_unit(u0, std::min(rows, split.first(u + 1) * mr) - u0, ch, w, bias, bias_block_stride, fill, c_row);
+      gemm_unit(u0, std::min(rows, split.first(u + 1) * mr) - u0, ch, w, bias, bias_block_stride, fill, c_row, ep, out);
     }
   });
 }
 
 }  // namespace detail
 
-// out = conv(x, w) + bias, w packed by pack_conv_weights(p, ...).
+// out = ep(conv(x, w) + bias), w packed by pack_conv_weights(p, ...).
 // Precondition: validate() passed; the buffers have the sizes of the layouts
 // above. NaN and Inf propagate through the sums.
 template <std::size_t R>
 void conv(const conv_problem<R>& p, const float* x, const packed_weights& w, const float* bias, float* out,
-          thread_pool& pool) {
+          thread_pool& pool, const epilogue& ep = {}) {
   const auto o = p.out();
   const std::int64_t cig = p.c_in / p.groups, cog = p.c_out / p.groups;
   std::array<std::int64_t, R> in_stride{}, tap_count{};
@@ -365,7 +399,7 @@ void conv(const conv_problem<R>& p, const float* x, const packed_weights& w, con
           }
         }
       },
-      [&](std::int64_t row, std::int64_t g) { return out + row * p.c_out + g * cog; }, pool);
+      [&](std::int64_t row, std::int64_t g) { return out + row * p.c_out + g * cog; }, pool, ep, out);
 }
 
 // ConvTranspose3d with kernel 2, stride 2, no padding: every input voxel

@@ -233,10 +233,11 @@ void wino_input(const wino_shape<R>& s, const float* x, std::int64_t t0, std::in
 }
 
 // out pixels of tiles [t0, t0 + n), every output slice, for channels
-// [c, c + lanes of V) from M[point][r][slice][C_out], plus the bias.
+// [c, c + lanes of V) from M[point][r][slice][C_out], plus the bias, then
+// the epilogue (conv.hpp).
 template <class V, std::size_t R>
 void wino_output(const wino_shape<R>& s, const float* m, std::int64_t t0, std::int64_t n, const float* bias,
-                 std::int64_t c, float* out) {
+                 std::int64_t c, float* out, const epilogue& ep) {
   const auto& p = s.p;
   const auto& a = s.a;
   const V b = bias ? wino_load<V>(bias + c) : V(0);
@@ -249,8 +250,13 @@ void wino_output(const wino_shape<R>& s, const float* m, std::int64_t t0, std::i
       for (std::int64_t i = 0; i < 4; ++i) wino_at(t + i * 6, 1, y + i * 4, 1);  // rows: (Aᵀ m) A, 4 × 4
       float* base = out + (image * s.image_out + slice * a.z_out_stride) * p.c_out + c;
       for (std::int64_t i = 0; i < 4 && y0 + i < a.o[a.y]; ++i)
-        for (std::int64_t j = 0; j < 4 && x0 + j < a.o[a.x]; ++j)
-          wino_store(base + ((y0 + i) * a.out_stride[a.y] + (x0 + j) * a.out_stride[a.x]) * p.c_out, y[i * 4 + j] + b);
+        for (std::int64_t j = 0; j < 4 && x0 + j < a.o[a.x]; ++j) {
+          float* at = base + ((y0 + i) * a.out_stride[a.y] + (x0 + j) * a.out_stride[a.x]) * p.c_out;
+          V v = y[i * 4 + j] + b;
+          if (ep.residual) v += wino_load<V>(ep.residual + (at - out));
+          if (ep.relu) v = select(v < V(0), V(0), v);
+          wino_store(at, v);
+        }
     }
   }
 }
@@ -266,13 +272,13 @@ void over_channels(std::int64_t channels, F&& f) {
 
 }  // namespace detail
 
-// out = conv(x, w) + bias, w packed by pack_winograd_weights(p, ...).
+// out = ep(conv(x, w) + bias), w packed by pack_winograd_weights(p, ...).
 // Precondition: winograd_eligible(p), validate() passed, the buffers have the
 // layouts above. Throws std::invalid_argument when scratch holds fewer than
 // pool.size() · winograd_scratch_floats(p) floats.
 template <std::size_t R>
 void winograd_conv(const conv_problem<R>& p, const float* x, const packed_weights& w, const float* bias, float* out,
-                   std::span<float> scratch, thread_pool& pool) {
+                   std::span<float> scratch, thread_pool& pool, const epilogue& ep = {}) {
   const detail::wino_shape<R> s(p);
   const auto threads = static_cast<std::int64_t>(pool.size());
   const std::int64_t per_thread = winograd_scratch_floats(p), per_unit = s.a.tiles_per_unit();
@@ -312,7 +318,7 @@ void winograd_conv(const conv_problem<R>& p, const float* x, const packed_weight
         auto c_row = [&](std::int64_t row, std::int64_t point) { return m + (point * rows + row) * p.c_out; };
         detail::gemm_unit(0, rows, ch, w, nullptr, 0, fill, c_row);
         detail::over_channels(p.c_out,
-                              [&]<class V>(std::int64_t c) { detail::wino_output<V>(s, m, t0, n, bias, c, out); });
+                              [&]<class V>(std::int64_t c) { detail::wino_output<V>(s, m, t0, n, bias, c, out, ep); });
       }
     }
   });
