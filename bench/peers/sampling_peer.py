@@ -179,6 +179,8 @@ def table(ours_json, peer_json):
         rows.append((f"DCNv2 stage {stage} vs torchvision", f"BM_dcn/stage:{stage}", [f"dcn/{stage}/torchvision"], 5))
         rows.append((f"DCNv2 stage {stage} vs grid_sample+mm", f"BM_dcn/stage:{stage}",
                      [f"dcn/{stage}/grid_sample_im2col"], None))
+        rows.append((f"DCNv2 bf16 stage {stage} vs torchvision", f"BM_dcn_bf16/stage:{stage}",
+                     [f"dcn/{stage}/torchvision"], None))
     for label, key, peers, target in rows:
         if key not in ours:
             continue

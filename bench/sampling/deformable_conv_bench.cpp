@@ -21,7 +21,13 @@ buffer channels_last(const buffer& v, std::int64_t c, std::int64_t p) {
   return out;
 }
 
-void run_dcn(benchmark::State& state, const std::string& dir, const dcn_stage& s) {
+// bf16: the product in bf16 (deformable_conv_params::bf16), where the CPU
+// has AVX-512 BF16.
+void run_dcn(benchmark::State& state, const std::string& dir, const dcn_stage& s, bool bf16) {
+  if (bf16 && !detail::bf16_supported()) {
+    state.SkipWithError("no AVX-512 BF16 on this CPU");
+    return;
+  }
   const std::string name = "dcn" + std::to_string(s.stage);
   const std::int64_t C = s.channels, pixels = s.height * s.width;
   const auto input = channels_last(load_input(dir, name + "_input", C * pixels), C, pixels);
@@ -31,7 +37,7 @@ void run_dcn(benchmark::State& state, const std::string& dir, const dcn_stage& s
   buffer weight(oihw.size()), out(static_cast<std::size_t>(pixels * C)), bias;
   weights_oihw_to_ohwi<float>(oihw, C, C, 3, 3, weight);
   const feature_map_shape shape{1, C, s.height, s.width};
-  const deformable_conv_params params{C};
+  const deformable_conv_params params{.out_channels = C, .bf16 = bf16};
   buffer workspace(
       static_cast<std::size_t>(deformable_conv_workspace_size<float>(shape, params, default_pool().size())));
   for (auto _ : state) {
@@ -49,10 +55,11 @@ void run_dcn(benchmark::State& state, const std::string& dir, const dcn_stage& s
 
 void register_deformable_conv(const std::string& dir) {
   for (const auto& s : dcn_stages)
-    benchmark::RegisterBenchmark(("BM_dcn/stage:" + std::to_string(s.stage)).c_str(),
-                                 [dir, s](benchmark::State& st) { run_dcn(st, dir, s); })
-        ->Unit(benchmark::kMillisecond)
-        ->UseRealTime();
+    for (const bool bf16 : {false, true})
+      benchmark::RegisterBenchmark(((bf16 ? "BM_dcn_bf16/stage:" : "BM_dcn/stage:") + std::to_string(s.stage)).c_str(),
+                                   [dir, s, bf16](benchmark::State& st) { run_dcn(st, dir, s, bf16); })
+          ->Unit(benchmark::kMillisecond)
+          ->UseRealTime();
 }
 
 }  // namespace sphereocc::bench

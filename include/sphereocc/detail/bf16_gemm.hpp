@@ -158,26 +158,15 @@ inline void bf16_gemm_tile_rows(std::int64_t rows, const std::uint32_t* const* a
 }
 // C = A · Bᵀ (m × n, ldc), overwritten, for A as m rows of `pairs` words
 // (row stride lda words) and B packed by pack_panels_bf16 as one segment of
-// 2 · pairs rows: panel_gemm's loop order, gemm_depth_block deep per pass.
+// 2 · pairs rows: panel_gemm's loop (panel_passes), gemm_depth_block values
+// deep per pass.
 // Precondition: bf16_supported(), pairs ≥ 1.
 inline void bf16_panel_gemm(const std::uint32_t* a, std::int64_t lda, std::int64_t m, const std::uint32_t* packed,
                             std::int64_t n, std::int64_t pairs, float* c, std::int64_t ldc) {
-  constexpr std::int64_t w = panel_width<float>, mr = tile_rows<float>, block = gemm_depth_block / 2;
-  const std::int64_t panels = (n + w - 1) / w;
-  for (std::int64_t q0 = 0; q0 < pairs; q0 += block) {
-    const std::int64_t depth = std::min(block, pairs - q0);
-    for (std::int64_t t0 = 0; t0 < m; t0 += mr) {
-      const std::int64_t rows = std::min(mr, m - t0);
-      const std::uint32_t* a_rows[mr];
-      float* c_rows[mr];
-      for (std::int64_t r = 0; r < rows; ++r) a_rows[r] = a + (t0 + r) * lda + q0;
-      for (std::int64_t p = 0; p < panels; ++p) {
-        for (std::int64_t r = 0; r < rows; ++r) c_rows[r] = c + (t0 + r) * ldc + p * w;
-        bf16_gemm_tile_rows(rows, a_rows, 1, depth, packed + (p * pairs + q0) * w, c_rows, std::min(w, n - p * w),
-                            q0 == 0 ? zero_row<float> : nullptr);
-      }
-    }
-  }
+  panel_passes(a, lda, m, packed, n, pairs, gemm_depth_block / 2, c, ldc,
+               [](std::int64_t rows, const std::uint32_t* const* a_rows, std::int64_t depth, const std::uint32_t* panel,
+                  float* const* c_rows, std::int64_t cols,
+                  const float* init) { bf16_gemm_tile_rows(rows, a_rows, 1, depth, panel, c_rows, cols, init); });
 }
 #else
 // Without the instructions in the compiler's reach: bf16_supported() is

@@ -160,28 +160,41 @@ inline std::int64_t gemm_scratch_size(std::int64_t) {
   return 0;
 }
 
+// The loop of the products below: per depth pass of `block` (units of A's
+// and B's elements), each tile of A rows meets every panel through
+// tile(rows, a_rows, depth, panel, c_rows, cols, init), the first pass
+// starting from zeros, the others from C.
+template <class TA, class TB, class TC, class Tile>
+void panel_passes(const TA* a, std::int64_t lda, std::int64_t m, const TB* packed, std::int64_t n, std::int64_t k,
+                  std::int64_t block, TC* c, std::int64_t ldc, Tile&& tile) {
+  constexpr std::int64_t w = panel_width<TC>, mr = tile_rows<TC>;
+  const std::int64_t panels = (n + w - 1) / w;
+  for (std::int64_t k0 = 0; k0 < k; k0 += block) {
+    const std::int64_t depth = std::min(block, k - k0);
+    for (std::int64_t t0 = 0; t0 < m; t0 += mr) {
+      const std::int64_t rows = std::min(mr, m - t0);
+      const TA* a_rows[mr];
+      TC* c_rows[mr];
+      for (std::int64_t r = 0; r < rows; ++r) a_rows[r] = a + (t0 + r) * lda + k0;
+      for (std::int64_t p = 0; p < panels; ++p) {
+        for (std::int64_t r = 0; r < rows; ++r) c_rows[r] = c + (t0 + r) * ldc + p * w;
+        tile(rows, a_rows, depth, packed + (p * k + k0) * w, c_rows, std::min(w, n - p * w),
+             k0 == 0 ? zero_row<TC> : nullptr);
+      }
+    }
+  }
+}
+
 // C = A · Bᵀ (M × N, ldc) for A (M × K, lda) and B packed by pack_panels.
 // Per depth pass of gemm_depth_block, each tile of A rows meets every panel.
 // scratch is unused (gemm_scratch_size). Precondition: K ≥ 1.
 template <class T>
 void panel_gemm(const T* a, std::int64_t lda, std::int64_t m, const T* packed, std::int64_t n, std::int64_t k, T* c,
                 std::int64_t ldc, T*) {
-  constexpr std::int64_t w = panel_width<T>, mr = tile_rows<T>;
-  const std::int64_t panels = (n + w - 1) / w;
-  for (std::int64_t k0 = 0; k0 < k; k0 += gemm_depth_block) {
-    const std::int64_t depth = std::min(gemm_depth_block, k - k0);
-    for (std::int64_t t0 = 0; t0 < m; t0 += mr) {
-      const std::int64_t rows = std::min(mr, m - t0);
-      const T* a_rows[mr];
-      T* c_rows[mr];
-      for (std::int64_t r = 0; r < rows; ++r) a_rows[r] = a + (t0 + r) * lda + k0;
-      for (std::int64_t p = 0; p < panels; ++p) {
-        for (std::int64_t r = 0; r < rows; ++r) c_rows[r] = c + (t0 + r) * ldc + p * w;
-        gemm_tile_rows(rows, a_rows, 1, depth, packed + (p * k + k0) * w, c_rows, std::min(w, n - p * w),
-                       k0 == 0 ? zero_row<T> : nullptr);
-      }
-    }
-  }
+  panel_passes(
+      a, lda, m, packed, n, k, gemm_depth_block, c, ldc,
+      [](std::int64_t rows, const T* const* a_rows, std::int64_t depth, const T* panel, T* const* c_rows,
+         std::int64_t cols, const T* init) { gemm_tile_rows(rows, a_rows, 1, depth, panel, c_rows, cols, init); });
 }
 
 }  // namespace sphereocc::detail
