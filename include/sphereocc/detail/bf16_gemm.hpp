@@ -111,7 +111,7 @@ SPHEREOCC_BF16_TARGET void bf16_gemm_tile(const std::uint32_t* const* a, std::in
                                           const float* init) {
   constexpr std::int64_t w = panel_width<float>, mr = tile_rows<float>;
   constexpr std::int64_t regs = (w + 15) / 16;
-  constexpr auto full = static_cast<__mmask16>(w >= 16 ? 0xffff : (1u << w) - 1);
+  constexpr auto full = static_cast<__mmask16>(w >= 16 ? 0xffffu : (1u << (w & 15)) - 1u);
   const auto mask = [&](std::int64_t v) {
     const std::int64_t lanes = std::min<std::int64_t>(16, cols - 16 * v);
     return static_cast<__mmask16>(lanes <= 0 ? 0 : lanes >= 16 ? 0xffff : (1u << lanes) - 1);
