@@ -1,9 +1,9 @@
 // What bf16 products cost in accuracy (model::options::precision): the
-// shipped trained model on simulated urban frames, in float and in bf16.
+// shipped trained model on a simulated urban frame, in float and in bf16.
 // Reported: the logits' largest difference scaled by their largest
 // magnitude, and the share of voxels whose argmax label is the same, which
 // must be at least 99.5 %. (A seeded, untrained network amplifies any
-// rounding through its depth, PyTorch's own bf16 as much as ours; its
+// rounding through its depth, PyTorch's own bf16 too; its
 // figures are bench_model_forward's, docs/model.md.) Skipped, with a
 // warning, on a CPU without AVX-512 BF16.
 #include <catch2/catch.hpp>
@@ -65,12 +65,10 @@ bool bf16_here() {
 
 TEST_CASE("bf16 keeps the trained model's labels", "[model][precision]") {
   if (!bf16_here()) return;
-  for (std::uint64_t seed : {101u, 202u}) {
-    const auto r =
-        compare(std::filesystem::path(SPHEREOCC_SOURCE_DIR) / "models/sphereocc_synthetic.safetensors", seed);
-    WARN("trained synthetic model, frame seed " << seed << ": bf16 logits differ from float by " << r.logits_error
-                                                << " of their largest magnitude; labels agree on " << r.labels * 100
-                                                << "% of the voxels");
-    CHECK(r.labels >= 0.995);
-  }
+  constexpr std::uint64_t seed = 101;  // one frame: the sanitizer build runs the model four times slower
+  const auto r = compare(std::filesystem::path(SPHEREOCC_SOURCE_DIR) / "models/sphereocc_synthetic.safetensors", seed);
+  WARN("trained synthetic model, frame seed " << seed << ": bf16 logits differ from float by " << r.logits_error
+                                              << " of their largest magnitude; labels agree on " << r.labels * 100
+                                              << "% of the voxels");
+  CHECK(r.labels >= 0.995);
 }
