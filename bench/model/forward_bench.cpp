@@ -18,8 +18,6 @@
 
 #include <sys/resource.h>
 
-#include <algorithm>
-#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <map>
@@ -62,18 +60,9 @@ void BM_sphereocc_forward(benchmark::State& state) {
     const auto got = net.run(input);
     rt::weight_store float_weights(weights_path);
     model::network reference(net.configuration(), float_weights, {}, pool);
-    const auto want = reference.run(input);
-    const auto a = want.logits[3].values<float>();
-    const auto b = got.logits[3].values<float>();
-    double scale = 0, worst = 0;
-    for (std::size_t i = 0; i < a.size(); ++i) {
-      scale = std::max(scale, static_cast<double>(std::abs(a[i])));
-      worst = std::max(worst, static_cast<double>(std::abs(b[i] - a[i])));
-    }
-    std::size_t same = 0;
-    for (std::size_t i = 0; i < want.labels.size(); ++i) same += want.labels[i] == got.labels[i];
-    state.counters["logits_error"] = worst / scale;
-    state.counters["labels_same_pct"] = 100.0 * static_cast<double>(same) / static_cast<double>(want.labels.size());
+    const auto r = model::compare(reference.run(input), got);
+    state.counters["logits_error"] = r.logits_error;
+    state.counters["labels_same_pct"] = 100.0 * r.labels_same;
   }
 }
 

@@ -81,11 +81,12 @@ TEMPLATE_TEST_CASE("deformable_conv2d matches torchvision and mmcv semantics", "
 
 // bf16 rounds each sampled column value and each weight (relative error ≤
 // 2^-9 each), so every product is within (2^-8 + 2^-18) of its magnitude and
-// each output within that share of Σ |column| · |weight| (plus the float
-// sums' rounding) of the float result. Σ |column| · |weight| is at most the
-// float convolution of |input| with |mask| and |weight| at the same
-// offsets: each column value is a bilinear blend of inputs times the mask.
-TEST_CASE("deformable_conv2d in bf16 is the float result within bf16's rounding", "[dcn][bf16]") {
+// each output within that share of Σ |column| · |weight| of the exact
+// result, plus the float sums' rounding (sampler_rtol of the same). The
+// oracle's float64 torchvision result on |input|, |weight|, |mask| (`mag`)
+// bounds Σ |column| · |weight|: each column value is a bilinear blend of
+// inputs times the mask.
+TEST_CASE("deformable_conv2d in bf16 is the exact result within bf16's rounding", "[dcn][bf16]") {
   if (!detail::bf16_supported()) {
     WARN("no AVX-512 BF16 on this CPU: the bf16 product is not tested");
     return;
@@ -93,21 +94,16 @@ TEST_CASE("deformable_conv2d in bf16 is the float result within bf16's rounding"
   const auto& r = sampler_oracle<float>("sampling_dcn.py", oracle_seed);
   thread_pool one(1), two(2);
   for (std::int64_t i = 0; i < oracle_values<std::int64_t>(r, "cases")[0]; ++i) {
-    auto c = load_case<float>(r, std::to_string(i));
-    const auto want = run(c);
-    auto magnitude = c;
-    for (auto* v : {&magnitude.input, &magnitude.mask, &magnitude.weight})
-      for (auto& x : *v) x = std::abs(x);
-    std::fill(magnitude.bias.begin(), magnitude.bias.end(), 0.0f);  // added in float, exactly
-    const auto bound = run(magnitude);
+    const std::string name = std::to_string(i);
+    auto c = load_case<float>(r, name);
     c.params.bf16 = true;
     const auto got = run(c, one);
+    const auto want = oracle_values<double>(r, name + ".out"), mag = oracle_values<double>(r, name + ".mag");
     INFO("case " << i << ": C " << c.shape.channels << ", groups " << c.params.groups);
-    double scale = 1;
-    for (float v : want) scale = std::max(scale, static_cast<double>(std::abs(v)));
+    REQUIRE(got.size() == want.size());
     std::size_t outside = 0;
     for (std::size_t k = 0; k < want.size(); ++k)
-      outside += !(std::abs(got[k] - want[k]) <= (0x1p-8 + 0x1p-18) * bound[k] + 1e-6 * scale);
+      outside += !(std::abs(got[k] - want[k]) <= (0x1p-8 + 0x1p-18 + sampler_rtol<float>)*mag[k]);
     CHECK(outside == 0);
     const auto again = run(c, two);
     CHECK(std::memcmp(got.data(), again.data(), got.size() * sizeof(float)) == 0);

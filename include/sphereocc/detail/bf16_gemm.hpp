@@ -48,11 +48,11 @@ inline std::uint32_t bf16_pair(float lo, float hi) {
 }
 
 // Returns: whether bf16_gemm_tile can run here: an x86-64 CPU with
-// AVX-512 F, BW and BF16, and a SIMD build (panels of 8, 16 or 32 columns).
+// AVX-512 F, BW and BF16, and a SIMD build (SPHEREOCC_NO_SIMD asks for none).
 inline bool bf16_supported() {
 #if SPHEREOCC_BF16_KERNEL && SPHEREOCC_HAS_SIMD
-  static const bool supported = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
-                                __builtin_cpu_supports("avx512bf16") && panel_width<float> % 8 == 0;
+  static const bool supported =
+      __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") && __builtin_cpu_supports("avx512bf16");
   return supported;
 #else
   return false;

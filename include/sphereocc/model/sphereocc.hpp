@@ -20,10 +20,13 @@
 // pool, with the outputs of serial runs (tests/concurrency).
 #pragma once
 
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <filesystem>
 #include <map>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -50,6 +53,31 @@ struct run_result {
   // "csrr_gate.<level>". Runtime layouts.
   std::map<std::string, rt::tensor> blocks;
 };
+
+// How far `other` is from `reference`, two runs of one network on one input
+// (bf16 against float, say): the finest logits' largest difference scaled by
+// the reference's largest magnitude (NaN anywhere gives NaN), and the share
+// of voxels with the same label (0 for empty results). Throws
+// std::invalid_argument when the results differ in size.
+struct agreement {
+  double logits_error = 0, labels_same = 0;
+};
+inline agreement compare(const run_result& reference, const run_result& other) {
+  const auto a = reference.logits[3].values<float>();
+  const auto b = other.logits[3].values<float>();
+  if (a.size() != b.size() || reference.labels.size() != other.labels.size())
+    throw std::invalid_argument("compare: the two results differ in size");
+  double scale = 0, worst = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    scale = std::max(scale, static_cast<double>(std::abs(a[i])));
+    const double d = std::abs(static_cast<double>(b[i]) - a[i]);
+    worst = std::isnan(d) ? d : std::max(worst, d);
+  }
+  std::size_t same = 0;
+  for (std::size_t i = 0; i < reference.labels.size(); ++i) same += reference.labels[i] == other.labels[i];
+  return {worst / std::max(scale, 1e-30),
+          static_cast<double>(same) / static_cast<double>(std::max<std::size_t>(reference.labels.size(), 1))};
+}
 
 struct options {
   // Keep every block boundary (backbone.c3, fpn.p0, transfer.v0, lifting.0,

@@ -124,6 +124,16 @@ std::int64_t packed_weights_size(const deformable_conv_params& p, const conv_geo
   return p.groups * packed_size<T>(p.out_channels / p.groups, g.taps * (channels / p.groups));
 }
 
+// Returns: the elements of one thread's lane: a block of columns, the
+// product's scratch and, in bf16, a group's columns as bf16 pairs (the packed
+// bf16 weights fit the float weights' space). Throws as checked_product.
+template <class T>
+std::int64_t lane_size(const deformable_conv_params& p, const conv_geometry& g, const char* fn) {
+  return checked_product({deformable_conv_block, g.columns}, fn, "workspace") +
+         gemm_scratch_size<T>(deformable_conv_block) +
+         (p.bf16 ? deformable_conv_block * ((g.columns / p.groups + 1) / 2) : 0);
+}
+
 }  // namespace detail
 
 // Returns: the workspace deformable_conv2d<T> needs, in elements of T: the
@@ -135,11 +145,7 @@ std::int64_t deformable_conv_workspace_size(const feature_map_shape& input, cons
                                             std::size_t threads) {
   constexpr const char* fn = "deformable_conv_workspace_size";
   const auto g = detail::conv_shape(input, params, fn);
-  // bf16: a group's columns as bf16 pairs beside the float block (the
-  // packed bf16 weights fit the float weights' space).
-  const std::int64_t per_thread = detail::checked_product({deformable_conv_block, g.columns}, fn, "workspace") +
-                                  detail::gemm_scratch_size<T>(deformable_conv_block) +
-                                  (params.bf16 ? deformable_conv_block * ((g.columns / params.groups + 1) / 2) : 0);
+  const std::int64_t per_thread = detail::lane_size<T>(params, g, fn);
   const std::int64_t columns = detail::checked_product(
       {static_cast<std::int64_t>(std::max<std::size_t>(threads, 1)), per_thread}, fn, "workspace");
   std::int64_t total = 0;
@@ -220,9 +226,7 @@ void deformable_conv2d(std::span<const T> input, const feature_map_shape& in, st
       });
   const std::int64_t per_image = g.out_h * g.out_w,
                      blocks = (pixels + deformable_conv_block - 1) / deformable_conv_block;
-  const std::int64_t lane_size = deformable_conv_block * g.columns +
-                                 detail::gemm_scratch_size<T>(deformable_conv_block) +
-                                 (p.bf16 ? deformable_conv_block * pairs : 0);
+  const std::int64_t lane_size = detail::lane_size<T>(p, g, fn);
   const auto lane_columns = [&](std::int64_t lane) { return packed + p.groups * per_group + lane * lane_size; };
   detail::for_each_unit(pool, blocks, lane_columns, [&](T* columns, std::int64_t b) {
     const std::int64_t p0 = b * deformable_conv_block, rows = std::min(deformable_conv_block, pixels - p0);
