@@ -222,7 +222,7 @@ inline bool keys_from_bytes_avx512(const packed_bytes& in, std::size_t n, std::u
       };
       const __m512i key = _mm512_add_epi16(
           _mm512_add_epi16(_mm512_mullo_epi16(widen(c), side2), _mm512_mullo_epi16(widen(row), side)), widen(col));
-      _mm512_storeu_si512(keys + e + 32 * half, key);
+      _mm512_storeu_si512(keys + e + std::ptrdiff_t{32} * half, key);
     }
   }
   return bad != 0;
